@@ -134,3 +134,22 @@ def test_unknown_task_and_task_options_are_named():
         build_simulation_diagram(dataclasses.replace(SMALL, task="juggle"))
     with pytest.raises(ValueError, match=r"unknown task option\(s\) \['w_spin'\]"):
         build_simulation_diagram(dataclasses.replace(SMALL, task_options={"w_spin": 1.0}))
+
+
+def test_cli_integer_options_reach_float_and_int_task_fields():
+    """``--option w_pos=100000`` (a YAML int) must configure a float weight, and an integral
+    value an int field; a fractional value for an int field is refused by name."""
+    from primpc_drake.sim.cli_commands import _parse_options
+    from primpc_drake.tasks.registry import options_into
+    from primpc_drake.tasks.reorientation import ReorientationConfig
+    from primpc_drake.tasks.rotation_entry import RotationOptions
+
+    parsed = _parse_options(["w_pos=100000", "direction=-1", "action_space=joint", "drop_constraint=false"])
+    assert parsed == {"w_pos": 100000.0, "direction": -1.0, "action_space": "joint", "drop_constraint": False}
+    assert all(type(v) is not int for v in parsed.values())
+    config = dataclasses.replace(SimulationConfig(), task_options=parsed)
+    options = options_into(RotationOptions, config.task_options, "rotation")
+    assert options.w_pos == 100000.0 and options.direction == -1 and type(options.direction) is int
+    assert options_into(ReorientationConfig, {"cycles": 3.0}, "reorientation").cycles == 3
+    with pytest.raises(ValueError, match=r"reorientation\.cycles must be an integer"):
+        options_into(ReorientationConfig, {"cycles": 2.5}, "reorientation")

@@ -55,7 +55,10 @@ def _parse_options(items: list[str]) -> dict[str, float | bool | str]:
         key, sep, value = item.partition("=")
         if not sep or not key:
             raise ValueError(f"--option must look like KEY=VALUE, got {item!r}")
-        parsed[key.strip()] = yaml.safe_load(value)
+        value = yaml.safe_load(value)
+        # Option maps hold float | bool | str (as in YAML files); an int field gets its
+        # integral float back in ``tasks.registry.options_into``.
+        parsed[key.strip()] = float(value) if isinstance(value, int) and not isinstance(value, bool) else value
     return parsed
 
 

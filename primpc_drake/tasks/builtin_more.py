@@ -22,7 +22,6 @@ keyframe's ctrl alone; the paper samples N = 500 there (``arm_hand.NUM_SAMPLES``
 
 from __future__ import annotations
 
-import typing
 from collections.abc import Mapping
 
 import mujoco
@@ -31,19 +30,7 @@ from primpc_drake.tasks.registry import SceneConfig, TaskEntry, options_into, re
 
 
 def options_for(cls: type, options: Mapping[str, object], task: str):
-    """``options_into`` plus the coercions YAML/CLI scalars need: a whole float for an
-    int field (``cycles: 2.0``) and an int for a float field. Wrong types still fail in
-    the dataclass's own validation, naming the field."""
-    hints = typing.get_type_hints(cls)
-    coerced = {}
-    for key, value in dict(options).items():
-        hint = hints.get(key)
-        if hint is int and isinstance(value, float) and value.is_integer():
-            value = int(value)
-        elif hint is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        coerced[key] = value
-    return options_into(cls, coerced, f"task {task!r}")
+    return options_into(cls, options, f"task {task!r}")
 
 
 def _object_xy(scene: SceneConfig) -> tuple[float, float]:

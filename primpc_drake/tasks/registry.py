@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
 from collections.abc import Callable, Mapping
 
 import mujoco
@@ -115,12 +116,26 @@ def task_names() -> list[str]:
 
 
 def options_into(cls: type, options: Mapping[str, object], owner: str):
-    """``cls(**options)`` for a dataclass, with unknown keys named in the error."""
+    """``cls(**options)`` for a dataclass, with unknown keys named in the error and the
+    coercions YAML/CLI scalars need: a whole float for an int field (``cycles: 2.0``), an
+    int for a float field. A fractional value for an int field is refused by name; other
+    wrong types fail in the dataclass's own validation."""
     known = {f.name for f in dataclasses.fields(cls) if f.init}
     unknown = sorted(set(options) - known)
     if unknown:
         raise ValueError(f"{owner}: unknown task option(s) {unknown}; known: {sorted(known)}")
-    return cls(**dict(options))
+    hints = typing.get_type_hints(cls)
+    coerced = {}
+    for key, value in dict(options).items():
+        hint = hints.get(key)
+        if hint is int and isinstance(value, float):
+            if not value.is_integer():
+                raise ValueError(f"{owner}.{key} must be an integer, got {value!r}")
+            value = int(value)
+        elif hint is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        coerced[key] = value
+    return cls(**coerced)
 
 
 def hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
