@@ -1,4 +1,5 @@
-# Every condition of the paper's Sec. III, with short trials and two seeds: a smoke test of
+# Every condition of the paper's Sec. III, with short trials and two seeds (three for
+# grasping, reorientation and arm-hand, whose trials are cheap): a smoke test of
 # the whole pipeline and a first look at the trends, not the paper's statistics (for
 # those, campaigns/paper.yaml). Run and report:
 #
@@ -55,19 +56,19 @@ conditions:
   - {name: twin_mass_x0.5, label: "mass x0.5", twin_mass_scale: 0.5}
   - {name: twin_mass_x1.5, label: "mass x1.5", twin_mass_scale: 1.5}
   # -- grasping from the table: same open-hand start every trial ---------------------------
-  - {name: grasp_ours, label: Ours, task: grasp, duration_s: 4.0, vary_placement: false,
+  - {name: grasp_ours, label: Ours, task: grasp, trials: 3, duration_s: 4.0, vary_placement: false,
      task_options: {action_space: primitive}}
-  - {name: grasp_noprim, label: No primitive, task: grasp, duration_s: 4.0, vary_placement: false,
+  - {name: grasp_noprim, label: No primitive, task: grasp, trials: 3, duration_s: 4.0, vary_placement: false,
      task_options: {action_space: joint}}
   # -- reorientation (the task samples in joint space, as in the paper) ---------------------
   # A one-cycle, 20 deg sequence at the paper's 6 deg/s (3.5 s sweep, 1 s hold each way:
   # 9 s, run 9.5 s) so that a short trial can complete it; paper.yaml runs the full 60 deg x 2 cycles.
-  - {name: reorient_constraint, label: With constraint, task: reorientation, duration_s: 9.5,
+  - {name: reorient_constraint, label: With constraint, task: reorientation, trials: 3, duration_s: 9.5,
      task_options: {drop_constraint: true, amplitude_deg: 20.0, sweep_s: 3.5, hold_s: 1.0, cycles: 1}}
-  - {name: reorient_no_constraint, label: Without constraint, task: reorientation, duration_s: 9.5,
+  - {name: reorient_no_constraint, label: Without constraint, task: reorientation, trials: 3, duration_s: 9.5,
      task_options: {drop_constraint: false, amplitude_deg: 20.0, sweep_s: 3.5, hold_s: 1.0, cycles: 1}}
   # -- arm-hand reach-grasp-transport, N = 500 ---------------------------------------------
-  - {name: arm_hand, label: Arm-hand, task: arm-hand, num_samples: 500, duration_s: 6.0, vary_placement: false}
+  - {name: arm_hand, label: Arm-hand, task: arm-hand, trials: 3, num_samples: 500, duration_s: 6.0, vary_placement: false}
 
 experiments:
   - name: rollout_budget

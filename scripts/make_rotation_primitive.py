@@ -5,7 +5,15 @@
 Five gaits (varied speed, stance window, swing fraction and press depth, 12 s each,
 ~60 s in total as in the paper's extraction data) around the 40 mm prism grasp, turned
 into joint targets by fingertip IK (``primpc_drake.primitives.finger_gait``), then PCA
-with gamma = 0.9. Deterministic: rerunning gives the same arrays.
+with d = 4 components forced (``--num-components``; 0 takes the gamma rule instead).
+
+Why d = 4 and not gamma = 0.9: on these data gamma = 0.9 keeps 7 components (the gait
+variations spread the variance; the paper's policy data gave 4 at 0.9). In closed loop
+(10 s, N = 350, w_pos 1e5) the 7-component primitive with residual stalled at 79 deg,
+the 4-component one reached 240 / 233 deg (seeds 0 / 1) and kept turning: the tighter
+basis couples the fingers into the gait instead of letting the residual push the
+initial grasp to its joint limits. The explained variance kept (0.706) is in the file.
+Deterministic: rerunning gives the same arrays.
 """
 
 from __future__ import annotations
@@ -37,6 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=pathlib.Path, default=DEFAULT_OUT)
     parser.add_argument("--gamma", type=float, default=0.9)
+    parser.add_argument("--num-components", type=int, default=4, help="force d (0: from --gamma)")
     args = parser.parse_args(argv)
     warnings.filterwarnings("ignore", message="Attach conflict")
     scene = HandSceneConfig(object_af_m=0.040)
@@ -48,10 +57,11 @@ def main(argv: list[str] | None = None) -> int:
         trajectories.append(q)
         worst = max(worst, err)
     names = [model.actuator(i).name for i in range(model.nu)]
-    primitive = extract_primitive(trajectories, names, ExtractionConfig(gamma=args.gamma), metadata={
+    primitive = extract_primitive(trajectories, names, ExtractionConfig(gamma=args.gamma, num_components=args.num_components or None), metadata={
         "name": "rotation",
         "source": "scripted kinematic finger gait (primpc_drake.primitives.finger_gait), NOT a learned policy",
-        "how": "5 gaits x 12 s at 100 Hz, fingertip IK on the palm-down 40 mm prism grasp, PCA",
+        "how": (f"5 gaits x 12 s at 100 Hz, fingertip IK on the palm-down 40 mm prism grasp, PCA, "
+                + (f"d = {args.num_components} forced" if args.num_components else f"gamma = {args.gamma}")),
         "gaits": [repr(g) for g in GAITS],
         "object_af_m": scene.object_af_m,
         "ik_worst_error_m": round(worst, 5),

@@ -15,7 +15,9 @@ SHIPPED = pathlib.Path(__file__).resolve().parents[1] / "primpc_drake" / "data" 
 def test_shipped_primitive_is_valid_and_honestly_labelled():
     p = load_primitive(SHIPPED)
     assert p.joint_names[0] == "hand/ffa0" and len(p.joint_names) == 16
-    assert p.explained_variance.sum() >= 0.9
+    # d = 4 forced (see the script): fewer components than gamma = 0.9 would keep.
+    assert p.basis.shape == (16, 4) and 0.6 < p.explained_variance.sum() < 0.9
+    assert "d = 4 forced" in p.metadata["how"]
     assert "scripted" in p.metadata["source"] and p.metadata["script"] == "scripts/make_rotation_primitive.py"
 
 

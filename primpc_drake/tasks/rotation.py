@@ -15,6 +15,13 @@ and, unless ``palm_constraint`` is off, any object-palm contact is a violation t
 Without the second one the planner learns to wedge the prism against the palm and spin
 it there (74 % of the time in palm contact, 66 deg of tilt, in a 10 s probe), which is
 exactly the palm support the task rules out.
+
+Weights: w_pos = 1e5 /m^2 because at 1e4 the planner trades position for angle -- it
+spins the prism 220 deg in 0.5 s while it rolls 3-5 cm out along the finger row (10 s,
+N = 350: 372 deg, 49 mm drift), a flick that leaves no grasp to continue from; at 1e5
+the same run keeps the prism within 1 cm (0.5 mm at the end) and the turning comes from
+the fingers. w_par = 1 with the one-revolution lead, w_perp = 100 /rad^2 (1000 slowed
+the start without holding the axis better in a 10 s probe).
 """
 
 from __future__ import annotations
@@ -34,7 +41,7 @@ from primpc_drake.tasks.sensors import read, sensor_slice
 class RotationConfig:
     """Weights (per step) and rotation target. Units: 1/m^2, 1/rad^2, rad."""
 
-    w_pos: float = 10000.0
+    w_pos: float = 100000.0
     w_par: float = 1.0
     w_perp: float = 100.0
     lead_rad: float = 2.0 * math.pi
