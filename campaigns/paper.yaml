@@ -55,10 +55,11 @@ conditions:
   - {name: twin_mass_x0.5, label: "mass x0.5", twin_mass_scale: 0.5}
   - {name: twin_mass_x1.5, label: "mass x1.5", twin_mass_scale: 1.5}
   # -- grasping from the table: same open-hand start every trial ---------------------------
+  # w_height 100 (paper: 10): with 10 / 1 the twin's planner never lifts (see quick.yaml).
   - {name: grasp_ours, label: Ours, task: grasp, duration_s: 10.0, vary_placement: false,
-     task_options: {action_space: primitive}}
+     task_options: {action_space: primitive, w_height: 100.0}}
   - {name: grasp_noprim, label: No primitive, task: grasp, duration_s: 10.0, vary_placement: false,
-     task_options: {action_space: joint}}
+     task_options: {action_space: joint, w_height: 100.0}}
   # -- reorientation (the task samples in joint space, as in the paper) ---------------------
   - {name: reorient_constraint, label: With constraint, task: reorientation, duration_s: 52.5,
      task_options: {drop_constraint: true}}

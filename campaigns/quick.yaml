@@ -56,10 +56,15 @@ conditions:
   - {name: twin_mass_x0.5, label: "mass x0.5", twin_mass_scale: 0.5}
   - {name: twin_mass_x1.5, label: "mass x1.5", twin_mass_scale: 1.5}
   # -- grasping from the table: same open-hand start every trial ---------------------------
-  - {name: grasp_ours, label: Ours, task: grasp, trials: 3, duration_s: 4.0, vary_placement: false,
-     task_options: {action_space: primitive}}
-  - {name: grasp_noprim, label: No primitive, task: grasp, trials: 3, duration_s: 4.0, vary_placement: false,
-     task_options: {action_space: joint}}
+  # With the paper's weights (w_height 10, w_rot 1) the planner never lifts in our twin (a
+  # tilt costs more than a small lift gains); w_height 100 lifts (10-s probe: 6.8 cm at 3 s).
+  # Both arms of the comparison use the same cost; the paper-weight run is kept as a row.
+  - {name: grasp_ours, label: "Ours (w_height 100)", group: Ours, task: grasp, trials: 3, duration_s: 4.0,
+     vary_placement: false, task_options: {action_space: primitive, w_height: 100.0}}
+  - {name: grasp_noprim, label: "No primitive (w_height 100)", group: No primitive, task: grasp, trials: 3,
+     duration_s: 4.0, vary_placement: false, task_options: {action_space: joint, w_height: 100.0}}
+  - {name: grasp_ours_paper_w, label: "Ours (paper weights 10 / 1)", group: Ours, task: grasp, trials: 3,
+     duration_s: 4.0, vary_placement: false, task_options: {action_space: primitive}}
   # -- reorientation (the task samples in joint space, as in the paper) ---------------------
   # A one-cycle, 20 deg sequence at the paper's 6 deg/s (3.5 s sweep, 1 s hold each way:
   # 9 s, run 9.5 s) so that a short trial can complete it; paper.yaml runs the full 60 deg x 2 cycles.
@@ -96,7 +101,7 @@ experiments:
     kind: grasp
     title: "Grasping: Ours vs No primitive"
     reference: grasp_ours
-    conditions: [grasp_ours, grasp_noprim]
+    conditions: [grasp_ours, grasp_noprim, grasp_ours_paper_w]
   - name: reorientation
     kind: reorientation
     title: "Reorientation: with and without the rollout constraint"

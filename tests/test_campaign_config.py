@@ -94,7 +94,9 @@ def test_scene_default_placement_is_the_hand_scene_default():
 @pytest.mark.parametrize("name", ["quick", "paper"])
 def test_shipped_campaigns_declare_every_paper_condition(name):
     campaign = load_campaign(CAMPAIGNS / f"{name}.yaml")
-    assert {c.name for c in campaign.conditions} == PAPER_CONDITIONS
+    # quick.yaml adds one row beyond the paper's conditions: grasping with the paper's weights.
+    extra = {"grasp_ours_paper_w"} if name == "quick" else set()
+    assert {c.name for c in campaign.conditions} == PAPER_CONDITIONS | extra
     assert {e.kind for e in campaign.experiments} == {"rotation_budget", "rotation_ablation", "object_size",
                                                        "model_mismatch", "grasp", "reorientation", "arm_hand"}
     c = campaign.condition

@@ -12,6 +12,12 @@ the resting prism's centre, both are unreachable targets that keep pulling upwar
 the first is independent of the hand mount). No rollout constraint: the object starts
 on the table, so table contact cannot mean a drop here.
 
+The defaults are the paper's weights, but with them our twin's planner never lifts: a few
+degrees of tilt from touching the prism cost more than the first millimetres of lift
+gain, so the elites are the samples that leave it alone (4 s, N = 350: no motion).
+``w_height`` 100 lifts (``primpc sim grasp --seconds 4 --option w_height=100``: 6.8 cm at
+3.0 s, seed 0; 1000 lifted at 0.44 s with a 111 deg tumble); the campaigns use 100.
+
 Scene: ``models.grasp_scene`` (open hand above the standing prism), keyframe ``open``.
 
 Action spaces (``GraspOptions.action_space``):
