@@ -29,44 +29,44 @@ base:
 
 conditions:
   # -- in-hand rotation: rollout budget -------------------------------------------------
-  - {name: ours_n100, label: "Ours, N=100", group: Ours, num_samples: 100}
-  - {name: ours_n350, label: Ours, group: Ours, num_samples: 350}
-  - {name: ours_n600, label: "Ours, N=600", group: Ours, num_samples: 600}
+  - {name: ours_n100, label: "Ours, N=100", group: Ours, num_samples: 100, paper: "46.2% (6/13)"}
+  - {name: ours_n350, label: Ours, group: Ours, num_samples: 350, paper: "100% (86/86), 18.78 deg/s, 0 drops, 37.7 ms"}
+  - {name: ours_n600, label: "Ours, N=600", group: Ours, num_samples: 600, paper: "85.3% (64/75), 51.6 ms"}
   - {name: noprim_n100, label: "No primitive, N=100", group: No primitive, num_samples: 100, duration_s: 60.0,
-     task_options: {action_space: joint, residual_explore_rad: 1.0, residual_refine_rad: 0.1}}
+     task_options: {action_space: joint, residual_explore_rad: 1.0, residual_refine_rad: 0.1}, paper: "0 turns, max 120-150 deg"}
   - {name: noprim_n350, label: "No primitive (sigma 1.0)", group: No primitive, num_samples: 350, duration_s: 60.0,
-     task_options: {action_space: joint, residual_explore_rad: 1.0, residual_refine_rad: 0.1}}
+     task_options: {action_space: joint, residual_explore_rad: 1.0, residual_refine_rad: 0.1}, paper: "0/10, max 120-150 deg"}
   - {name: noprim_n600, label: "No primitive, N=600", group: No primitive, num_samples: 600, duration_s: 60.0,
-     task_options: {action_space: joint, residual_explore_rad: 1.0, residual_refine_rad: 0.1}}
+     task_options: {action_space: joint, residual_explore_rad: 1.0, residual_refine_rad: 0.1}, paper: "0 turns, max 120-150 deg"}
   # -- ablations (refine = 0.1 x explore for the No primitive sweep) ---------------------
   - {name: noprim_sigma0.5, label: "No primitive (sigma 0.5)", group: No primitive, duration_s: 60.0,
-     task_options: {action_space: joint, residual_explore_rad: 0.5, residual_refine_rad: 0.05}}
+     task_options: {action_space: joint, residual_explore_rad: 0.5, residual_refine_rad: 0.05}, paper: "0/10"}
   - {name: noprim_sigma1.5, label: "No primitive (sigma 1.5)", group: No primitive, duration_s: 60.0,
-     task_options: {action_space: joint, residual_explore_rad: 1.5, residual_refine_rad: 0.15}}
-  - {name: no_residual, label: No residual, duration_s: 60.0, task_options: {action_space: no_residual}}
+     task_options: {action_space: joint, residual_explore_rad: 1.5, residual_refine_rad: 0.15}, paper: "0/10"}
+  - {name: no_residual, label: No residual, duration_s: 60.0, task_options: {action_space: no_residual}, paper: "0/10, 163.7 +- 123.8 deg, 9/10 kept"}
   # No constraint: the object-table (drop) constraint off; the task's palm-support rule stays.
-  - {name: no_constraint, label: No constraint, task_options: {drop_constraint: false}}
+  - {name: no_constraint, label: No constraint, task_options: {drop_constraint: false}, paper: "57.1% (72/126), 20.42 deg/s"}
   # -- object sizes, with the 40 mm primitive --------------------------------------------
-  - {name: size_35mm, label: 35 mm, object_af_m: 0.035}
-  - {name: size_45mm, label: 45 mm, object_af_m: 0.045}
+  - {name: size_35mm, label: 35 mm, object_af_m: 0.035, paper: "97.9% (93/95), 2 drops"}
+  - {name: size_45mm, label: 45 mm, object_af_m: 0.045, paper: "98.4% (61/62), 13.17 deg/s, 1 drop"}
   # -- model mismatch: the planner twin's object, the plant unchanged ---------------------
-  - {name: twin_friction_x0.5, label: "friction x0.5", twin_friction_scale: 0.5}
-  - {name: twin_friction_x1.5, label: "friction x1.5", twin_friction_scale: 1.5}
-  - {name: twin_mass_x0.5, label: "mass x0.5", twin_mass_scale: 0.5}
-  - {name: twin_mass_x1.5, label: "mass x1.5", twin_mass_scale: 1.5}
+  - {name: twin_friction_x0.5, label: "friction x0.5", twin_friction_scale: 0.5, paper: "13.03 deg/s (80.9-100% across mismatch rows)"}
+  - {name: twin_friction_x1.5, label: "friction x1.5", twin_friction_scale: 1.5, paper: "80.9-100% across mismatch rows"}
+  - {name: twin_mass_x0.5, label: "mass x0.5", twin_mass_scale: 0.5, paper: "18 drops in 30 min"}
+  - {name: twin_mass_x1.5, label: "mass x1.5", twin_mass_scale: 1.5, paper: "80.9-100% across mismatch rows"}
   # -- grasping from the table: same open-hand start every trial ---------------------------
   # w_height 100 (paper: 10): with 10 / 1 the twin's planner never lifts (see quick.yaml).
   - {name: grasp_ours, label: Ours, task: grasp, duration_s: 10.0, vary_placement: false,
-     task_options: {action_space: primitive, w_height: 100.0}}
+     task_options: {action_space: primitive, w_height: 100.0}, paper: "9/10"}
   - {name: grasp_noprim, label: No primitive, task: grasp, duration_s: 10.0, vary_placement: false,
-     task_options: {action_space: joint, w_height: 100.0}}
+     task_options: {action_space: joint, w_height: 100.0}, paper: "0/10"}
   # -- reorientation (the task samples in joint space, as in the paper) ---------------------
   - {name: reorient_constraint, label: With constraint, task: reorientation, duration_s: 52.5,
-     task_options: {drop_constraint: true}}
+     task_options: {drop_constraint: true}, paper: "8/10 complete, RMSE 7.87 deg, hold 1.88 deg"}
   - {name: reorient_no_constraint, label: Without constraint, task: reorientation, duration_s: 52.5,
-     task_options: {drop_constraint: false}}
+     task_options: {drop_constraint: false}, paper: "3/10 complete, RMSE 8.26 deg, hold 1.72 deg"}
   # -- arm-hand reach-grasp-transport, N = 500 ---------------------------------------------
-  - {name: arm_hand, label: Arm-hand, task: arm-hand, num_samples: 500, duration_s: 30.0, vary_placement: false}
+  - {name: arm_hand, label: Arm-hand, task: arm-hand, num_samples: 500, duration_s: 30.0, vary_placement: false, paper: "8/10 (9/10 grasped)"}
 
 experiments:
   - name: rollout_budget

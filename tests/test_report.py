@@ -22,7 +22,7 @@ CAMPAIGN = {
         {"name": "noprim", "label": "No primitive", "group": "No primitive", "num_samples": 350,
          "task_options": {"action_space": "joint"}},
         {"name": "no_constraint", "label": "No constraint", "task_options": {"drop_constraint": False}},
-        {"name": "grasp_ours", "label": "Ours", "task": "grasp", "vary_placement": False},
+        {"name": "grasp_ours", "label": "Ours", "task": "grasp", "vary_placement": False, "paper": "90% (9/10)"},
         {"name": "grasp_noprim", "label": "No primitive", "task": "grasp", "vary_placement": False},
         {"name": "reorient", "label": "With constraint", "task": "reorientation"},
         {"name": "reorient_free", "label": "Without constraint", "task": "reorientation"},
@@ -125,7 +125,10 @@ def test_binary_and_reorientation_tables(report):
     _, md, _ = report
     noprim = table_row(md, "grasp", "No primitive")
     assert noprim[2] == "2/3 (1 pending)" and noprim[3] == "0.0% (0/2)"
-    assert noprim[-1] == format_p(fisher_test(2, 3, 0, 2))
+    # A condition's ``paper`` text gets its own last column; rows without one show "-".
+    assert noprim[-2] == format_p(fisher_test(2, 3, 0, 2)) and noprim[-1] == "-"
+    assert table_row(md, "grasp", "Ours")[-1] == "90% (9/10)"
+    assert "paper" not in md.split("## ablation\n", 1)[1].split("\n## ", 1)[0]
     free = table_row(md, "reorientation", "Without constraint")
     assert free[3] == "33.3% (1/3)" and free[4] == "20.0" and free[5] == "8.00"
     assert free[-4] == format_p(fisher_test(2, 3, 1, 3))

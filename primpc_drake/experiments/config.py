@@ -68,6 +68,8 @@ class ConditionConfig:
       trials / duration_s: override the campaign's trial count / simulated seconds.
       vary_placement: draw each trial's object placement (False for scenes whose start
         does not come from ``scene.object_offset_m``, e.g. grasping from the table).
+      paper: what the paper reports for this condition (free text, e.g.
+        "100% (86/86), 18.8 deg/s"); the report shows it beside our numbers.
     """
 
     name: str
@@ -82,9 +84,12 @@ class ConditionConfig:
     trials: int | None = None
     duration_s: float | None = None
     vary_placement: bool = True
+    paper: str = ""
 
     def __post_init__(self) -> None:
         _check_name("ConditionConfig.name", self.name)
+        if not isinstance(self.paper, str):
+            raise ValueError(f"ConditionConfig.paper must be text, got {self.paper!r}")
         if not isinstance(self.task, str) or not self.task:
             raise ValueError(f"ConditionConfig.task must be a task name, got {self.task!r}")
         if self.num_samples is not None and (isinstance(self.num_samples, bool) or not isinstance(self.num_samples, int)

@@ -131,6 +131,10 @@ def _experiment_table(kind: str, campaign: CampaignConfig, entries, p_values) ->
         is_reference = bool(p_values) and condition is not None and s.name not in p_values
         rows.append(cells + tuple(format_p(results.get(key)) if results else ("ref" if is_reference else "")
                                   for key, _, _ in tests))
+    papers = [condition.paper if condition is not None else "" for condition, _ in entries]
+    if any(papers):
+        headers += ("paper",)
+        rows = [row + (paper or "-",) for row, paper in zip(rows, papers)]
     return Table(headers, tuple(rows))
 
 
