@@ -51,7 +51,8 @@ def _primitives_extract(args: argparse.Namespace) -> int:
         if not script.is_file():
             raise RuntimeError(f"--gait needs the repository's {script}; run it from a source checkout")
         module = runpy.run_path(str(script))
-        return module["main"](["--out", str(args.out), "--gamma", str(args.gamma)])
+        forced = [] if args.components is None else ["--num-components", str(args.components)]
+        return module["main"](["--out", str(args.out), "--gamma", str(args.gamma)] + forced)
     if not args.files:
         raise ValueError("primitives extract: give trajectory files (.csv/.npy), --gait or --ninapro DIR")
     from primpc_drake.models.grasp import hand_scene_with_grasp
@@ -97,7 +98,8 @@ def build_parser() -> argparse.ArgumentParser:
     prim_commands = primitives.add_subparsers(dest="primitives_command", required=True, metavar="SUBCOMMAND")
     extract = prim_commands.add_parser("extract", help="PCA primitive from joint trajectories")
     extract.add_argument("files", nargs="*", help="(T, 16) joint trajectories in rad, .csv or .npy")
-    extract.add_argument("--gait", action="store_true", help="rebuild the shipped rotation primitive from the scripted finger gait")
+    extract.add_argument("--gait", action="store_true", help="rebuild the shipped rotation primitive from the scripted finger gait "
+                         "(d = 4 unless --components; --components 0 applies --gamma)")
     extract.add_argument("--out", required=True, help="output .npz")
     extract.add_argument("--gamma", type=float, default=0.9, help="explained-variance threshold (default 0.9)")
     extract.add_argument("--components", type=int, default=None, help="force d components")

@@ -57,7 +57,8 @@ def main(argv: list[str] | None = None) -> int:
         trajectories.append(q)
         worst = max(worst, err)
     names = [model.actuator(i).name for i in range(model.nu)]
-    primitive = extract_primitive(trajectories, names, ExtractionConfig(gamma=args.gamma, num_components=args.num_components or None), metadata={
+    extraction = ExtractionConfig(gamma=args.gamma, num_components=args.num_components or None)
+    primitive = extract_primitive(trajectories, names, extraction, metadata={
         "name": "rotation",
         "source": "scripted kinematic finger gait (primpc_drake.primitives.finger_gait), NOT a learned policy",
         "how": (f"5 gaits x 12 s at 100 Hz, fingertip IK on the palm-down 40 mm prism grasp, PCA, "

@@ -62,3 +62,15 @@ def test_shipped_primitive_is_what_the_script_makes(tmp_path):
     rebuilt, shipped = load_primitive(tmp_path / "p.npz"), load_primitive(SHIPPED)
     for name in ("q_bar", "basis", "coef_min", "coef_max", "explained_variance"):
         np.testing.assert_allclose(getattr(rebuilt, name), getattr(shipped, name), atol=1e-9, err_msg=name)
+
+
+def test_cli_gait_rebuilds_the_shipped_primitive_and_components_0_applies_gamma(tmp_path, capsys):
+    from primpc_drake.cli import main
+
+    assert main(["primitives", "extract", "--gait", "--out", str(tmp_path / "d4.npz")]) == 0
+    np.testing.assert_allclose(load_primitive(tmp_path / "d4.npz").basis, load_primitive(SHIPPED).basis, atol=1e-9)
+    assert main(["primitives", "extract", "--gait", "--components", "0", "--out", str(tmp_path / "g.npz")]) == 0
+    gamma = load_primitive(tmp_path / "g.npz")
+    # gamma = 0.9 keeps the fewest components reaching 0.9: 7 on the gait data.
+    assert gamma.basis.shape == (16, 7) and gamma.explained_variance.sum() >= 0.9
+    assert gamma.explained_variance[:6].sum() < 0.9 and "gamma = 0.9" in gamma.metadata["how"]

@@ -30,6 +30,7 @@ from primpc_drake.tasks.registry import SceneConfig, TaskEntry, options_into, re
 
 
 def options_for(cls: type, options: Mapping[str, object], task: str):
+    """``options_into`` with the error owner spelled ``task 'name'``."""
     return options_into(cls, options, f"task {task!r}")
 
 

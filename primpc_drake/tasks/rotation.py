@@ -20,8 +20,9 @@ Weights: w_pos = 1e5 /m^2 because at 1e4 the planner trades position for angle -
 spins the prism 220 deg in 0.5 s while it rolls 3-5 cm out along the finger row (10 s,
 N = 350: 372 deg, 49 mm drift), a flick that leaves no grasp to continue from; at 1e5
 the same run keeps the prism within 1 cm (0.5 mm at the end) and the turning comes from
-the fingers. w_par = 1 with the one-revolution lead, w_perp = 100 /rad^2 (1000 slowed
-the start without holding the axis better in a 10 s probe).
+the fingers. w_par = 1 with the one-revolution lead, w_perp = 100 /rad^2 (with the
+older d = 7 primitive, 1000 kept the tilt under 8 deg instead of 14 and turned 143 deg
+instead of 79 in 10 s, most of it in the last 3 s; not retried with the shipped one).
 """
 
 from __future__ import annotations
