@@ -56,3 +56,25 @@ def test_bad_logs_are_rejected():
         rotation_metrics(np.zeros(3), np.zeros(2), np.zeros(3, bool))
     with pytest.raises(ValueError, match="NaN"):
         rotation_metrics(np.arange(2.0), np.array([0.0, np.nan]), np.zeros(2, bool))
+
+
+def test_plot_script_reads_the_unwrapped_rotation_of_a_run_folder(tmp_path):
+    """scripts/plot_rotation_runs.py on a synthetic run: 400 deg about z in 4 s, a drop at 3 s."""
+    import json
+    import pathlib
+    import runpy
+
+    script = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "plot_rotation_runs.py"
+    module = runpy.run_path(str(script))
+    t = np.linspace(0.0, 4.0, 401)
+    half = np.radians(100.0 * t) / 2
+    state = np.zeros((t.size, 8))
+    state[:, 0], state[:, 4], state[:, 7] = t, np.cos(half), np.sin(half)  # [time, pos, wxyz...]
+    run = tmp_path / "run"
+    run.mkdir()
+    np.savez(run / "signals.npz", **{"true_state.time_s": t, "true_state.data": state})
+    (run / "metrics.json").write_text(json.dumps({"task_metrics": {"drop_time_s": 3.0}}))
+    times, psi, drop = module["rotation_deg"](run)
+    np.testing.assert_allclose(psi, 100.0 * t, atol=1e-9)
+    assert drop == 3.0
+    assert module["main"]([str(tmp_path / "f.png"), f"{run}=synthetic"]) == 0 and (tmp_path / "f.png").stat().st_size > 0
