@@ -150,3 +150,27 @@ def test_report_names_failures_and_embeds_every_figure(report):
 def test_report_of_a_folder_that_is_not_a_campaign_says_so(tmp_path):
     with pytest.raises(ValueError, match="not a campaign folder"):
         build_report(tmp_path)
+
+
+def test_report_with_an_updated_campaign_file_relabels_without_rerunning(report, tmp_path):
+    """``primpc campaign report DIR --campaign FILE``: FILE's labels and paper texts, DIR's trials."""
+    import copy
+
+    out, _, _ = report
+    updated = copy.deepcopy(CAMPAIGN)
+    updated["conditions"][0]["label"] = "Ours (relabelled)"
+    updated["conditions"][0]["paper"] = "100% (86/86)"
+    path = tmp_path / "updated.yaml"
+    path.write_text(yaml.safe_dump(updated))
+    blocks = build_report(out, path)
+    from primpc_drake.experiments.report import to_markdown
+
+    md = to_markdown(blocks, out / "report")
+    row = table_row(md, "ablation", "Ours (relabelled)")
+    assert row[2:4] == ["3/3", "100.0% (7/7)"] and row[-1] == "100% (86/86)"
+    missing = copy.deepcopy(CAMPAIGN)
+    missing["conditions"] = missing["conditions"][1:]
+    missing["experiments"] = [e for e in missing["experiments"] if "ours" not in e["conditions"]]
+    path.write_text(yaml.safe_dump(missing))
+    with pytest.raises(ValueError, match=r"missing \['ours'\]"):
+        build_report(out, path)

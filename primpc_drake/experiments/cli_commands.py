@@ -53,7 +53,7 @@ def _run(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from primpc_drake.experiments.report import write_report
 
-    md, page = write_report(args.dir)
+    md, page = write_report(args.dir, args.campaign)
     print(f"wrote {md} and {page}")
     return 0
 
@@ -84,5 +84,8 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
     run.set_defaults(func=_run)
     report = commands.add_parser("report", help="write DIR/report/report.md and report.html")
     report.add_argument("dir", help="campaign folder (the --out of campaign run)")
+    report.add_argument("--campaign", default=None, metavar="FILE",
+                        help="take labels, paper numbers and experiments from this campaign YAML "
+                             "(same conditions) instead of the folder's copy; trials are not rerun")
     report.set_defaults(func=_report)
     return parser

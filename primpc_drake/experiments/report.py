@@ -49,8 +49,14 @@ class Table:
 Block = tuple | Table
 
 
-def load_campaign_folder(out_dir: str | pathlib.Path) -> tuple[CampaignConfig, list[dict], list[TrialRow]]:
-    """The campaign, its trial plan and a row per planned trial, from a campaign folder."""
+def load_campaign_folder(out_dir: str | pathlib.Path, campaign_file: str | pathlib.Path | None = None,
+                         ) -> tuple[CampaignConfig, list[dict], list[TrialRow]]:
+    """The campaign, its trial plan and a row per planned trial, from a campaign folder.
+
+    ``campaign_file``: report with this campaign YAML's labels, ``paper`` texts and
+    experiments instead of the folder's copy (the trials stay the folder's); it must
+    declare exactly the folder's conditions.
+    """
     out = pathlib.Path(out_dir)
     path = out / CAMPAIGN_FILE
     if not path.is_file():
@@ -63,6 +69,16 @@ def load_campaign_folder(out_dir: str | pathlib.Path) -> tuple[CampaignConfig, l
         from primpc_drake.experiments.trials import plan_trials
 
         plan = [s.as_dict() for s in plan_trials(campaign)]
+    if campaign_file is not None:
+        from primpc_drake.experiments.config import load_campaign
+
+        override = load_campaign(campaign_file)
+        ran = {c.name for c in campaign.conditions}
+        given = {c.name for c in override.conditions}
+        if ran != given:
+            raise ValueError(f"{campaign_file} does not declare the conditions of {out}: missing "
+                             f"{sorted(ran - given)}, not run {sorted(given - ran)}")
+        campaign = override
     return campaign, plan, load_trial_rows(out, plan)
 
 
@@ -252,10 +268,11 @@ def _failure_blocks(campaign: CampaignConfig, rows: Sequence[TrialRow]) -> list[
             Table(("condition", "trials", "reason"), tuple(lines))]
 
 
-def build_report(out_dir: str | pathlib.Path) -> list[Block]:
-    """The report's blocks (figures are written to ``out_dir/report/figures``)."""
+def build_report(out_dir: str | pathlib.Path, campaign_file: str | pathlib.Path | None = None) -> list[Block]:
+    """The report's blocks (figures are written to ``out_dir/report/figures``);
+    ``campaign_file`` as in :func:`load_campaign_folder`."""
     out = pathlib.Path(out_dir)
-    campaign, plan, rows = load_campaign_folder(out)
+    campaign, plan, rows = load_campaign_folder(out, campaign_file)
     figure_dir = out / "report" / "figures"
     status = {k: sum(r.status == k for r in rows)
               for k in ("completed", "failed", "error", "not_run", "pending", "interrupted")}
@@ -337,10 +354,11 @@ def to_html(blocks: Sequence[Block], title: str) -> str:
             f"<style>{_CSS}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")
 
 
-def write_report(out_dir: str | pathlib.Path) -> tuple[pathlib.Path, pathlib.Path]:
+def write_report(out_dir: str | pathlib.Path, campaign_file: str | pathlib.Path | None = None,
+                 ) -> tuple[pathlib.Path, pathlib.Path]:
     """Write ``report/report.md`` and ``report/report.html`` into a campaign folder."""
     out = pathlib.Path(out_dir)
-    blocks = build_report(out)
+    blocks = build_report(out, campaign_file)
     report_dir = out / "report"
     report_dir.mkdir(parents=True, exist_ok=True)
     md, page = report_dir / "report.md", report_dir / "report.html"
