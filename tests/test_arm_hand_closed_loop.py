@@ -174,6 +174,40 @@ def test_source_normalises_quaternions_clamps_the_box_and_keeps_the_sign_continu
         SplineTrajectorySource(low, high, np.zeros(7), quaternion_starts=(3,))
 
 
+def test_end_effector_commands_move_at_most_the_arm_speed_limits_while_hand_entries_jump():
+    # [ctrl (2), position (3), quaternion (4)]: a plan 11 cm and 0.3 rad away from the last
+    # command (the plan switches seen in arm-hand runs).
+    from primpc_drake.systems.spline_trajectory_source import SplineTrajectorySourceConfig
+
+    config = SplineTrajectorySourceConfig()  # 1.7 m/s, 2.5 rad/s (Franka Cartesian limits)
+    space = JointSpace(-10 * np.ones(9), 10 * np.ones(9))
+    low, high = np.array([-1, -1, -1, -1, 0, -1, -1, -1, -1.0]), np.array([1, 1, 1, 1, 2, 1, 1, 1, 1.0])
+    initial = np.array([0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+    target_q = quat_from_rotvec(np.array([0.0, 0.0, 0.3]))
+    target = np.concatenate(([0.5, -0.5, 0.11, 0.0, 1.0], target_q))
+    plan = PlanMessage(Plan(0.0, np.array([0.0, 1.0]), np.tile(target, (2, 1)), "zero", space), 1, 0.0, 0.0)
+    source = SplineTrajectorySource(low, high, initial, config, quaternion_starts=(5,), position_starts=(2,))
+    context = source.CreateDefaultContext()
+    source.GetInputPort("plan").FixValue(context, plan)
+    simulator = Simulator(source, context)
+    commands = []
+    for k in range(60):
+        simulator.AdvanceTo((k + 0.5) * PERIOD)  # just after tick k
+        commands.append(source.GetOutputPort("joint_command").Eval(context).copy())
+    commands = np.array(commands)
+    np.testing.assert_allclose(commands[:, :2], np.tile([0.5, -0.5], (60, 1)))  # hand: at once
+    steps = np.linalg.norm(np.diff(np.vstack([initial, commands])[:, 2:5], axis=0), axis=1)
+    assert steps.max() <= 1.7 * PERIOD + 1e-12
+    np.testing.assert_allclose(steps[:21], 1.7 * PERIOD, rtol=1e-9)  # 11 cm at 5.1 mm per tick
+    np.testing.assert_allclose(commands[-1, 2:5], [0.11, 0.0, 1.0], atol=1e-12)  # then exactly there
+    quats = np.vstack([initial, commands])[:, 5:]
+    angles = 2 * np.arccos(np.clip(np.abs(np.sum(quats[1:] * quats[:-1], axis=1)), 0, 1))
+    assert angles.max() <= 2.5 * PERIOD + 1e-9 and np.allclose(np.linalg.norm(quats, axis=1), 1.0)
+    np.testing.assert_allclose(commands[-1, 5:], target_q, atol=1e-12)  # 0.3 rad in 40 ticks
+    with pytest.raises(ValueError, match="position_starts"):
+        SplineTrajectorySource(low, high, initial, config, position_starts=(7,))
+
+
 def test_controller_uses_the_given_initial_command_and_checks_its_size():
     model = twin_model()
     task, space = make_arm_hand(model)

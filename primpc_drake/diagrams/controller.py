@@ -136,7 +136,8 @@ def build_controller_diagram(
     source = builder.AddNamedSystem(
         "spline_trajectory_source",
         SplineTrajectorySource(action_space.ctrl_low, action_space.ctrl_high, command0, config.source,
-                               quaternion_starts=layout.quaternion_starts()))
+                               quaternion_starts=layout.quaternion_starts(),
+                               position_starts=layout.position_starts()))
     builder.Connect(estimator.GetOutputPort("state"), mpc.GetInputPort("state"))
     builder.Connect(estimator.GetOutputPort("state_valid"), mpc.GetInputPort("state_valid"))
     builder.Connect(mpc.GetOutputPort("plan"), source.GetInputPort("plan"))

@@ -98,6 +98,12 @@ class CommandLayout:
     def has_mocap(self) -> bool:
         return self.spec != CTRL
 
+    def position_starts(self) -> tuple[int, ...]:
+        """Index of the first entry of each mocap position (x y z) in the vector."""
+        if self.mocap_pos is None:
+            return ()
+        return tuple(range(self.mocap_pos.start, self.mocap_pos.stop, 3))
+
     def quaternion_starts(self) -> tuple[int, ...]:
         """Index of the first entry of each unit quaternion in the vector."""
         if self.mocap_quat is None:

@@ -20,7 +20,9 @@ Each periodic update (``period_s``, 3 ms) reads the plan input and
 * if the plan covers the tick (``tick <= plan.end_time_s``, i.e. it is not older than
   its horizon): commands ``clip(plan.controls(tick))``; a new plan on the input is
   used from the first tick at or after it appears, with no blending (the planner's
-  warm start makes consecutive plans agree near "now");
+  warm start makes consecutive plans agree near "now") -- except that end-effector pose
+  entries are rate limited (``ee_max_speed_m_s``, ``ee_max_angular_speed_rad_s``):
+  consecutive arm-hand plans can disagree by centimetres;
 * otherwise -- the plan has run out, or its command is not finite (or has a quaternion
   of zero norm) -- repeats the last command it sent and raises ``holding``: the last
   command was safe when sent, and replaying an expired spline's end would be a guess.
@@ -52,12 +54,22 @@ _QUAT_MIN_NORM = 1e-9
 
 @dataclasses.dataclass(frozen=True)
 class SplineTrajectorySourceConfig:
-    """``period_s``: command period (3 ms = the Allegro's 333 Hz)."""
+    """``period_s``: command period (3 ms = the Allegro's 333 Hz).
+
+    ``ee_max_speed_m_s`` / ``ee_max_angular_speed_rad_s``: the fastest an end-effector
+    pose command may move (default: the Franka's Cartesian limits, 1.7 m/s and 2.5 rad/s);
+    only commands with end-effector entries (``position_starts`` / ``quaternion_starts``)
+    are limited. A new plan whose target starts centimetres away from the last command
+    would otherwise be a step the arm cannot follow (the Franka adapter refuses steps
+    over 10 cm; the simulated weld would yank the hand there in one tick).
+    """
 
     period_s: float = 0.003
+    ee_max_speed_m_s: float = 1.7
+    ee_max_angular_speed_rad_s: float = 2.5
 
     def __post_init__(self) -> None:
-        checks.positive(self, "period_s")
+        checks.positive(self, "period_s", "ee_max_speed_m_s", "ee_max_angular_speed_rad_s")
 
 
 class _CommandTable:
@@ -111,6 +123,27 @@ def unit_quaternions(values: np.ndarray, starts: tuple[int, ...], usable: np.nda
     return values, usable
 
 
+def rate_limited(command: np.ndarray, last: np.ndarray, position_starts: tuple[int, ...],
+                 quaternion_starts: tuple[int, ...], max_step_m: float, max_step_rad: float) -> np.ndarray:
+    """``command`` with each position moved at most ``max_step_m`` (straight line) and each
+    unit quaternion at most ``max_step_rad`` (slerp) from ``last``; other entries as given.
+    Quaternions must already be in ``last``'s hemisphere."""
+    command = np.array(command, dtype=float, copy=True)
+    for i in position_starts:
+        step = command[i:i + 3] - last[i:i + 3]
+        length = float(np.linalg.norm(step))
+        if length > max_step_m:
+            command[i:i + 3] = last[i:i + 3] + step * (max_step_m / length)
+    for i in quaternion_starts:
+        q0, q1 = last[i:i + 4], command[i:i + 4]
+        angle = 2.0 * math.acos(min(1.0, float(q0 @ q1)))
+        if angle > max_step_rad:
+            half, frac = angle / 2.0, max_step_rad / angle
+            q = (math.sin((1.0 - frac) * half) * q0 + math.sin(frac * half) * q1) / math.sin(half)
+            command[i:i + 4] = q / np.linalg.norm(q)
+    return command
+
+
 class SplineTrajectorySource(LeafSystem):
     """Spline trajectory source (see the module docstring).
 
@@ -122,13 +155,16 @@ class SplineTrajectorySource(LeafSystem):
       quaternion_starts: index of the first entry of each unit quaternion (w x y z) in
         the command (``CommandLayout.quaternion_starts()``); normalised before clamping.
         Empty (default): a ctrl-only command, nothing normalised.
+      position_starts: index of the first entry of each end-effector position (x y z, m);
+        these and the quaternions move at most ``config.ee_max_speed_m_s`` /
+        ``ee_max_angular_speed_rad_s`` per second. Empty (default): no rate limit.
     """
 
     HOLDING, PLAN_INDEX, PLAN_TIME = 0, 1, 2
 
     def __init__(self, ctrl_low: np.ndarray, ctrl_high: np.ndarray, initial_command: np.ndarray,
                  config: SplineTrajectorySourceConfig = SplineTrajectorySourceConfig(),
-                 quaternion_starts: tuple[int, ...] = ()) -> None:
+                 quaternion_starts: tuple[int, ...] = (), position_starts: tuple[int, ...] = ()) -> None:
         super().__init__()
         self._low = np.asarray(ctrl_low, dtype=float).copy()
         self._high = np.asarray(ctrl_high, dtype=float).copy()
@@ -141,6 +177,11 @@ class SplineTrajectorySource(LeafSystem):
         self._quat_starts = tuple(int(i) for i in quaternion_starts)
         if any(i < 0 or i + 4 > initial.size for i in self._quat_starts):
             raise ValueError(f"quaternion_starts {self._quat_starts} must index 4 entries within {initial.size}")
+        self._pos_starts = tuple(int(i) for i in position_starts)
+        if any(i < 0 or i + 3 > initial.size for i in self._pos_starts):
+            raise ValueError(f"position_starts {self._pos_starts} must index 3 entries within {initial.size}")
+        self._max_step_m = config.ee_max_speed_m_s * config.period_s
+        self._max_step_rad = config.ee_max_angular_speed_rad_s * config.period_s
         if self._quat_starts:
             initial, usable = unit_quaternions(initial[None], self._quat_starts, np.ones(1, dtype=bool))
             if not usable[0]:
@@ -187,5 +228,8 @@ class SplineTrajectorySource(LeafSystem):
                 if command[i:i + 4] @ out[i:i + 4] < 0.0:
                     command = command.copy()
                     command[i:i + 4] *= -1.0
+        if self._pos_starts:
+            command = rate_limited(command, out, self._pos_starts, self._quat_starts, self._max_step_m,
+                                   self._max_step_rad)
         out[:] = command
         status[0] = 0.0
