@@ -15,9 +15,9 @@
 #
 name: quick
 description: >-
-  Every condition of the paper (Sec. III) with 2 trials each, 6-12 s of simulated time
-  per rotation trial: checks the pipeline end to end; not enough turns for the paper's
-  statistics.
+  Every condition of the paper (Sec. III) with 2 trials each (3 for grasping,
+  reorientation and arm-hand), 6-12 s of simulated time per rotation trial: checks the
+  pipeline end to end; not enough turns for the paper's statistics.
 seed: 0
 trials: 2
 duration_s: 12.0

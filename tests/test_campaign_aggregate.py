@@ -65,3 +65,16 @@ def test_trial_rows_from_records_and_metrics_with_fallbacks():
     assert rotation.success_ratio == 0.5 and rotation.median_turn_speed_deg_s == 19.5 and rotation.drops == 1
     failed = trial_row({**record, "status": "failed", "failure": {"kind": "error", "message": "boom"}}, None)
     assert failed.failure == "boom" and not failed.ok and failed.attempts is None
+
+
+def test_grasp_and_arm_hand_objects_start_on_the_table_so_that_contact_is_no_drop():
+    record = {"condition": "g", "index": 0, "status": "completed", "task": "grasp", "seed": 0, "wall_s": 1.0}
+    on_table = {"simulated_s": 4.0, "object": {"dropped": True, "drop_time_s": 0.0}, "task_metrics": {"success": True}}
+    grasp = trial_row(record, on_table)
+    assert grasp.success is True and grasp.drops is None
+    arm = trial_row({**record, "task": "arm-hand"}, {**on_table, "task_metrics": {
+        "success": False, "lifted": True, "dropped_after_lift": True}})
+    assert (arm.success, arm.grasped, arm.drops) == (False, True, 1)
+    held = trial_row({**record, "task": "arm-hand"}, {**on_table, "task_metrics": {
+        "success": True, "lifted": True, "dropped_after_lift": False}})
+    assert held.drops == 0

@@ -18,7 +18,9 @@ A row comes from ``trial.json`` (how the trial ended) and the run's ``metrics.js
 A key the task does not provide is None here and "n/a" in the report, except where the
 generic metrics give the same thing: drops fall back to ``object.dropped``, the active
 duration to the drop time or the simulated time, completion to "ran to the end without
-a drop" (the paper: every non-completed trial ends in a drop).
+a drop" (the paper: every non-completed trial ends in a drop). Not for the tasks in
+``STARTS_ON_TABLE``: their object touches the table at the start, so ``object.dropped``
+says nothing; a drop there is the task's ``dropped_after_lift`` (arm-hand), else n/a.
 """
 
 from __future__ import annotations
@@ -110,6 +112,9 @@ def _first(task: dict, *keys: str) -> float | None:
     return None
 
 
+STARTS_ON_TABLE = ("grasp", "arm-hand")
+
+
 def trial_row(record: dict, metrics: dict | None) -> TrialRow:
     """The row of one trial from its ``trial.json`` record and ``metrics.json`` (or None)."""
     failure = record.get("failure") or None
@@ -126,7 +131,9 @@ def trial_row(record: dict, metrics: dict | None) -> TrialRow:
     simulated = _number(metrics.get("simulated_s"))
     dropped = _flag(obj.get("dropped"))
     drops = _integer(task.get("drops"))
-    if drops is None and dropped is not None:
+    if drops is None and "dropped_after_lift" in task:
+        drops = int(bool(task["dropped_after_lift"]))
+    elif drops is None and dropped is not None and base["task"] not in STARTS_ON_TABLE:
         drops = int(dropped)
     drop_time = _number(task.get("drop_time_s")) if "drop_time_s" in task else _number(obj.get("drop_time_s"))
     active = _number(task.get("active_duration_s"))
