@@ -61,7 +61,9 @@ class SplineTrajectorySourceConfig:
     only commands with end-effector entries (``position_starts`` / ``quaternion_starts``)
     are limited. A new plan whose target starts centimetres away from the last command
     would otherwise be a step the arm cannot follow (the Franka adapter refuses steps
-    over 10 cm; the simulated weld would yank the hand there in one tick).
+    over 10 cm; the simulated weld would yank the hand there in one tick). The planner's
+    twin does not model the limit: it only bites on such switches and on plans faster
+    than the arm can move.
     """
 
     period_s: float = 0.003
@@ -136,7 +138,7 @@ def rate_limited(command: np.ndarray, last: np.ndarray, position_starts: tuple[i
             command[i:i + 3] = last[i:i + 3] + step * (max_step_m / length)
     for i in quaternion_starts:
         q0, q1 = last[i:i + 4], command[i:i + 4]
-        angle = 2.0 * math.acos(min(1.0, float(q0 @ q1)))
+        angle = 2.0 * math.acos(max(-1.0, min(1.0, float(q0 @ q1))))
         if angle > max_step_rad:
             half, frac = angle / 2.0, max_step_rad / angle
             q = (math.sin((1.0 - frac) * half) * q0 + math.sin(frac * half) * q1) / math.sin(half)
