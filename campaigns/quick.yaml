@@ -8,7 +8,8 @@
 #
 # Budget, from the measured cost (~0.45 s wall per planner update at N = 350 on 2
 # threads, one update per 38 ms simulated: ~24 CPU-s per simulated s, scaled with N):
-# `primpc campaign run campaigns/quick.yaml --dry-run` prints ~79 min on 2 cores.
+# `primpc campaign run campaigns/quick.yaml --dry-run` prints ~88 min on 2 cores; the run
+# committed in results/quick/ took 79 min (2-core Intel Xeon).
 # Conditions that the paper evaluates over attempts (they never complete a turn) get 6 s,
 # those evaluated over 3-minute trials get 12 s. At ~20 deg/s a turn takes ~18 s, so
 # expect few or no completed turns here: speeds and success ratios need paper.yaml.
