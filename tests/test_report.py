@@ -125,6 +125,7 @@ def test_binary_and_reorientation_tables(report):
     _, md, _ = report
     noprim = table_row(md, "grasp", "No primitive")
     assert noprim[2] == "2/3 (1 pending)" and noprim[3] == "0.0% (0/2)"
+    assert noprim[5] == "n/a"  # drops: a grasp's prism starts on the table, no trial reports one
     # A condition's ``paper`` text gets its own last column; rows without one show "-".
     assert noprim[-2] == format_p(fisher_test(2, 3, 0, 2)) and noprim[-1] == "-"
     assert table_row(md, "grasp", "Ours")[-1] == "90% (9/10)"

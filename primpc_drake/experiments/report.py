@@ -102,6 +102,11 @@ def _update_text(s: ConditionSummary) -> str:
     return number_text(None if s.mean_update_s is None else 1e3 * s.mean_update_s, 1)
 
 
+def _drops_text(s: ConditionSummary) -> str:
+    """Total drops, or n/a when no trial reports any (grasping: the prism starts on the table)."""
+    return str(s.drops) if s.trial_drops else "n/a"
+
+
 def _count_text(count: tuple[int, int]) -> str:
     return ratio_text(*count)
 
@@ -135,14 +140,14 @@ def _experiment_table(kind: str, campaign: CampaignConfig, entries, p_values) ->
         label = condition.display if condition is not None else s.label
         if kind in ROTATION_KINDS:
             attempt_text = _mean_sd_text(s.max_rotation_per_attempt_deg)
-            cells = (label, n, _trials_text(s), ratio_text(s.successes, s.attempts), _speed_text(s), str(s.drops),
+            cells = (label, n, _trials_text(s), ratio_text(s.successes, s.attempts), _speed_text(s), _drops_text(s),
                      attempt_text, _update_text(s))
         elif kind == "reorientation":
             cells = (label, n, _trials_text(s), _count_text(s.completed_count), _median_text(s.active_durations_s),
-                     number_text(s.median_heading_rmse_deg, 2), number_text(s.median_hold_error_deg, 2), str(s.drops))
+                     number_text(s.median_heading_rmse_deg, 2), number_text(s.median_hold_error_deg, 2), _drops_text(s))
         else:
             cells = (label, n, _trials_text(s), _count_text(s.success_count), _count_text(s.grasped_count),
-                     str(s.drops), _update_text(s))
+                     _drops_text(s), _update_text(s))
         results = p_values.get(s.name, {})
         is_reference = bool(p_values) and condition is not None and s.name not in p_values
         rows.append(cells + tuple(format_p(results.get(key)) if results else ("ref" if is_reference else "")
