@@ -16,16 +16,15 @@ import pathlib
 import matplotlib
 import numpy as np
 
-from primpc_drake.tasks.orientation import quat_conj, quat_mul, twist_swing_z
+from primpc_drake.tasks.reorientation_metrics import unwrapped_heading
 
 
 def rotation_deg(run: pathlib.Path) -> tuple[np.ndarray, np.ndarray, float | None]:
     """Times (s), unwrapped rotation (deg) relative to the start, and the drop time (s) or None."""
     signals = np.load(run / "signals.npz")
     metrics = json.loads((run / "metrics.json").read_text())
-    t, qpos = signals["true_state.time_s"], signals["true_state.data"][:, 1:8]
-    wrapped = twist_swing_z(quat_mul(quat_conj(qpos[0, 3:7])[None], qpos[:, 3:7]))[0]
-    return t, np.degrees(np.unwrap(wrapped)), metrics.get("task_metrics", {}).get("drop_time_s")
+    t, state = signals["true_state.time_s"], signals["true_state.data"]  # columns: time, then qpos
+    return t, np.degrees(unwrapped_heading(state[:, 4:8])), metrics.get("task_metrics", {}).get("drop_time_s")
 
 
 def main(argv: list[str] | None = None) -> int:

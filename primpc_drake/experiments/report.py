@@ -183,11 +183,11 @@ def _measured_heading(out: pathlib.Path, row: TrialRow) -> dict | None:
     trace = {"heading_time_s": t.tolist(), "heading_measured_deg": np.degrees(np.unwrap(twist)).tolist(),
              "title": f"{row.condition}, trial {row.index} (measured twist)"}
     try:  # the task's own profile; any mismatch just leaves the desired curve out
-        from primpc_drake.tasks.builtin_more import options_for
+        from primpc_drake.tasks.registry import options_into
         from primpc_drake.tasks.reorientation import ReorientationConfig
 
         options = json.loads((folder / "metrics.json").read_text())["config"]["task_options"]
-        profile = options_for(ReorientationConfig, options, "reorientation").profile
+        profile = options_into(ReorientationConfig, options, "task 'reorientation'").profile
         trace["heading_desired_deg"] = np.degrees(profile.desired_rad(t)).tolist()
         trace["title"] = f"{row.condition}, trial {row.index}"
     except Exception:  # noqa: BLE001,S110 -- optional decoration of the figure

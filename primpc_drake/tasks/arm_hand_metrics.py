@@ -92,11 +92,11 @@ def arm_hand_run_metrics(time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjM
                          options: Mapping[str, object]) -> dict:
     """Registry adapter: metrics of a run from the plant's logged qpos (object at qpos[0:7])."""
     from primpc_drake.tasks.arm_hand import ArmHandOptions
-    from primpc_drake.tasks.builtin_more import options_for
+    from primpc_drake.tasks.registry import options_into
     from primpc_drake.tasks.grasp_metrics import object_vertices_body, prism_clearance, table_top_z, unique_times
     from primpc_drake.tasks.sensors import contact_flags
 
-    opts = options_for(ArmHandOptions, options, "arm-hand")
+    opts = options_into(ArmHandOptions, options, "task 'arm-hand'")
     time_s, qpos = unique_times(time_s, qpos)
     target = qpos[0, 0:3] + opts.task_config().target_offset_m
     clearance = prism_clearance(qpos[:, 0:3], qpos[:, 3:7], object_vertices_body(model), table_top_z(model))

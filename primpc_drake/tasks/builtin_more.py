@@ -29,11 +29,6 @@ import mujoco
 from primpc_drake.tasks.registry import SceneConfig, TaskEntry, options_into, register_task
 
 
-def options_for(cls: type, options: Mapping[str, object], task: str):
-    """``options_into`` with the error owner spelled ``task 'name'``."""
-    return options_into(cls, options, f"task {task!r}")
-
-
 def _object_xy(scene: SceneConfig) -> tuple[float, float]:
     offset = getattr(scene, "object_offset_m", (0.010, -0.010, 0.070))
     return float(offset[0]), float(offset[1])
@@ -67,19 +62,19 @@ def _hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
 def _make_grasp(model: mujoco.MjModel, options: Mapping[str, object]):
     from primpc_drake.tasks.grasp import GraspOptions, make_grasp
 
-    return make_grasp(model, options_for(GraspOptions, options, "grasp"))
+    return make_grasp(model, options_into(GraspOptions, options, "task 'grasp'"))
 
 
 def _make_reorientation(model: mujoco.MjModel, options: Mapping[str, object]):
     from primpc_drake.tasks.reorientation import ReorientationConfig, make_reorientation
 
-    return make_reorientation(model, options_for(ReorientationConfig, options, "reorientation"))
+    return make_reorientation(model, options_into(ReorientationConfig, options, "task 'reorientation'"))
 
 
 def _make_arm_hand(model: mujoco.MjModel, options: Mapping[str, object]):
     from primpc_drake.tasks.arm_hand import ArmHandOptions, make_arm_hand
 
-    return make_arm_hand(model, options_for(ArmHandOptions, options, "arm-hand"))
+    return make_arm_hand(model, options_into(ArmHandOptions, options, "task 'arm-hand'"))
 
 
 def _arm_hand_initial_command(model: mujoco.MjModel, keyframe: str):

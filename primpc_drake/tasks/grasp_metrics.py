@@ -121,10 +121,10 @@ def unique_times(time_s: np.ndarray, *arrays: np.ndarray) -> tuple[np.ndarray, .
 def grasp_run_metrics(time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel,
                       options: Mapping[str, object]) -> dict:
     """Registry adapter: grasp metrics of a run from the plant's logged qpos (object at qpos[0:7])."""
-    from primpc_drake.tasks.builtin_more import options_for
+    from primpc_drake.tasks.registry import options_into
     from primpc_drake.tasks.grasp import GraspOptions
 
-    opts = options_for(GraspOptions, options, "grasp")
+    opts = options_into(GraspOptions, options, "task 'grasp'")
     time_s, qpos = unique_times(time_s, qpos)
     clearance = prism_clearance(qpos[:, 0:3], qpos[:, 3:7], object_vertices_body(model), table_top_z(model))
     metrics = grasp_metrics(time_s, clearance, tilt_from_start(qpos[:, 3:7]), opts.success_lift_m).as_dict()

@@ -92,10 +92,10 @@ def unwrapped_heading(quat: np.ndarray) -> np.ndarray:
 def reorientation_run_metrics(time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel,
                               options: Mapping[str, object]) -> dict:
     """Registry adapter: metrics of a run from the plant's logged qpos (object at qpos[0:7])."""
-    from primpc_drake.tasks.builtin_more import options_for
+    from primpc_drake.tasks.registry import options_into
     from primpc_drake.tasks.grasp_metrics import unique_times
 
-    config = options_for(ReorientationConfig, options, "reorientation")
+    config = options_into(ReorientationConfig, options, "task 'reorientation'")
     time_s, qpos = unique_times(time_s, qpos)
     metrics = reorientation_metrics(time_s, unwrapped_heading(qpos[:, 3:7]), contact_flags(model, qpos, "object_table_contact")["object_table_contact"],
                                     config.profile)
@@ -140,7 +140,7 @@ def plot_heading_from_run(run_dir: str | pathlib.Path, path: str | pathlib.Path 
     Reads ``signals.npz`` (``true_state``: time, qpos with the object at qpos[0:7]) and,
     from ``metrics.json``, the task options (the profile) and the drop time.
     """
-    from primpc_drake.tasks.builtin_more import options_for
+    from primpc_drake.tasks.registry import options_into
     from primpc_drake.tasks.grasp_metrics import unique_times
 
     run = pathlib.Path(run_dir)
@@ -155,7 +155,7 @@ def plot_heading_from_run(run_dir: str | pathlib.Path, path: str | pathlib.Path 
         raise ValueError(f"{signals}: true_state is empty")
     metrics = json.loads((run / "metrics.json").read_text()) if (run / "metrics.json").is_file() else {}
     options = metrics.get("config", {}).get("task_options", {}) or {}
-    profile = options_for(ReorientationConfig, options, "reorientation").profile
+    profile = options_into(ReorientationConfig, options, "task 'reorientation'").profile
     t, state = unique_times(t, state)
     heading = unwrapped_heading(state[:, 4:8])  # columns: mujoco time, then qpos
     drop = (metrics.get("task_metrics") or {}).get("drop_time_s")
