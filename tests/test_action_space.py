@@ -131,6 +131,27 @@ def test_latent_from_control_round_trips_with_residual():
     np.testing.assert_allclose(space.decode(space.latent_from_control(u)), u, atol=1e-12)
 
 
+def test_project_lets_the_residual_absorb_the_command_clamp():
+    prim = make_primitive()
+    space = PrimitiveResidualSpace(prim, LOW, HIGH)
+    z = np.array([0.5, 0.2])
+    raw_dq = np.array([0.9, 0.1, -0.95, 0.0])  # pushes joints 0 and 2 past their limits
+    latent = np.concatenate([z, raw_dq])[None]
+    assert np.any(prim.q_bar + prim.basis @ z + raw_dq > HIGH) or np.any(prim.q_bar + prim.basis @ z + raw_dq < LOW)
+    projected = space.project(latent)
+    np.testing.assert_array_equal(projected[0, :2], z)  # the coefficients are kept
+    raw = prim.q_bar + prim.basis @ z + projected[0, 2:]
+    assert np.all(raw >= LOW - 1e-12) and np.all(raw <= HIGH + 1e-12)
+    np.testing.assert_allclose(space.decode(projected), space.decode(latent), atol=1e-12)
+    inside = np.concatenate([z, [0.05, 0.0, 0.1, 0.0]])
+    np.testing.assert_allclose(space.project(inside), inside, atol=1e-12)
+
+
+def test_project_without_residual_is_the_box_clip():
+    space = PrimitiveResidualSpace(make_primitive(), LOW, HIGH, residual=False)
+    np.testing.assert_array_equal(space.project(np.array([[10.0, -10.0]])), [space.latent_high[:1].tolist() + space.latent_low[1:].tolist()])
+
+
 def test_primitive_must_match_the_actuators():
     with pytest.raises(ValueError, match="Primitive.embedded"):
         PrimitiveResidualSpace(make_primitive(n=3), LOW, HIGH)

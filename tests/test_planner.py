@@ -7,11 +7,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from primpc_drake.planning.action_space import JointSpace, actuator_ctrl_range
+from primpc_drake.planning.action_space import JointSpace, PrimitiveResidualSpace, actuator_ctrl_range
 from primpc_drake.planning.cem import CemConfig
 from primpc_drake.planning.plan import Plan, shift_plan
 from primpc_drake.planning.planner import PlannerConfig, SamplingPlanner
 from primpc_drake.planning.rollout import FULLPHYSICS, state_slices
+from primpc_drake.primitives.primitive import Primitive
 from primpc_drake.tasks.base import Task
 
 # A point mass on two rails under position control, no gravity: at rest at the origin
@@ -184,6 +185,20 @@ def test_commands_stay_in_range_even_for_an_unreachable_target(model):
     controls = plans[-1].controls(np.linspace(-1.0, 1.0, 201))
     assert np.all(np.isfinite(controls)) and np.all(np.abs(controls) <= 1.0)
     assert np.all(plans[-1].knots >= -1.0) and np.all(plans[-1].knots <= 1.0)
+
+
+def test_primitive_residual_mean_stays_in_range_for_an_unreachable_target(model):
+    # The target pulls x past its limit: without the residual absorbing the clamp, the
+    # mean's q_bar + Phi z + dq walks past the limit (every sample there decodes the same).
+    prim = Primitive(joint_names=("x", "y"), q_bar=np.zeros(2), basis=np.array([[1.0], [0.0]]),
+                     coef_min=np.array([-0.5]), coef_max=np.array([0.5]), explained_variance=np.array([1.0]),
+                     metadata={"source": "test"})
+    space = PrimitiveResidualSpace(prim, *actuator_ctrl_range(model), residual_floors=(0.5, 0.05))
+    with SamplingPlanner(model, Reach(model, [5.0, 0.0]), space, CONFIG) as planner:
+        plans = run_updates(planner, model, 10)
+    raw = plans[-1].knots[:, :1] @ prim.basis.T + plans[-1].knots[:, 1:]
+    assert np.all(np.abs(raw) <= 1.0 + 1e-9)
+    assert np.all(raw[:, 0] > 0.9)  # pushed to the limit, not beyond it
 
 
 def test_same_seed_same_plans_whatever_the_thread_count(model):

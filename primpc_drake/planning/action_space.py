@@ -28,9 +28,17 @@ stay well below pi -- choose ``q_nom`` near the task's working orientation. Betw
 knots the orientation is slerped along the shortest path (``zero`` interpolation holds
 it); positions use the hand's scheme.
 
-Latent boxes (``latent_low``/``latent_high``): the planner clips samples to them so the
-CEM mean cannot drift into a region where every sample decodes to the same clamped
-command, from which the std would then have no gradient to recover.
+Latent boxes and :meth:`ActionSpace.project`: the planner projects every sample before
+it is rolled out, so the CEM mean cannot drift into a region where every sample decodes
+to the same clamped command, from which it would have no gradient to recover. For the
+joint space that is a clip to the box. With a residual the box alone is not enough:
+``q_bar + Phi z + dq`` can leave the actuator range by up to a range width while the box
+holds, and it did -- in a 60 s rotation run the CEM mean sat past the limit of 7 of the 16
+joints for over half the time (the thumb's tha2 all of it), each frozen there because a
+sample has to undo the whole excess before the command moves at all. So the residual
+absorbs the clamp: ``dq`` is replaced by the one that decodes, unclamped, to the same
+(clamped) command. The rollout is unchanged, and the elites' mean -- a convex combination
+of in-range commands through an affine decode -- stays in range.
 
 Units: joint commands in rad, positions in m, rotations in rad.
 """
@@ -92,6 +100,11 @@ class ActionSpace(abc.ABC):
     def latent_from_control(self, control: np.ndarray) -> np.ndarray:
         """(dim,) latent that decodes to ``control`` (ncontrol,) -- or, when the space
         cannot express it (e.g. no residual), the nearest one it can."""
+
+    def project(self, latent: np.ndarray) -> np.ndarray:
+        """(..., dim) latents the planner keeps in place of ``latent``: inside the latent
+        box and decoding to the same command. Default: the clip to the box."""
+        return np.clip(self._check_latent("latent", latent), self.latent_low, self.latent_high)
 
     def interpolate(
         self,
@@ -265,6 +278,18 @@ class PrimitiveResidualSpace(ActionSpace):
         dq = u - self.primitive.q_bar - self.primitive.basis @ z
         return np.concatenate((z, np.clip(dq, self.latent_low[d:], self.latent_high[d:])))
 
+    def project(self, latent: np.ndarray) -> np.ndarray:
+        """Clip to the box; with a residual, ``dq`` then absorbs the command clamp (module
+        docstring), so ``q_bar + Phi z + dq`` lies in the actuator range."""
+        eta = super().project(latent)
+        if not self.residual:
+            return eta
+        d = self.primitive.dim
+        base = self.primitive.q_bar + eta[..., :d] @ self.primitive.basis.T
+        dq = np.clip(base + eta[..., d:], self.ctrl_low, self.ctrl_high) - base
+        eta[..., d:] = np.clip(dq, self.latent_low[d:], self.latent_high[d:])
+        return eta
+
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class ArmHandSpace(ActionSpace):
@@ -341,6 +366,11 @@ class ArmHandSpace(ActionSpace):
 
     def floors(self) -> tuple[np.ndarray, np.ndarray]:
         return self._explore, self._refine
+
+    def project(self, latent: np.ndarray) -> np.ndarray:
+        eta = super().project(latent)
+        eta[..., :self.hand.dim] = self.hand.project(eta[..., :self.hand.dim])
+        return eta
 
     def latent_from_control(self, control: np.ndarray) -> np.ndarray:
         u = as_float_array("control", control, (self.ncontrol,))

@@ -5,7 +5,8 @@ One :meth:`SamplingPlanner.update` (paper Sec. II-A):
 1. ``task.update_reference(time, state)``.
 2. Shift the current plan to start at ``time`` (:func:`shift_plan`): the warm start.
 3. ``iterations`` times: sample N knot arrays around the CEM mean (row 0 = the mean,
-   two std floors), clip them to the latent box, interpolate to the rollout steps,
+   two std floors), project them (``ActionSpace.project``: inside the latent box, and
+   with a residual in the actuator range), interpolate to the rollout steps,
    decode to commands, roll out from the exact current state (with early termination
    if the task has a constraint), score, and refit the mean/std to the feasible elites.
    A violating or diverged rollout costs ``failure_cost`` and is never an elite.
@@ -192,7 +193,7 @@ class SamplingPlanner:
         simulated = 0
         for _ in range(cfg.cem.iterations):
             samples = cem.sample(cfg.cem, dist, explore, refine)
-            np.clip(samples, space.latent_low, space.latent_high, out=samples)
+            samples = space.project(samples)
             latent = space.interpolate(samples, self._knot_offsets_s, self._step_offsets_s, cfg.interpolation)
             controls = np.ascontiguousarray(space.decode(latent))
             result = self._engine.run(x0, controls, space.control_spec, constraint)

@@ -225,6 +225,9 @@ class ActuatorSubsetSpace(ActionSpace):
     def floors(self) -> tuple[np.ndarray, np.ndarray]:
         return self.inner.floors()
 
+    def project(self, latent: np.ndarray) -> np.ndarray:
+        return self.inner.project(latent)
+
     def latent_from_control(self, control: np.ndarray) -> np.ndarray:
         u = np.asarray(control, dtype=float)
         if u.shape != (self.ncontrol,):
