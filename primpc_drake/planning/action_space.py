@@ -33,8 +33,8 @@ it is rolled out, so the CEM mean cannot drift into a region where every sample 
 to the same clamped command, from which it would have no gradient to recover. For the
 joint space that is a clip to the box. With a residual the box alone is not enough:
 ``q_bar + Phi z + dq`` can leave the actuator range by up to a range width while the box
-holds, and it did -- in a 60 s rotation run the CEM mean sat past the limit of 7 of the 16
-joints for over half the time (the thumb's tha2 all of it), each frozen there because a
+holds, and it did -- in a 60 s rotation run the commands of 7 of the 16 joints sat at a
+limit for over half of 15-50 s (the thumb's tha2 all of it), each frozen there because a
 sample has to undo the whole excess before the command moves at all. So the residual
 absorbs the clamp: ``dq`` is replaced by the one that decodes, unclamped, to the same
 (clamped) command. The rollout is unchanged, and the elites' mean -- a convex combination
