@@ -150,6 +150,7 @@ def test_cli_integer_options_reach_float_and_int_task_fields():
     config = dataclasses.replace(SimulationConfig(), task_options=parsed)
     options = options_into(RotationOptions, config.task_options, "rotation")
     assert options.w_pos == 100000.0 and options.direction == -1 and type(options.direction) is int
+    assert options.absorb_clamp is True and options_into(RotationOptions, {"absorb_clamp": False}, "rotation").absorb_clamp is False
     assert options_into(ReorientationConfig, {"cycles": 3.0}, "reorientation").cycles == 3
     with pytest.raises(ValueError, match=r"reorientation\.cycles must be an integer"):
         options_into(ReorientationConfig, {"cycles": 2.5}, "reorientation")

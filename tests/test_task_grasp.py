@@ -90,6 +90,9 @@ def test_primitive_space_spans_flexion_and_leaves_abduction_to_the_residual(twin
     _, joint = make_grasp(twin, GraspOptions(action_space="joint"))
     assert isinstance(joint, JointSpace) and joint.dim == 16
     np.testing.assert_allclose(joint.floors()[0], 1.0)
+    # Grasping keeps the clamp latch by default (tasks.space_options); the option reaches the space.
+    assert space.absorb_clamp is False
+    assert make_grasp(twin, GraspOptions(absorb_clamp=True))[1].absorb_clamp is True
 
 
 def test_shipped_primitive_is_simulated_labelled_so_and_rebuilt_by_its_script(tmp_path):
@@ -122,6 +125,7 @@ def test_a_primitive_over_other_joints_is_refused(twin, tmp_path):
     ({"residual_explore_rad": 0.05}, "residual_explore_rad"),
     ({"coef_refine_scale": 0.0}, "coef_refine_scale"),
     ({"success_lift_m": float("nan")}, "success_lift_m"),
+    ({"absorb_clamp": 1.0}, "absorb_clamp"),
 ])
 def test_bad_options_name_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):

@@ -200,6 +200,9 @@ class PrimitiveResidualSpace(ActionSpace):
     Floors (paper Sec. III-A): residual ``residual_floors`` = (1.0, 0.1) rad; coefficient
     j ``coef_floor_scale * range_j`` = (1.0, 0.3) x (p_max_j - p_min_j). The primitive
     must span exactly the actuators, in actuator order (see ``Primitive.embedded``).
+    ``absorb_clamp``: :meth:`project` lets the residual absorb the command clamp (module
+    docstring); off, it only clips to the latent box, so the mean may rest past a limit
+    -- which latches a closed grasp (see ``tasks.space_options``).
     """
 
     primitive: Primitive
@@ -208,6 +211,7 @@ class PrimitiveResidualSpace(ActionSpace):
     residual: bool = True
     residual_floors: tuple[float, float] = (1.0, 0.1)
     coef_floor_scale: tuple[float, float] = (1.0, 0.3)
+    absorb_clamp: bool = True
     latent_low: np.ndarray = dataclasses.field(init=False)
     latent_high: np.ndarray = dataclasses.field(init=False)
     _explore: np.ndarray = dataclasses.field(init=False, repr=False)
@@ -224,6 +228,8 @@ class PrimitiveResidualSpace(ActionSpace):
                 f"{owner}: primitive spans {prim.num_joints} joints but there are {low.size} actuators; "
                 "use Primitive.embedded(actuator_joint_names, q_fill) to cover all of them"
             )
+        if not isinstance(self.absorb_clamp, bool):
+            raise ValueError(f"{owner}.absorb_clamp must be a bool, got {self.absorb_clamp!r}")
         if len(self.coef_floor_scale) != 2 or len(self.residual_floors) != 2:
             raise ValueError(f"{owner}: coef_floor_scale and residual_floors are (explore, refine) pairs")
         coef_explore, coef_refine = _checked_floors(
@@ -282,7 +288,7 @@ class PrimitiveResidualSpace(ActionSpace):
         """Clip to the box; with a residual, ``dq`` then absorbs the command clamp (module
         docstring), so ``q_bar + Phi z + dq`` lies in the actuator range."""
         eta = super().project(latent)
-        if not self.residual:
+        if not (self.residual and self.absorb_clamp):
             return eta
         d = self.primitive.dim
         base = self.primitive.q_bar + eta[..., :d] @ self.primitive.basis.T

@@ -266,6 +266,7 @@ class ArmHandOptions:
     residual_refine_rad: float = 0.1
     coef_explore_scale: float = 1.0
     coef_refine_scale: float = 0.3
+    absorb_clamp: bool = False  # as the grasp's (tasks.space_options)
     ee_pos_explore_m: float = 0.05
     ee_pos_refine_m: float = 0.005
     ee_rot_explore_rad: float = 0.3
@@ -302,7 +303,8 @@ class ArmHandOptions:
     def hand_options(self) -> GraspOptions:
         return GraspOptions(action_space=self.action_space, primitive_file=self.primitive_file,
                             residual_explore_rad=self.residual_explore_rad, residual_refine_rad=self.residual_refine_rad,
-                            coef_explore_scale=self.coef_explore_scale, coef_refine_scale=self.coef_refine_scale)
+                            coef_explore_scale=self.coef_explore_scale, coef_refine_scale=self.coef_refine_scale,
+                            absorb_clamp=self.absorb_clamp)
 
 
 def prism_size_from_model(model: mujoco.MjModel) -> tuple[float, float]:

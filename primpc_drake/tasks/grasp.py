@@ -116,6 +116,7 @@ class GraspOptions:
     residual_refine_rad: float = 0.1
     coef_explore_scale: float = 1.0
     coef_refine_scale: float = 0.3
+    absorb_clamp: bool = False  # off: a closed grasp latches (tasks.space_options)
 
     def __post_init__(self) -> None:
         check_space_options("GraspOptions", self)
@@ -149,7 +150,8 @@ def grasp_hand_space(joint_names: Sequence[str], ctrl_low: np.ndarray, ctrl_high
         raise ValueError(f"grasp primitive {options.primitive_file or DEFAULT_GRASP_PRIMITIVE}: {exc}") from None
     return PrimitiveResidualSpace(embedded, ctrl_low, ctrl_high, residual=options.action_space == "primitive",
                                   residual_floors=floors,
-                                  coef_floor_scale=(options.coef_explore_scale, options.coef_refine_scale))
+                                  coef_floor_scale=(options.coef_explore_scale, options.coef_refine_scale),
+                                  absorb_clamp=options.absorb_clamp)
 
 
 def make_grasp(model: mujoco.MjModel, options: GraspOptions = GraspOptions(),

@@ -8,7 +8,8 @@ weights and switches of :class:`RotationConfig`, plus
 * ``primitive_file``: a primitive .npz (default: the shipped rotation primitive);
 * ``residual_explore_rad`` / ``residual_refine_rad``: residual (or joint) std floors,
   paper 1.0 / 0.1 rad; ``coef_explore_scale`` / ``coef_refine_scale``: primitive floors
-  as multiples of each coefficient's range, paper 1.0 / 0.3.
+  as multiples of each coefficient's range, paper 1.0 / 0.3;
+* ``absorb_clamp``: the residual absorbs the command clamp (``tasks.space_options``).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ class RotationOptions:
     residual_refine_rad: float = 0.1
     coef_explore_scale: float = 1.0
     coef_refine_scale: float = 0.3
+    absorb_clamp: bool = True  # on: no finger freezes past a limit (tasks.space_options)
 
     def __post_init__(self) -> None:
         check_space_options("RotationOptions", self)
@@ -69,7 +71,8 @@ def make_rotation(model: mujoco.MjModel, options: RotationOptions, keyframe: str
         raise ValueError(f"primitive joints {primitive.joint_names} do not match the model's actuators {names}")
     space = PrimitiveResidualSpace(primitive, low, high, residual=options.action_space == "primitive",
                                    residual_floors=floors,
-                                   coef_floor_scale=(options.coef_explore_scale, options.coef_refine_scale))
+                                   coef_floor_scale=(options.coef_explore_scale, options.coef_refine_scale),
+                                   absorb_clamp=options.absorb_clamp)
     return task, space
 
 

@@ -3,7 +3,20 @@
 ``action_space``: ``primitive`` (primitive + residual, the paper's "Ours"),
 ``no_residual`` (primitive only) or ``joint`` ("No primitive"); ``primitive_file``;
 residual (or joint) std floors in rad; primitive floors as multiples of each
-coefficient's range in the extraction data (paper: 1.0 / 0.1 rad and 1.0 / 0.3).
+coefficient's range in the extraction data (paper: 1.0 / 0.1 rad and 1.0 / 0.3);
+``absorb_clamp`` (``PrimitiveResidualSpace.project``): whether the residual absorbs the
+command clamp, so that the CEM mean never rests past a joint limit.
+
+``absorb_clamp`` is on for rotation and off for grasping and arm-hand, by experiment.
+Rotation (60 s, N = 350, seed 0): off, the commands of 7 of 16 joints sat at a limit for
+over half of 15-50 s and the prism rocked at 220-265 deg until a drop at 52.5 s; on, no
+joint sits at a limit more than 3 % of the time and it turns 785 deg, two revolutions,
+without a drop. Grasping (4 s, w_height 100, seeds 0 / 1 / 2): off, 3 / 3 lift (the
+quick campaign); on, 1 / 3 -- in two runs the fingers never touch the prism. Off, a
+closure pushed past the flexion limits stays closed under sampling noise (a latch), and
+the mean's free drift in the clamped directions is what first brings the fingers onto
+the prism; the arm-hand's reach-and-grasp got the same (seed 0, 6 s: off, lifted at
+0.67 s; on, never touched).
 """
 
 from __future__ import annotations
@@ -25,5 +38,7 @@ def check_space_options(owner: str, options: object) -> None:
             raise ValueError(f"{owner}.{name} must be a finite number > 0, got {value!r}")
     if not options.residual_explore_rad > options.residual_refine_rad:
         raise ValueError(f"{owner}.residual_explore_rad must exceed residual_refine_rad")
+    if not isinstance(options.absorb_clamp, bool):
+        raise ValueError(f"{owner}.absorb_clamp must be true or false, got {options.absorb_clamp!r}")
     if not options.coef_explore_scale > options.coef_refine_scale:
         raise ValueError(f"{owner}.coef_explore_scale must exceed coef_refine_scale")
