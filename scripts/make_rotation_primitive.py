@@ -12,7 +12,9 @@ variations spread the variance; the paper's policy data gave 4 at 0.9). In close
 (10 s, N = 350, w_pos 1e5) the 7-component primitive with residual stalled at 79 deg,
 the 4-component one reached 240 / 233 deg (seeds 0 / 1) and kept turning: the tighter
 basis couples the fingers into the gait instead of letting the residual push the
-initial grasp to its joint limits. The explained variance kept (0.706) is in the file.
+initial grasp to its joint limits. Rechecked once the residual absorbs the command clamp
+(``absorb_clamp``, 10 s, seed 0): d = 7 plateaus at 190 deg (197 at 10 s), d = 4 turns
+337 deg and keeps going. The explained variance kept (0.706) is in the file.
 Deterministic: rerunning gives the same arrays.
 """
 

@@ -4,7 +4,8 @@
 
 The unwrapped twist about the prism's axis (deg) from each run's plant ground truth
 (``signals.npz``), up to its first drop (marked x, where the trial ends); grey lines
-at whole revolutions. Made docs/rotation_60s.png.
+at whole revolutions. Labels that agree up to their first comma ("Ours, seed 1") share a
+colour and differ in line style. Made docs/rotation_60s.png.
 """
 
 from __future__ import annotations
@@ -38,11 +39,19 @@ def main(argv: list[str] | None = None) -> int:
 
     fig, ax = plt.subplots(figsize=(8, 3.6))
     end = 0.0
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    groups: dict[str, int] = {}  # group -> runs plotted so far
     for item in args.runs:
         path, _, label = item.partition("=")
+        label = label or path
+        group = label.split(",")[0]
+        count = groups.setdefault(group, 0)
+        colour = colours[list(groups).index(group) % len(colours)]
+        style = ("-", "--", ":", "-.")[count % 4]
+        groups[group] = count + 1
         t, psi, drop = rotation_deg(pathlib.Path(path))
         keep = t <= (drop if drop is not None else t[-1])
-        (line,) = ax.plot(t[keep], psi[keep], label=label or path)
+        (line,) = ax.plot(t[keep], psi[keep], label=label, color=colour, ls=style)
         if drop is not None:
             ax.plot([t[keep][-1]], [psi[keep][-1]], "x", color=line.get_color(), ms=9, mew=2)
         end = max(end, float(t[-1]))
