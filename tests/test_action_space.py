@@ -135,9 +135,10 @@ def test_project_lets_the_residual_absorb_the_command_clamp():
     prim = make_primitive()
     space = PrimitiveResidualSpace(prim, LOW, HIGH)
     z = np.array([0.5, 0.2])
-    raw_dq = np.array([0.9, 0.1, -0.95, 0.0])  # pushes joints 0 and 2 past their limits
+    raw_dq = np.array([0.9, 0.1, -1.3, 0.0])
     latent = np.concatenate([z, raw_dq])[None]
-    assert np.any(prim.q_bar + prim.basis @ z + raw_dq > HIGH) or np.any(prim.q_bar + prim.basis @ z + raw_dq < LOW)
+    unclamped = prim.q_bar + prim.basis @ z + raw_dq
+    assert unclamped[0] > HIGH[0] and unclamped[2] < LOW[2]  # joints 0 and 2 past their limits
     projected = space.project(latent)
     np.testing.assert_array_equal(projected[0, :2], z)  # the coefficients are kept
     raw = prim.q_bar + prim.basis @ z + projected[0, 2:]
@@ -149,7 +150,8 @@ def test_project_lets_the_residual_absorb_the_command_clamp():
 
 def test_project_without_residual_is_the_box_clip():
     space = PrimitiveResidualSpace(make_primitive(), LOW, HIGH, residual=False)
-    np.testing.assert_array_equal(space.project(np.array([[10.0, -10.0]])), [space.latent_high[:1].tolist() + space.latent_low[1:].tolist()])
+    expected = [[space.latent_high[0], space.latent_low[1]]]
+    np.testing.assert_array_equal(space.project(np.array([[10.0, -10.0]])), expected)
 
 
 def test_primitive_must_match_the_actuators():

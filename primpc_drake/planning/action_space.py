@@ -103,7 +103,8 @@ class ActionSpace(abc.ABC):
 
     def project(self, latent: np.ndarray) -> np.ndarray:
         """(..., dim) latents the planner keeps in place of ``latent``: inside the latent
-        box and decoding to the same command. Default: the clip to the box."""
+        box (the default: the clip to it); a space that can also moves them to where its
+        decode does not clamp, leaving the decoded command unchanged."""
         return np.clip(self._check_latent("latent", latent), self.latent_low, self.latent_high)
 
     def interpolate(
