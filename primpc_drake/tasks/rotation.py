@@ -24,8 +24,9 @@ the fingers. w_par = 1 with the one-revolution lead, w_perp = 100 /rad^2 (with t
 older d = 7 primitive, 1000 kept the tilt under 8 deg instead of 14 and turned 143 deg
 instead of 79 in 10 s, most of it in the last 3 s; not retried with the shipped one).
 w_perp = 30 with the shipped primitive (60 s, N = 350): seed 0 three revolutions (1161
-deg, no drop; median tilt 17 deg instead of 8), seed 2 a plateau at 210 deg and a drop at
-40.6 s (the default: 850 deg, no drop) -- too seed-dependent to become the default.
+deg, no drop; median tilt 17 deg instead of 8), seed 1 718 deg (the default: 695), seed 2
+a plateau at 210 deg and a drop at 40.6 s (the default: 850 deg, no drop) -- too
+seed-dependent to become the default.
 """
 
 from __future__ import annotations
