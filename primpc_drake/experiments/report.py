@@ -169,7 +169,7 @@ def _measured_heading(out: pathlib.Path, row: TrialRow) -> dict | None:
     when the reorientation task's profile can be rebuilt from the trial's task options,
     the desired heading."""
     from primpc_drake.sim.run_folder import read_signals
-    from primpc_drake.tasks.orientation import quat_conj, quat_mul, twist_swing_z
+    from primpc_drake.tasks.reorientation_metrics import unwrapped_heading
 
     folder = out / row.condition / f"trial_{row.index:03d}"
     try:
@@ -178,9 +178,8 @@ def _measured_heading(out: pathlib.Path, row: TrialRow) -> dict | None:
         return None
     if t.size == 0:
         return None
-    quat = state[:, 4:8] / np.linalg.norm(state[:, 4:8], axis=1, keepdims=True)  # qpos[3:7] after mujoco time
-    twist, _ = twist_swing_z(quat_mul(quat_conj(quat[0]), quat))
-    trace = {"heading_time_s": t.tolist(), "heading_measured_deg": np.degrees(np.unwrap(twist)).tolist(),
+    heading = unwrapped_heading(state[:, 4:8])  # qpos[3:7], after the mujoco time column
+    trace = {"heading_time_s": t.tolist(), "heading_measured_deg": np.degrees(heading).tolist(),
              "title": f"{row.condition}, trial {row.index} (measured twist)"}
     try:  # the task's own profile; any mismatch just leaves the desired curve out
         from primpc_drake.tasks.registry import options_into

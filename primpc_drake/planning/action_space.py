@@ -375,9 +375,10 @@ class ArmHandSpace(ActionSpace):
         return self._explore, self._refine
 
     def project(self, latent: np.ndarray) -> np.ndarray:
-        eta = super().project(latent)
-        eta[..., :self.hand.dim] = self.hand.project(eta[..., :self.hand.dim])
-        return eta
+        eta = self._check_latent("latent", latent)
+        h = self.hand.dim
+        return np.concatenate((self.hand.project(eta[..., :h]),
+                               np.clip(eta[..., h:], self.latent_low[h:], self.latent_high[h:])), axis=-1)
 
     def latent_from_control(self, control: np.ndarray) -> np.ndarray:
         u = as_float_array("control", control, (self.ncontrol,))

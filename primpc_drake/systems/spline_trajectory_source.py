@@ -45,6 +45,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from primpc_drake.planning.rotations import quat_conj, quat_from_rotvec, quat_mul, rotvec_from_quat
 from primpc_drake.systems import config_checks as checks
 from primpc_drake.systems.plan_message import PlanMessage
 
@@ -128,8 +129,8 @@ def unit_quaternions(values: np.ndarray, starts: tuple[int, ...], usable: np.nda
 def rate_limited(command: np.ndarray, last: np.ndarray, position_starts: tuple[int, ...],
                  quaternion_starts: tuple[int, ...], max_step_m: float, max_step_rad: float) -> np.ndarray:
     """``command`` with each position moved at most ``max_step_m`` (straight line) and each
-    unit quaternion at most ``max_step_rad`` (slerp) from ``last``; other entries as given.
-    Quaternions must already be in ``last``'s hemisphere."""
+    unit quaternion at most ``max_step_rad`` (along the shortest rotation) from ``last``;
+    other entries as given."""
     command = np.array(command, dtype=float, copy=True)
     for i in position_starts:
         step = command[i:i + 3] - last[i:i + 3]
@@ -137,12 +138,12 @@ def rate_limited(command: np.ndarray, last: np.ndarray, position_starts: tuple[i
         if length > max_step_m:
             command[i:i + 3] = last[i:i + 3] + step * (max_step_m / length)
     for i in quaternion_starts:
-        q0, q1 = last[i:i + 4], command[i:i + 4]
-        angle = 2.0 * math.acos(max(-1.0, min(1.0, float(q0 @ q1))))
+        q0 = last[i:i + 4]
+        turn = rotvec_from_quat(quat_mul(command[i:i + 4], quat_conj(q0)))  # world frame, rad
+        angle = float(np.linalg.norm(turn))
         if angle > max_step_rad:
-            half, frac = angle / 2.0, max_step_rad / angle
-            q = (math.sin((1.0 - frac) * half) * q0 + math.sin(frac * half) * q1) / math.sin(half)
-            command[i:i + 4] = q / np.linalg.norm(q)
+            q = quat_mul(quat_from_rotvec(turn * (max_step_rad / angle)), q0)
+            command[i:i + 4] = q / np.linalg.norm(q)  # unit to the last bit, as the plant latches it
     return command
 
 
