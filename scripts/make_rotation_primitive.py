@@ -1,6 +1,7 @@
 """Rebuild the shipped rotation primitive from the project's scripted finger gait.
 
     python scripts/make_rotation_primitive.py [--out primpc_drake/data/rotation_primitive_40mm.npz]
+    python scripts/make_rotation_primitive.py --gaits searched --out runs/searched.npz
 
 Five gaits (varied speed, stance window, swing fraction and press depth, 12 s each,
 ~60 s in total as in the paper's extraction data) around the 40 mm prism grasp, turned
@@ -15,6 +16,19 @@ basis couples the fingers into the gait instead of letting the residual push the
 initial grasp to its joint limits. Rechecked once the residual absorbs the command clamp
 (``absorb_clamp``, 10 s, seed 0): d = 7 plateaus at 190 deg (197 at 10 s), d = 4 turns
 337 deg and keeps going. The explained variance kept (0.706) is in the file.
+
+``--gaits searched`` builds the alternative from the five best gaits of the open-loop
+search (``scripts/search_rotation_gaits.py``, ``primitives.gait_search``), gamma = 0.9
+(7 components) unless ``--num-components``. Those gaits, replayed with the position
+actuators from the grasp, turn the prism at 32-37 deg/s for 24 s without a drop (no less
+than 30 deg/s with friction x0.7 / x1.3 or mass x1.5), where the five hand-picked ones
+turn it at 8-12 deg/s (their 15 mm swing lift lets the finger drag on the face it
+leaves). Projected onto the 7 components they still turn it open loop (9-29 deg/s, no
+drop); onto 4 they do not (0.1-0.3 deg/s). In closed loop it is not the better default
+(60 s, N = 350, seeds 0 / 1): with the residual at the paper's floors 270 deg at 20 s
+(seed 0, the hand-picked: 399); with residual floors 0.3 / 0.03 rad 550 / 553 deg in
+60 s, no drop (hand-picked, paper floors: 786 / 695); as "No residual" 422 deg at 20 s in
+seed 0 but a drop at 4 s in seed 1. Numbers and commands in the README.
 Deterministic: rerunning gives the same arrays.
 """
 
@@ -32,13 +46,28 @@ from primpc_drake.primitives.extraction import ExtractionConfig, extract_primiti
 from primpc_drake.primitives.finger_gait import GaitConfig, gait_trajectory
 from primpc_drake.primitives.io import save_primitive
 
-GAITS = (
+GAITS = (  # hand-picked: the shipped primitive
     GaitConfig(speed_deg_s=30.0, window_deg=15.0, swing_fraction=0.20, press_m=0.005),
     GaitConfig(speed_deg_s=20.0, window_deg=15.0, swing_fraction=0.25, press_m=0.005),
     GaitConfig(speed_deg_s=35.0, window_deg=12.0, swing_fraction=0.20, press_m=0.004),
     GaitConfig(speed_deg_s=25.0, window_deg=18.0, swing_fraction=0.30, press_m=0.006),
     GaitConfig(speed_deg_s=30.0, window_deg=15.0, swing_fraction=0.25, press_m=0.005,
                phase_order=("th", "mf", "ff", "rf")),
+)
+# The five best of ``python scripts/search_rotation_gaits.py`` (seed 0, 380 gaits; slowest
+# open-loop rate over nominal, friction x0.7 / x1.3 and mass x1.5: 32.2 / 32.1 / 31.7 /
+# 31.5 / 30.3 deg/s).
+SEARCHED_GAITS = (
+    GaitConfig(speed_deg_s=68.3916, window_deg=13.819, swing_fraction=0.3035, lift_m=0.0237, press_m=0.0075,
+               phase_order=("ff", "th", "mf", "rf")),
+    GaitConfig(speed_deg_s=66.1031, window_deg=14.8364, swing_fraction=0.2578, lift_m=0.0184, press_m=0.005,
+               phase_order=("th", "ff", "mf", "rf")),
+    GaitConfig(speed_deg_s=68.4745, window_deg=20.1848, swing_fraction=0.3009, lift_m=0.0172, press_m=0.0026,
+               phase_order=("th", "rf", "mf", "ff")),
+    GaitConfig(speed_deg_s=41.3864, window_deg=15.3293, swing_fraction=0.2036, lift_m=0.0245, press_m=0.0049,
+               phase_order=("ff", "th", "mf", "rf")),
+    GaitConfig(speed_deg_s=45.1471, window_deg=19.6654, swing_fraction=0.1672, lift_m=0.0217, press_m=0.0046,
+               phase_order=("ff", "th", "mf", "rf")),
 )
 DEFAULT_OUT = pathlib.Path(__file__).resolve().parents[1] / "primpc_drake" / "data" / "rotation_primitive_40mm.npz"
 
@@ -47,14 +76,20 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=pathlib.Path, default=DEFAULT_OUT)
     parser.add_argument("--gamma", type=float, default=0.9)
-    parser.add_argument("--num-components", type=int, default=4, help="force d (0: from --gamma)")
+    parser.add_argument("--gaits", choices=("hand-picked", "searched"), default="hand-picked")
+    parser.add_argument("--num-components", type=int, default=None,
+                        help="force d (0: from --gamma; default 4 for hand-picked gaits, gamma for searched)")
     args = parser.parse_args(argv)
+    searched = args.gaits == "searched"
+    gaits = SEARCHED_GAITS if searched else GAITS
+    if args.num_components is None:
+        args.num_components = 0 if searched else 4
     warnings.filterwarnings("ignore", message="Attach conflict")
     scene = HandSceneConfig(object_af_m=0.040)
     model = hand_scene_with_grasp(scene)
     start = model.key("grasp").qpos
     trajectories, worst = [], 0.0
-    for gait in GAITS:
+    for gait in gaits:
         _, q, err = gait_trajectory(model, gait, scene, start)
         trajectories.append(q)
         worst = max(worst, err)
@@ -62,10 +97,12 @@ def main(argv: list[str] | None = None) -> int:
     extraction = ExtractionConfig(gamma=args.gamma, num_components=args.num_components or None)
     primitive = extract_primitive(trajectories, names, extraction, metadata={
         "name": "rotation",
-        "source": "scripted kinematic finger gait (primpc_drake.primitives.finger_gait), NOT a learned policy",
+        "source": ("scripted kinematic finger gait (primpc_drake.primitives.finger_gait)"
+                   + (", gaits chosen by open-loop replay in simulation (scripts/search_rotation_gaits.py)"
+                      if searched else "") + ", NOT a learned policy"),
         "how": (f"5 gaits x 12 s at 100 Hz, fingertip IK on the palm-down 40 mm prism grasp, PCA, "
                 + (f"d = {args.num_components} forced" if args.num_components else f"gamma = {args.gamma}")),
-        "gaits": [repr(g) for g in GAITS],
+        "gaits": [repr(g) for g in gaits],
         "object_af_m": scene.object_af_m,
         "ik_worst_error_m": round(worst, 5),
         "script": "scripts/make_rotation_primitive.py",

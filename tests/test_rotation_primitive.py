@@ -74,3 +74,30 @@ def test_cli_gait_rebuilds_the_shipped_primitive_and_components_0_applies_gamma(
     # gamma = 0.9 keeps the fewest components reaching 0.9: 7 on the gait data.
     assert gamma.basis.shape == (16, 7) and gamma.explained_variance.sum() >= 0.9
     assert gamma.explained_variance[:6].sum() < 0.9 and "gamma = 0.9" in gamma.metadata["how"]
+
+
+def test_searched_gaits_primitive_keeps_a_gait_that_turns_the_prism_in_its_subspace(tmp_path):
+    # ``--gaits searched``: gamma = 0.9 on the open-loop-searched gaits. One of them,
+    # squeezed through q_bar + Phi Phi^T (q - q_bar), still turns the prism open loop:
+    # the basis carries finger coordination, not just postures.
+    import dataclasses
+    import runpy
+
+    from primpc_drake.models.grasp import hand_scene_with_grasp
+    from primpc_drake.primitives.finger_gait import gait_trajectory
+    from primpc_drake.primitives.gait_search import project_gait, replay_targets
+
+    script = runpy.run_path(str(pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"))
+    assert script["main"](["--gaits", "searched", "--out", str(tmp_path / "s.npz")]) == 0
+    p = load_primitive(tmp_path / "s.npz")
+    assert p.basis.shape == (16, 7) and "gamma = 0.9" in p.metadata["how"] and "open-loop" in p.metadata["source"]
+    scene = HandSceneConfig(object_af_m=0.040)
+    model = hand_scene_with_grasp(scene)
+    gait = dataclasses.replace(script["SEARCHED_GAITS"][1], duration_s=6.0)
+    _, q, _ = gait_trajectory(model, gait, scene, model.key("grasp").qpos.copy())
+    full = replay_targets(model, q, gait.rate_hz)
+    projected = replay_targets(model, project_gait(q, p.q_bar, p.basis), gait.rate_hz)
+    four = replay_targets(model, project_gait(q, p.q_bar, p.basis[:, :4]), gait.rate_hz)
+    assert full.drop_time_s is None and projected.drop_time_s is None
+    assert full.rate_deg_s > 20.0 and projected.rate_deg_s > 10.0  # measured 31.7 / 29.5 deg/s
+    assert abs(four.rate_deg_s) < 3.0  # 4 components lose it: measured 0.6 deg/s
