@@ -22,13 +22,14 @@ search (``scripts/search_rotation_gaits.py``, ``primitives.gait_search``), gamma
 (7 components) unless ``--num-components``. Those gaits, replayed with the position
 actuators from the grasp, turn the prism at 32-37 deg/s for 24 s without a drop (no less
 than 30 deg/s with friction x0.7 / x1.3 or mass x1.5), where the five hand-picked ones
-turn it at 8-12 deg/s (their 15 mm swing lift lets the finger drag on the face it
-leaves). Projected onto the 7 components they still turn it open loop (9-29 deg/s, no
+turn it at 8-13 deg/s (the searched ones lift the swinging finger 17-25 mm instead of 15
+and are commanded faster; with the lift cut to 5 mm they turn 0-14 deg in 4 s instead of
+98-134). Projected onto the 7 components they still turn it open loop (9-29 deg/s, no
 drop); onto 4 they do not (0.1-0.3 deg/s). In closed loop it is not the better default
-(60 s, N = 350, seeds 0 / 1): with the residual at the paper's floors 270 deg at 20 s
-(seed 0, the hand-picked: 399); with residual floors 0.3 / 0.03 rad 550 / 553 deg in
-60 s, no drop (hand-picked, paper floors: 786 / 695); as "No residual" 422 deg at 20 s in
-seed 0 but a drop at 4 s in seed 1. Numbers and commands in the README.
+(N = 350, max rotation): with the residual at the paper's floors 301 deg in 20 s (seed
+0; the hand-picked primitive had 399 by then); with residual floors 0.3 / 0.03 rad 551 /
+573 deg in 60 s (seeds 0 / 1), no drop, against the hand-picked primitive's 786 / 695 at
+the paper's floors. Commands and the other probes in the README.
 Deterministic: rerunning gives the same arrays.
 """
 

@@ -1,6 +1,8 @@
 """Open-loop gait replay and the gait search the shipped rotation primitive comes from."""
 
 import dataclasses
+import pathlib
+import runpy
 
 import numpy as np
 import pytest
@@ -11,9 +13,9 @@ from primpc_drake.primitives.finger_gait import GaitConfig
 from primpc_drake.primitives.gait_search import SearchConfig, gait_literal, project_gait, replay_gait, search_gaits
 
 SCENE = HandSceneConfig(object_af_m=0.040)
+SCRIPT = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"
 # The search's best gait (scripts/search_rotation_gaits.py), 4 s instead of 12.
-FAST = GaitConfig(speed_deg_s=90.0, window_deg=18.22, swing_fraction=0.231, lift_m=0.023, press_m=0.00212,
-                  phase_order=("th", "rf", "mf", "ff"), duration_s=4.0)
+FAST = dataclasses.replace(runpy.run_path(str(SCRIPT))["SEARCHED_GAITS"][0], duration_s=4.0)
 
 
 @pytest.fixture(scope="module")
@@ -24,14 +26,13 @@ def model():
 def test_a_searched_gait_turns_the_prism_open_loop_without_drop_or_palm(model):
     r = replay_gait(model, FAST, SCENE)
     assert r.drop_time_s is None and r.duration_s == pytest.approx(4.0, abs=0.01)
-    assert r.rotation_deg > 150.0  # measured 212 deg: 53 deg/s
+    assert r.rotation_deg > 90.0  # measured 134 deg
     assert r.median_drift_m < 0.01 and r.median_tilt_deg < 12.0 and r.palm_contact_fraction == 0.0
 
 
 def test_the_same_gait_with_a_5_mm_finger_lift_does_not_turn_it(model):
-    # The swinging finger drags on the face it should leave: the prism stays put.
     r = replay_gait(model, dataclasses.replace(FAST, lift_m=0.005), SCENE)
-    assert r.drop_time_s is None and abs(r.rotation_deg) < 20.0
+    assert r.drop_time_s is None and abs(r.rotation_deg) < 20.0  # measured 5 deg
 
 
 def test_search_is_deterministic_ranks_best_first_and_disqualifies_drops(model):

@@ -1,21 +1,20 @@
 """Which scripted finger gaits actually turn the prism: open-loop replay and a random search.
 
 A kinematic gait (``finger_gait``) is only a fingertip schedule; whether tracking it with
-the position actuators turns the prism depends on contact dynamics the IK ignores. The
-hand-picked gaits of the first shipped primitive, replayed open loop, turned it at only
-8-12 deg/s for a commanded 20-35 deg/s. So the shipped primitive is made from gaits
-chosen by *simulating* them: :func:`replay_gait` runs a gait's joint targets open loop
-in the hand scene from the grasp keyframe and measures what the prism did;
+the position actuators turns the prism depends on contact dynamics the IK ignores: the
+hand-picked gaits of the shipped primitive, replayed open loop, turn it at only
+8-13 deg/s for a commanded 20-35 deg/s. :func:`replay_gait` runs a gait's joint targets
+open loop in the hand scene from the grasp keyframe and measures what the prism did;
 :func:`search_gaits` samples gait parameters, replays each and ranks them by the
 slowest rotation rate over a set of scene variations (a gait that only works at one
-friction is not coordination, it is luck).
+friction is not coordination, it is luck). ``scripts/make_rotation_primitive.py
+--gaits searched`` builds a primitive from the best five (not the shipped one: see there).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
 
 import mujoco
 import numpy as np
@@ -168,5 +167,5 @@ def project_gait(targets: np.ndarray, q_bar: np.ndarray, basis: np.ndarray) -> n
     return q_bar + (np.asarray(targets) - q_bar) @ basis @ basis.T
 
 
-__all__: Sequence[str] = ("GaitReplay", "RankedGait", "SearchConfig", "gait_literal", "project_gait",
+__all__ = ("GaitReplay", "RankedGait", "SearchConfig", "gait_literal", "project_gait",
                           "random_gait", "replay_gait", "replay_targets", "search_gaits")
