@@ -10,7 +10,8 @@ import pytest
 from primpc_drake.models.grasp import hand_scene_with_grasp
 from primpc_drake.models.hand_scene import HandSceneConfig
 from primpc_drake.primitives.finger_gait import GaitConfig
-from primpc_drake.primitives.gait_search import SearchConfig, gait_literal, project_gait, replay_gait, search_gaits
+from primpc_drake.primitives.gait_search import (SearchConfig, gait_literal, project_gait, replay_gait, replay_targets,
+                                                 search_gaits)
 
 SCENE = HandSceneConfig(object_af_m=0.040)
 SCRIPT = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"
@@ -58,3 +59,14 @@ def test_projection_onto_a_full_basis_is_the_identity_and_onto_none_is_the_mean(
     q, q_bar = rng.normal(size=(5, 3)), rng.normal(size=3)
     np.testing.assert_allclose(project_gait(q, q_bar, np.eye(3)), q, atol=1e-12)
     np.testing.assert_allclose(project_gait(q, q_bar, np.zeros((3, 0))), np.tile(q_bar, (5, 1)), atol=1e-12)
+
+
+def test_bad_input_names_the_problem(model):
+    with pytest.raises(ValueError, match="num_gaits"):
+        SearchConfig(num_gaits=0)
+    with pytest.raises(ValueError, match="validate_s"):
+        SearchConfig(validate_s=float("nan"))
+    with pytest.raises(ValueError, match="not HandSceneConfig fields"):
+        SearchConfig(variations=((("object_fricton", 0.7),),))
+    with pytest.raises(ValueError, match="nu=16"):
+        replay_targets(model, np.zeros((10, 15)), 100.0)

@@ -56,6 +56,11 @@ def replay_gait(model: mujoco.MjModel, gait: GaitConfig, scene: HandSceneConfig)
 def replay_targets(model: mujoco.MjModel, targets: np.ndarray, rate_hz: float) -> GaitReplay:
     """Hold each row of ``targets`` (T, nu) rad for 1 / ``rate_hz`` s from the ``grasp``
     keyframe; stops at the first object-table contact."""
+    targets = np.asarray(targets, dtype=float)
+    if targets.ndim != 2 or targets.shape[1] != model.nu or len(targets) < 2 or not np.all(np.isfinite(targets)):
+        raise ValueError(f"targets must be a finite (T >= 2, nu={model.nu}) array, got shape {targets.shape}")
+    if not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise ValueError(f"rate_hz must be finite and > 0, got {rate_hz!r}")
     start = model.key("grasp").qpos.copy()
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("grasp").id)
@@ -106,6 +111,21 @@ class SearchConfig:
     max_median_drift_m: float = 0.02
     variations: tuple[tuple[tuple[str, float], ...], ...] = (
         (("object_friction", 0.7),), (("object_friction", 1.3),), (("object_mass_kg", 0.075),))
+
+    def __post_init__(self) -> None:
+        for name in ("num_gaits", "num_validated"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or int(value) != value or value < 1:
+                raise ValueError(f"SearchConfig.{name} must be an integer >= 1, got {value!r}")
+        for name in ("screen_s", "validate_s", "max_median_drift_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"SearchConfig.{name} must be finite and > 0, got {value!r}")
+        scene_fields = {f.name for f in dataclasses.fields(HandSceneConfig)}
+        for variation in self.variations:
+            unknown = sorted({key for key, _ in variation} - scene_fields)
+            if unknown:
+                raise ValueError(f"SearchConfig.variations: {unknown} are not HandSceneConfig fields")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -167,5 +187,5 @@ def project_gait(targets: np.ndarray, q_bar: np.ndarray, basis: np.ndarray) -> n
     return q_bar + (np.asarray(targets) - q_bar) @ basis @ basis.T
 
 
-__all__ = ("GaitReplay", "RankedGait", "SearchConfig", "gait_literal", "project_gait",
-                          "random_gait", "replay_gait", "replay_targets", "search_gaits")
+__all__ = ("GaitReplay", "RankedGait", "SearchConfig", "gait_literal", "project_gait", "random_gait", "replay_gait",
+           "replay_targets", "search_gaits")
