@@ -47,7 +47,8 @@ def main(argv: list[str] | None = None) -> int:
         group = label.split(",")[0]
         count = groups.setdefault(group, 0)
         colour = colours[list(groups).index(group) % len(colours)]
-        style = ("-", "--", ":", "-.")[count % 4]
+        styles = ("-", "--", ":", "-.", (0, (6, 2, 1, 2, 1, 2)), (0, (1, 4)))
+        style = styles[count % len(styles)]
         groups[group] = count + 1
         t, psi, drop = rotation_deg(pathlib.Path(path))
         keep = t <= (drop if drop is not None else t[-1])
