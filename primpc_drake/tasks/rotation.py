@@ -23,10 +23,10 @@ the same run keeps the prism within 1 cm (0.5 mm at the end) and the turning com
 the fingers. w_par = 1 with the one-revolution lead, w_perp = 100 /rad^2 (with the
 older d = 7 primitive, 1000 kept the tilt under 8 deg instead of 14 and turned 143 deg
 instead of 79 in 10 s, most of it in the last 3 s; not retried with the shipped one).
-w_perp = 30 with the shipped primitive (60 s, N = 350): seed 0 three revolutions (1161
-deg, no drop; median tilt 17 deg instead of 8), seed 1 718 deg (the default: 695), seed 2
-a plateau at 210 deg and a drop at 40.6 s (the default: 850 deg, no drop) -- too
-seed-dependent to become the default.
+w_perp = 30 with the shipped primitive (60 s, N = 350, seeds 0-4): 1161 / 718 / 253 / 441 /
+705 deg (seed 0 three revolutions, median tilt 17 deg instead of 8; seed 2 a drop at
+40.6 s); the default: 786 / 695 / 850 / 566 / 386 (a drop at 29.8 s in seed 3). The same
+mean (656 vs 657 deg) with a wider spread -- not a better default.
 """
 
 from __future__ import annotations
