@@ -2,9 +2,11 @@
 
     python scripts/probe_rotation_samples.py RUN_DIR TIME_S [--seconds 1.5] [--option key=value ...]
 
-Restarts the planner (defaults, N = 350, the run's seed) from the plant state logged at
-``TIME_S`` and runs a short closed loop without Drake: the 2 ms plant stepped with the
-plan, one update per 38 ms applied 38 ms later, as in ``primpc sim``. Every update it
+Restarts the planner of the run's own ``config.yaml`` (scene, plant and twin, task
+options with ``--option`` on top, planner settings on one thread, seed) from the plant
+state logged at ``TIME_S`` and runs a short closed loop without Drake: the plant stepped
+with the plan, one update per ``mpc.update_period_s`` applied ``mpc.latency_s`` later,
+as in ``primpc sim``. Every update it
 records which sample group's rollouts stay feasible (explore / refine floors), which
 group the elites come from, and the turn (deg over the horizon) of the executed mean,
 of the best-cost rollout and of the most-turning feasible rollout; every 8th update it
@@ -15,21 +17,19 @@ object's distance from its start (mm) and tilt (deg) at the end of the horizon.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import warnings
 
 import mujoco
 import numpy as np
 
-from primpc_drake.models.grasp import hand_scene_with_grasp
-from primpc_drake.models.hand_scene import HandSceneConfig
-from primpc_drake.planning.cem import CemConfig, sample_groups
-from primpc_drake.planning.planner import PlannerConfig, SamplingPlanner
+from primpc_drake.diagrams.config import load_simulation_config
+from primpc_drake.diagrams.simulation import scene_model
+from primpc_drake.planning.cem import sample_groups
+from primpc_drake.planning.planner import SamplingPlanner
 from primpc_drake.sim.cli_commands import _parse_options
-from primpc_drake.tasks.registry import options_into
-from primpc_drake.tasks.rotation_entry import RotationOptions, make_rotation
-from primpc_drake.tasks.sensors import read
-
-LATENCY_S, PERIOD_S = 0.038, 0.038
+from primpc_drake.sim.run_folder import read_signals
+from primpc_drake.tasks.registry import get_task
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,24 +37,26 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("run_dir")
     parser.add_argument("time_s", type=float)
     parser.add_argument("--seconds", type=float, default=1.5)
-    parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--option", action="append", default=[], help="rotation task option key=value")
     args = parser.parse_args(argv)
     warnings.filterwarnings("ignore", message="Attach conflict")
-    log = np.load(f"{args.run_dir}/signals.npz")
-    times, states = log["true_state.time_s"], log["true_state.data"]
+    config = load_simulation_config(f"{args.run_dir}/config.yaml")
+    if config.task != "rotation":
+        raise ValueError(f"{args.run_dir} is a {config.task!r} run; the probe reads the rotation task's terms")
+    signals = read_signals(args.run_dir)
+    times, states = signals["true_state"]
+    command_times, commands = signals["command"]
     i0 = int(np.searchsorted(times, args.time_s))
-    command0 = log["command.data"][int(np.searchsorted(log["command.time_s"], args.time_s))]
-    scene = HandSceneConfig(object_af_m=0.040)
-    twin = hand_scene_with_grasp(HandSceneConfig(object_af_m=0.040, timestep_s=0.01))
-    plant = hand_scene_with_grasp(scene)
-    options = options_into(RotationOptions, _parse_options(args.option), "probe_rotation_samples")
-    task, space = make_rotation(twin, options)
+    command0 = commands[int(np.searchsorted(command_times, args.time_s))]
+    entry = get_task(config.task)
+    plant, twin = scene_model(entry, config, config.plant), scene_model(entry, config, config.twin)
+    task, space = entry.make(twin, {**dict(config.task_options), **_parse_options(args.option)})
     for x in states[:i0 + 1]:
         task.observe_quat(x[4:8])  # the unwrapped angle, as the run's estimator had it
-    cem_config = CemConfig()
-    explore_rows, refine_rows = sample_groups(cem_config)
-    planner = SamplingPlanner(twin, task, space, PlannerConfig(cem=cem_config, nthread=1, seed=args.seed))
+    planner_config = dataclasses.replace(config.controller.planner, nthread=1).planner_config(config.seed)
+    explore_rows, refine_rows = sample_groups(planner_config.cem)
+    planner = SamplingPlanner(twin, task, space, planner_config)
+    latency_s, period_s = config.controller.mpc.latency_s, config.controller.mpc.update_period_s
     plant_data, twin_data = mujoco.MjData(plant), mujoco.MjData(twin)
     nq = plant.nq
     plant_data.qpos[:], plant_data.qvel[:] = states[i0, 1:1 + nq], states[i0, 1 + nq:]
@@ -67,9 +69,9 @@ def main(argv: list[str] | None = None) -> int:
         if plant_data.time >= next_update - 1e-9:
             twin_data.qpos[:], twin_data.qvel[:], twin_data.time = plant_data.qpos, plant_data.qvel, plant_data.time
             mujoco.mj_getState(twin, twin_data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-            pending.append((plant_data.time + LATENCY_S, planner.update(plant_data.time, state)))
+            pending.append((plant_data.time + latency_s, planner.update(plant_data.time, state)))
             rows.append(_inspect(task, planner, explore_rows, refine_rows, plant_data.time, len(rows) % 8 == 7))
-            next_update += PERIOD_S
+            next_update += period_s
         while pending and pending[0][0] <= plant_data.time:
             active = pending.pop(0)[1]
         plant_data.ctrl[:] = command0 if active is None else active.command(plant_data.time)
@@ -88,14 +90,11 @@ def _inspect(task, planner, explore_rows, refine_rows, now_s, show):
     feasible = ~result.violated
     cost = np.where(feasible, task.running_cost(result.state, result.sensordata, controls), np.inf)
     order = np.argsort(cost, kind="stable")[:planner.config.cem.num_elites]
-    psi, e_perp = task.rollout_angles(read(result.sensordata, task._quat))
+    pos, psi, e_perp = task.object_track(result.sensordata)
     turn = np.degrees(psi[:, -1] - task.psi_measured)
     turn[~feasible] = np.nan
     if show:
-        c = task.config
-        pos = read(result.sensordata, task._pos)
-        terms = (c.w_pos * ((pos - task.p0) ** 2).sum(-1).sum(-1), c.w_par * ((psi - task.psi_des) ** 2).sum(-1),
-                 c.w_perp * (e_perp ** 2).sum(-1).sum(-1))
+        terms = [term.sum(axis=-1) for term in task.cost_terms(result.sensordata)]
         drift = np.linalg.norm(pos[:, -1] - task.p0, axis=-1) * 1e3
         tilt = np.degrees(np.linalg.norm(e_perp[:, -1], axis=-1))
         turning = np.argsort(np.where(feasible, -turn, np.inf))[:5]

@@ -3,7 +3,7 @@
     python scripts/twin_replay_gap.py RUN_DIR [--window 0.5] [--every 0.25]
 
 For windows starting every ``--every`` s (from 2 s on), sets the logged plant state into
-the hand scene at 2 / 5 / 10 ms timesteps, replays the logged commands for ``--window``
+the run's scene (its ``config.yaml``) built at 2 / 5 / 10 ms timesteps, replays the logged commands for ``--window``
 s and compares the prism's turn with what the plant did (the 2 ms row reproduces the
 plant itself; 10 ms is the default twin).
 """
@@ -17,15 +17,15 @@ import warnings
 import mujoco
 import numpy as np
 
-from primpc_drake.models.grasp import hand_scene_with_grasp
-from primpc_drake.models.hand_scene import HandSceneConfig
-from primpc_drake.tasks.orientation import quat_conj, quat_mul, twist_swing_z
+from primpc_drake.diagrams.config import load_simulation_config
+from primpc_drake.sim.run_folder import read_signals
+from primpc_drake.tasks.registry import get_task
+from primpc_drake.tasks.reorientation_metrics import unwrapped_heading
 
 
 def turn_deg(quats: np.ndarray) -> float:
     """Unwrapped rotation (deg) about the body z axis from the first to the last quaternion."""
-    twist = twist_swing_z(quat_mul(quat_conj(quats[0]), quats))[0]
-    return math.degrees(float(np.unwrap(np.asarray(twist))[-1]))
+    return math.degrees(float(unwrapped_heading(quats)[-1]))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -35,10 +35,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--every", type=float, default=0.25)
     args = parser.parse_args(argv)
     warnings.filterwarnings("ignore", message="Attach conflict")
-    log = np.load(f"{args.run_dir}/signals.npz")
-    times, states = log["true_state.time_s"], log["true_state.data"]
-    command_times, commands = log["command.time_s"], log["command.data"]
-    models = {dt: hand_scene_with_grasp(HandSceneConfig(object_af_m=0.040, timestep_s=dt)) for dt in (0.002, 0.005, 0.01)}
+    config = load_simulation_config(f"{args.run_dir}/config.yaml")
+    signals = read_signals(args.run_dir)
+    times, states = signals["true_state"]
+    command_times, commands = signals["command"]
+    entry = get_task(config.task)
+    models = {dt: entry.build_scene(config.scene, dt) for dt in (0.002, 0.005, 0.01)}
     nq = models[0.01].nq
     actual, predicted = [], {dt: [] for dt in models}
     for start in np.arange(2.0, times[-1] - args.window, args.every):

@@ -23,6 +23,7 @@ from primpc_drake.models.grasp import hand_scene_with_grasp
 from primpc_drake.models.hand_scene import HandSceneConfig
 from primpc_drake.primitives.finger_gait import GaitConfig, gait_trajectory
 from primpc_drake.tasks.orientation import quat_conj, quat_mul, twist_swing_z
+from primpc_drake.tasks.reorientation_metrics import unwrapped_heading
 
 PHASE_ORDERS = (("th", "ff", "mf", "rf"), ("th", "mf", "ff", "rf"), ("th", "rf", "mf", "ff"), ("ff", "th", "mf", "rf"))
 
@@ -41,6 +42,10 @@ class GaitReplay:
     @property
     def rate_deg_s(self) -> float:
         return self.rotation_deg / self.duration_s if self.duration_s > 0 else 0.0
+
+    def held(self, max_median_drift_m: float) -> bool:
+        """No drop, and the prism stayed within ``max_median_drift_m`` (median) of its start."""
+        return self.drop_time_s is None and self.median_drift_m <= max_median_drift_m
 
 
 def replay_gait(model: mujoco.MjModel, gait: GaitConfig, scene: HandSceneConfig) -> GaitReplay:
@@ -64,27 +69,26 @@ def replay_targets(model: mujoco.MjModel, targets: np.ndarray, rate_hz: float) -
     start = model.key("grasp").qpos.copy()
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("grasp").id)
-    q0 = start[3:7] / np.linalg.norm(start[3:7])
     table, palm = model.sensor("object_table_contact").adr[0], model.sensor("object_palm_contact").adr[0]
     sample_every = max(1, round(0.1 / model.opt.timestep))
     end_s = (len(targets) - 1) / rate_hz
-    psi, last, drift, tilt, palm_steps, steps, drop = 0.0, 0.0, [], [], 0, 0, None
+    poses, palm_steps, steps, drop = [start[0:7]], 0, 0, None  # object qpos every ~0.1 s
     while data.time < end_s:
         data.ctrl[:] = targets[min(int(data.time * rate_hz), len(targets) - 1)]
         mujoco.mj_step(model, data)
         steps += 1
         palm_steps += data.sensordata[palm] > 0
         if steps % sample_every == 0 or data.sensordata[table] > 0:
-            twist, swing = twist_swing_z(quat_mul(quat_conj(q0), data.qpos[3:7]))
-            psi += (float(twist) - last + math.pi) % (2 * math.pi) - math.pi
-            last = float(twist)
-            drift.append(float(np.linalg.norm(data.qpos[0:3] - start[0:3])))
-            tilt.append(math.degrees(float(np.linalg.norm(swing))))
+            poses.append(data.qpos[0:7].copy())
         if data.sensordata[table] > 0:
             drop = float(data.time)
             break
-    return GaitReplay(math.degrees(psi), float(data.time), drop, float(np.median(drift)), float(np.median(tilt)),
-                      float(palm_steps) / max(steps, 1))
+    poses = np.array(poses)
+    quat = poses[:, 3:7] / np.linalg.norm(poses[:, 3:7], axis=-1, keepdims=True)
+    swing = twist_swing_z(quat_mul(quat_conj(quat[0]), quat[1:]))[1]
+    return GaitReplay(math.degrees(float(unwrapped_heading(quat)[-1])), float(data.time), drop,
+                      float(np.median(np.linalg.norm(poses[1:, 0:3] - start[0:3], axis=-1))),
+                      float(np.median(np.degrees(np.linalg.norm(swing, axis=-1)))), float(palm_steps) / max(steps, 1))
 
 
 def random_gait(rng: np.random.Generator, duration_s: float = 12.0) -> GaitConfig:
@@ -138,7 +142,7 @@ class RankedGait:
     @property
     def qualified(self) -> bool:
         """No drop and no drift past the limit in any validation scene."""
-        return all(r.drop_time_s is None and r.median_drift_m <= self.max_median_drift_m for r in self.validation)
+        return all(r.held(self.max_median_drift_m) for r in self.validation)
 
     @property
     def robust_rate_deg_s(self) -> float:
@@ -162,7 +166,7 @@ def search_gaits(scene: HandSceneConfig, config: SearchConfig = SearchConfig(),
         screened.append((gait, result))
         if progress:
             progress(i, gait, result)
-    keep = [s for s in screened if s[1].drop_time_s is None and s[1].median_drift_m <= config.max_median_drift_m]
+    keep = [s for s in screened if s[1].held(config.max_median_drift_m)]
     keep.sort(key=lambda s: -s[1].rotation_deg)
     scenes = [scene] + [dataclasses.replace(scene, **dict(v)) for v in config.variations]
     models = [nominal] + [hand_scene_with_grasp(s) for s in scenes[1:]]

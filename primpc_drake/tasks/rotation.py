@@ -107,14 +107,22 @@ class RotationTask(Task):
         unwrapped = np.unwrap(np.concatenate([start, wrapped], axis=-1), axis=-1)[..., 1:]
         return self.psi_measured + unwrapped - self._psi_wrapped, e_perp
 
+    def object_track(self, sensordata: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Object position (N, T, 3) m, unwrapped psi (N, T) rad and e_perp (N, T, 2) rad."""
+        psi, e_perp = self.rollout_angles(read(sensordata, self._quat))
+        return read(sensordata, self._pos), psi, e_perp
+
+    def cost_terms(self, sensordata: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The weighted position, angle and tilt terms of every step, each (N, T)."""
+        c = self.config
+        pos, psi, e_perp = self.object_track(sensordata)
+        return (c.w_pos * np.sum((pos - self.p0) ** 2, axis=-1), c.w_par * (psi - self.psi_des) ** 2,
+                c.w_perp * np.sum(e_perp**2, axis=-1))
+
     def stage_costs(self, sensordata: np.ndarray) -> np.ndarray:
         """Running cost of every step, (N, T)."""
-        c = self.config
-        pos = read(sensordata, self._pos)
-        psi, e_perp = self.rollout_angles(read(sensordata, self._quat))
-        return (c.w_pos * np.sum((pos - self.p0) ** 2, axis=-1)
-                + c.w_par * (psi - self.psi_des) ** 2
-                + c.w_perp * np.sum(e_perp**2, axis=-1))
+        position, angle, tilt = self.cost_terms(sensordata)
+        return position + angle + tilt
 
     def running_cost(self, state: np.ndarray, sensordata: np.ndarray, control: np.ndarray) -> np.ndarray:
         """Cost of each rollout (N,): stage costs summed over the horizon."""
