@@ -1,7 +1,15 @@
-"""Rebuild the shipped rotation primitive from the project's scripted finger gait.
+"""Rebuild the shipped rotation primitives from the project's scripted finger gaits.
 
+    python scripts/make_rotation_primitive.py --gaits searched --cycle --out primpc_drake/data/rotation_gait_40mm.npz
     python scripts/make_rotation_primitive.py [--out primpc_drake/data/rotation_primitive_40mm.npz]
-    python scripts/make_rotation_primitive.py --gaits searched --out runs/searched.npz
+
+The first is the rotation task's default (``gait_phase`` on): the searched gaits' PCA
+(below) plus ``CYCLE_GAIT``'s gait cycle, one 120 deg period of its joint targets every
+0.5 deg of prism angle (``finger_gait.gait_cycle``), for ``planning.gait_phase_space``.
+Read at the gait's own speed (66 deg/s) open loop the cycle turns the prism 127 deg in
+4 s and 1482 deg in 44 s, then drops it; in closed loop (README) the MPC keeps it.
+The second, described next, is the default with ``gait_phase`` off (the paper's plain
+``[z, dq]`` knot), and what ``primpc primitives extract --gait`` rebuilds.
 
 Five gaits (varied speed, stance window, swing fraction and press depth, 12 s each,
 ~60 s in total as in the paper's extraction data) around the 40 mm prism grasp, turned
@@ -36,6 +44,7 @@ Deterministic: rerunning gives the same arrays.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import pathlib
 import warnings
 
@@ -44,7 +53,7 @@ import numpy as np
 from primpc_drake.models.grasp import hand_scene_with_grasp
 from primpc_drake.models.hand_scene import HandSceneConfig
 from primpc_drake.primitives.extraction import ExtractionConfig, extract_primitive
-from primpc_drake.primitives.finger_gait import GaitConfig, gait_trajectory
+from primpc_drake.primitives.finger_gait import GaitConfig, gait_cycle, gait_trajectory
 from primpc_drake.primitives.io import save_primitive
 
 GAITS = (  # hand-picked: the shipped primitive
@@ -70,6 +79,10 @@ SEARCHED_GAITS = (
     GaitConfig(speed_deg_s=45.1471, window_deg=19.6654, swing_fraction=0.1672, lift_m=0.0217, press_m=0.0046,
                phase_order=("ff", "th", "mf", "rf")),
 )
+# The gait cycle (``--cycle``): the second searched gait with its stance window rounded
+# (14.8364 -> 14.8444 deg) so that its finger cycle is exactly 40 deg and the joint targets
+# repeat every 120 deg of prism rotation (``finger_gait.cycle_period_deg``).
+CYCLE_GAIT = dataclasses.replace(SEARCHED_GAITS[1], window_deg=20.0 * (1.0 - SEARCHED_GAITS[1].swing_fraction))
 DEFAULT_OUT = pathlib.Path(__file__).resolve().parents[1] / "primpc_drake" / "data" / "rotation_primitive_40mm.npz"
 
 
@@ -80,6 +93,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--gaits", choices=("hand-picked", "searched"), default="hand-picked")
     parser.add_argument("--num-components", type=int, default=None,
                         help="force d (0: from --gamma; default 4 for hand-picked gaits, gamma for searched)")
+    parser.add_argument("--cycle", action="store_true",
+                        help="also store CYCLE_GAIT's gait cycle (for action_space=gait_phase)")
     args = parser.parse_args(argv)
     searched = args.gaits == "searched"
     gaits = SEARCHED_GAITS if searched else GAITS
@@ -108,6 +123,13 @@ def main(argv: list[str] | None = None) -> int:
         "ik_worst_error_m": round(worst, 5),
         "script": "scripts/make_rotation_primitive.py",
     })
+    if args.cycle:
+        cycle, cycle_err = gait_cycle(model, CYCLE_GAIT, scene, start)
+        primitive = dataclasses.replace(primitive, cycle=cycle, metadata={
+            **primitive.metadata, "how": primitive.metadata["how"] + "; gait cycle: CYCLE_GAIT's joint targets over "
+            "one period, every 0.5 deg of prism angle, from fingertip IK (second period)",
+            "cycle_gait": repr(CYCLE_GAIT), "cycle_ik_worst_error_m": round(cycle_err, 5),
+            "cycle_period_deg": round(float(np.degrees(cycle.period_rad)), 6)})
     path = save_primitive(primitive, args.out)
     print(f"wrote {path}: d = {primitive.basis.shape[1]} components, explained variance "
           f"{np.round(primitive.explained_variance, 3).tolist()} (sum {primitive.explained_variance.sum():.3f}), "

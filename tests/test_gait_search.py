@@ -9,7 +9,7 @@ import pytest
 
 from primpc_drake.models.grasp import hand_scene_with_grasp
 from primpc_drake.models.hand_scene import HandSceneConfig
-from primpc_drake.primitives.finger_gait import GaitConfig
+from primpc_drake.primitives.finger_gait import GaitConfig, gait_cycle
 from primpc_drake.primitives.gait_search import (SearchConfig, gait_literal, project_gait, replay_gait, replay_targets,
                                                  search_gaits)
 
@@ -70,3 +70,14 @@ def test_bad_input_names_the_problem(model):
         SearchConfig(variations=((("object_fricton", 0.7),),))
     with pytest.raises(ValueError, match="nu=16"):
         replay_targets(model, np.zeros((10, 15)), 100.0)
+
+
+def test_the_primitive_scripts_gait_cycle_read_at_its_speed_turns_the_prism(model):
+    gait = runpy.run_path(str(SCRIPT))["CYCLE_GAIT"]
+    cycle, ik_error = gait_cycle(model, gait, SCENE, model.key("grasp").qpos.copy())
+    assert cycle.period_rad == pytest.approx(np.radians(120.0)) and ik_error < 0.005
+    rate_hz = 100.0
+    phase = np.radians(gait.speed_deg_s) * np.arange(400) / rate_hz  # 4 s
+    r = replay_targets(model, cycle.at(phase), rate_hz)
+    assert r.drop_time_s is None and r.rotation_deg > 90.0  # measured 127 deg (60 s: 1482 deg, then a drop at 44 s)
+    assert r.median_drift_m < 0.01 and r.palm_contact_fraction == 0.0

@@ -10,6 +10,7 @@ from primpc_drake.primitives.finger_gait import GaitConfig, fingertip_targets, h
 from primpc_drake.primitives.io import load_primitive
 
 SHIPPED = pathlib.Path(__file__).resolve().parents[1] / "primpc_drake" / "data" / "rotation_primitive_40mm.npz"
+SHIPPED_GAIT = SHIPPED.with_name("rotation_gait_40mm.npz")
 
 
 def test_shipped_primitive_is_valid_and_honestly_labelled():
@@ -101,3 +102,18 @@ def test_searched_gaits_primitive_keeps_a_gait_that_turns_the_prism_in_its_subsp
     assert full.drop_time_s is None and projected.drop_time_s is None
     assert full.rate_deg_s > 20.0 and projected.rate_deg_s > 10.0  # measured 31.7 / 29.5 deg/s
     assert abs(four.rate_deg_s) < 3.0  # 4 components lose it: measured 0.6 deg/s
+
+
+def test_shipped_gait_primitive_is_what_the_script_makes_and_says_where_its_cycle_comes_from(tmp_path):
+    import runpy
+
+    script = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"
+    runpy.run_path(str(script))["main"](["--gaits", "searched", "--cycle", "--out", str(tmp_path / "g.npz")])
+    rebuilt, shipped = load_primitive(tmp_path / "g.npz"), load_primitive(SHIPPED_GAIT)
+    for name in ("q_bar", "basis", "coef_min", "coef_max", "explained_variance"):
+        np.testing.assert_allclose(getattr(rebuilt, name), getattr(shipped, name), atol=1e-9, err_msg=name)
+    np.testing.assert_allclose(rebuilt.cycle.q, shipped.cycle.q, atol=1e-9)
+    assert (rebuilt.cycle.period_rad, rebuilt.cycle.rate_rad_s) == (shipped.cycle.period_rad, shipped.cycle.rate_rad_s)
+    assert shipped.cycle.q.shape == (240, 16) and shipped.metadata["cycle_period_deg"] == 120.0
+    assert "open-loop" in shipped.metadata["source"] and "NOT a learned policy" in shipped.metadata["source"]
+    assert "window_deg=14.844" in shipped.metadata["cycle_gait"]

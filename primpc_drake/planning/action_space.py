@@ -107,6 +107,13 @@ class ActionSpace(abc.ABC):
         decode does not clamp, leaving the decoded command unchanged."""
         return np.clip(self._check_latent("latent", latent), self.latent_low, self.latent_high)
 
+    def continue_latent(self, latent: np.ndarray, elapsed_s: np.ndarray) -> np.ndarray:
+        """(T, dim): how a plan that ends at ``latent`` (dim,) goes on ``elapsed_s`` (T,)
+        seconds later when the planner extends it (warm start, first plan). By default it
+        holds; a rhythmic space (``GaitPhaseSpace``) keeps its phase moving."""
+        end = self._check_latent("latent", latent)
+        return np.tile(end, (np.asarray(elapsed_s).size, 1))
+
     def interpolate(
         self,
         knots: np.ndarray,

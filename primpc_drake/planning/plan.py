@@ -7,7 +7,8 @@ extrapolating.
 
 Receding horizon (:func:`shift_plan`): the next update starts from the previous plan
 re-expressed at knot times spread over the horizon starting at the new "now" --
-evaluate the old latent spline there (holding its end beyond its span).
+evaluate the old latent spline there, and beyond its span let the action space continue
+it (``ActionSpace.continue_latent``: a hold, or a gait phase that keeps moving).
 """
 
 from __future__ import annotations
@@ -80,14 +81,19 @@ def shift_plan(plan: Plan, new_start_time_s: float, horizon_s: float, num_knots:
 
     Exact wherever the new knots' spline reproduces the old one (e.g. shifting by whole
     knot intervals with zero/linear interpolation, or any shift of a cubic-polynomial
-    latent under cubic interpolation); beyond the old span the old end value is held.
+    latent under cubic interpolation); beyond the old span the action space continues
+    the old end (``ActionSpace.continue_latent``; by default a hold).
     """
     start = as_finite_scalar("new_start_time_s", new_start_time_s)
     times = start + knot_times(horizon_s, num_knots)
+    knots = plan.latent(times)
+    beyond = times > plan.end_time_s
+    if beyond.any():
+        knots[beyond] = plan.action_space.continue_latent(plan.knots[-1], times[beyond] - plan.end_time_s)
     return Plan(
         start_time_s=start,
         knot_times_s=times,
-        knots=plan.latent(times),
+        knots=knots,
         interpolation=plan.interpolation,
         action_space=plan.action_space,
     )

@@ -165,10 +165,11 @@ class SamplingPlanner:
         self.close()
 
     def reset(self, time_s: float, control: np.ndarray) -> Plan:
-        """Start over from a plan that holds ``control`` (ncontrol,); reseeds the sampler."""
+        """Start over from a plan that holds ``control`` (ncontrol,) -- or, in a rhythmic
+        space, continues from it (``ActionSpace.continue_latent``); reseeds the sampler."""
         start = as_finite_scalar("time_s", time_s)
         latent = self._space.latent_from_control(as_float_array("control", control, (self._space.ncontrol,)))
-        knots = np.tile(latent, (self._config.num_knots, 1))
+        knots = self._space.continue_latent(latent, self._knot_offsets_s)
         self._plan = Plan(start, start + self._knot_offsets_s, knots, self._config.interpolation, self._space)
         # Zero std: until elites exist, the sampling spread is exactly the two floors.
         self._cem = CemState(mean=knots, std=np.zeros_like(knots), rng=np.random.default_rng(self._config.seed))

@@ -16,7 +16,8 @@ carry is "kinematic finger coordination"). The gait is purely kinematic:
 * Damped least-squares IK (``models.ik``) turns fingertip targets into joint targets,
   warm-started along the path.
 
-``gait_trajectory`` returns joint targets sampled at ``rate_hz``, ready for PCA.
+``gait_trajectory`` returns joint targets sampled at ``rate_hz``, ready for PCA;
+``gait_cycle`` one period of them as a function of the prism angle (``GaitCycle``).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import numpy as np
 from primpc_drake.models.grasp import CONTACT_FACES_DEG, TIP_RADIUS_M
 from primpc_drake.models.hand_scene import FINGERS, HandSceneConfig
 from primpc_drake.models.ik import site_position_ik
+from primpc_drake.primitives.gait_cycle import GaitCycle
 
 
 
@@ -117,3 +119,32 @@ def gait_trajectory(model: mujoco.MjModel, config: GaitConfig, scene: HandSceneC
 def _smoothstep(x: np.ndarray) -> np.ndarray:
     x = np.clip(x, 0.0, 1.0)
     return x * x * (3.0 - 2.0 * x)
+
+
+def cycle_period_deg(config: GaitConfig, max_multiple: int = 12) -> float:
+    """Prism rotation (deg) after which the gait's joint targets repeat: the least common
+    multiple of the finger cycle ``2 window / (1 - swing)`` and the hexagon's 60 deg.
+    ValueError if they are not commensurate within ``max_multiple`` hexagon steps."""
+    finger_cycle = 2.0 * config.window_deg / (1.0 - config.swing_fraction)
+    for multiple in range(1, max_multiple + 1):
+        cycles = multiple * 60.0 / finger_cycle
+        if abs(cycles - round(cycles)) < 1e-6 and round(cycles) >= 1:
+            return multiple * 60.0
+    raise ValueError(f"gait finger cycle {finger_cycle:.6g} deg and the hexagon's 60 deg have no common multiple "
+                     f"up to {max_multiple * 60} deg; choose window_deg = k * 30 * (1 - swing_fraction) / n")
+
+
+def gait_cycle(model: mujoco.MjModel, config: GaitConfig, scene: HandSceneConfig, start_qpos: np.ndarray,
+               step_deg: float = 0.5) -> tuple[GaitCycle, float]:
+    """One period of the gait's joint targets against prism angle, every ``step_deg``, at
+    the gait's speed as nominal rate; and
+    the worst IK error (m). The period taken is the second one, so the IK's warm start
+    from ``start_qpos`` has settled onto the cycle."""
+    period = cycle_period_deg(config)
+    rows = round(period / step_deg)
+    if abs(rows * step_deg - period) > 1e-9:
+        raise ValueError(f"step_deg={step_deg} must divide the gait period {period} deg")
+    rate = 100.0
+    sampled = dataclasses.replace(config, speed_deg_s=step_deg * rate, rate_hz=rate, duration_s=2.0 * rows / rate)
+    _, q, worst = gait_trajectory(model, sampled, scene, start_qpos)
+    return GaitCycle(q[rows:2 * rows], math.radians(period), math.radians(config.speed_deg_s)), worst

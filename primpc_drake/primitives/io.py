@@ -3,6 +3,8 @@
 Format version 1 (``FORMAT_VERSION``): arrays ``q_bar`` (n,), ``basis`` (n, d),
 ``coef_min`` (d,), ``coef_max`` (d,), ``explained_variance`` (d,); ``joint_names`` and
 all provenance (source, how it was made, gamma, date, ...) live in ``metadata_json``.
+Optional: a gait cycle (``GaitCycle``) as ``cycle_q`` (M, n), ``cycle_period_rad`` () and
+``cycle_rate_rad_s`` () (absent: 0).
 Loading re-validates everything through ``Primitive`` (shapes, finiteness,
 orthonormality) and names the file in every error.
 """
@@ -15,6 +17,7 @@ import zipfile
 
 import numpy as np
 
+from primpc_drake.primitives.gait_cycle import GaitCycle
 from primpc_drake.primitives.primitive import Primitive
 
 FORMAT_VERSION = 1
@@ -29,8 +32,11 @@ def save_primitive(primitive: Primitive, path: str | pathlib.Path) -> pathlib.Pa
     path.parent.mkdir(parents=True, exist_ok=True)
     meta = {"format": "primpc-primitive", "format_version": FORMAT_VERSION,
             "joint_names": list(primitive.joint_names), **dict(primitive.metadata)}
-    np.savez(path, metadata_json=np.array(json.dumps(meta, sort_keys=True)),
-             **{name: getattr(primitive, name) for name in _ARRAYS})
+    arrays = {name: getattr(primitive, name) for name in _ARRAYS}
+    if primitive.cycle is not None:
+        arrays.update(cycle_q=primitive.cycle.q, cycle_period_rad=np.array(primitive.cycle.period_rad),
+                      cycle_rate_rad_s=np.array(primitive.cycle.rate_rad_s))
+    np.savez(path, metadata_json=np.array(json.dumps(meta, sort_keys=True)), **arrays)
     return path
 
 
@@ -57,8 +63,14 @@ def load_primitive(path: str | pathlib.Path) -> Primitive:
     names = meta.pop("joint_names", None)
     for key in ("format", "format_version"):
         meta.pop(key)
+    if ("cycle_q" in contents) != ("cycle_period_rad" in contents):
+        raise ValueError(f"primitive file {path}: cycle_q and cycle_period_rad come together or not at all")
     try:
-        return Primitive(joint_names=tuple(names or ()), metadata=meta,
+        cycle = None
+        if "cycle_q" in contents:
+            cycle = GaitCycle(contents["cycle_q"], float(contents["cycle_period_rad"]),
+                              float(contents.get("cycle_rate_rad_s", 0.0)))
+        return Primitive(joint_names=tuple(names or ()), metadata=meta, cycle=cycle,
                          **{name: contents[name] for name in _ARRAYS})
     except ValueError as exc:
         raise ValueError(f"primitive file {path}: {exc}") from None

@@ -7,8 +7,10 @@ range ``[p_min_j, p_max_j]`` of each coefficient ``z_j = phi_j . (q - q_bar)`` o
 extraction data; the CEM sampling floors are derived from ``coef_max - coef_min``.
 
 Units: joint commands (q_bar, basis directions applied to z) in rad; z in rad along a
-unit-norm direction. This module only holds and validates the data; extraction and file
-IO live elsewhere.
+unit-norm direction. A primitive may also carry a gait ``cycle``
+(``primitives.gait_cycle``): the order in which the coordinated joints move, as a
+periodic function of one phase. This module only holds and validates the data;
+extraction and file IO live elsewhere.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from primpc_drake.planning.validation import as_float_array, frozen_copy
+from primpc_drake.primitives.gait_cycle import GaitCycle
 
 # Orthonormality tolerance on Phi^T Phi - I: PCA output written to text files with
 # ~8 significant digits must still pass, an unnormalised basis must not.
@@ -38,6 +41,7 @@ class Primitive:
       explained_variance: (d,) fraction of the data variance along each column, in
         [0, 1], summing to <= 1.
       metadata: free-form provenance (data source, gamma, object size, ...).
+      cycle: optional gait cycle over the same joints (``GaitCycle``), or None.
     """
 
     joint_names: tuple[str, ...]
@@ -47,6 +51,7 @@ class Primitive:
     coef_max: np.ndarray
     explained_variance: np.ndarray
     metadata: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    cycle: GaitCycle | None = None
 
     def __post_init__(self) -> None:
         names = tuple(self.joint_names)
@@ -77,6 +82,8 @@ class Primitive:
             raise ValueError(
                 f"Primitive.explained_variance must be fractions in [0, 1] summing to <= 1, got {variance}"
             )
+        if self.cycle is not None and (not isinstance(self.cycle, GaitCycle) or self.cycle.num_joints != n):
+            raise ValueError(f"Primitive.cycle must be None or a GaitCycle over the {n} joints, got {self.cycle!r}")
         set_field = object.__setattr__  # frozen: normalise the fields once, here
         set_field(self, "joint_names", names)
         set_field(self, "q_bar", frozen_copy(q_bar))
@@ -133,4 +140,5 @@ class Primitive:
             coef_max=self.coef_max,
             explained_variance=self.explained_variance,
             metadata={**self.metadata, "embedded_from": self.joint_names},
+            cycle=None if self.cycle is None else self.cycle.embedded(rows, len(names), fill),
         )
