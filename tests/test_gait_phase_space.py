@@ -209,3 +209,5 @@ def test_gait_phase_with_a_primitive_without_cycle_names_the_file(hand_model, tm
         get_task("rotation").make(hand_model, {"gait_phase": "yes"})
     with pytest.raises(ValueError, match="phase_refine_rad"):
         get_task("rotation").make(hand_model, {"phase_refine_rad": 0.2})
+    with pytest.raises(ValueError, match="correction_decay_s must be a number"):
+        get_task("rotation").make(hand_model, {"correction_decay_s": "fast"})

@@ -6,10 +6,11 @@ from primpc_drake.diagrams.config import ControllerConfig, LoggingConfig, Planne
 from primpc_drake.sim.run import run_simulation
 
 
-def test_shipped_primitive_closed_loop_keeps_the_prism_off_the_table(tmp_path):
+def test_shipped_primitive_closed_loop_turns_the_prism_and_keeps_it_off_the_table(tmp_path):
+    # The defaults (gait phase about the shipped cycle) at a small budget, 3 s.
     config = SimulationConfig(
-        task="rotation", duration_s=1.5, seed=0,
-        controller=ControllerConfig(planner=PlannerSettings(num_samples=32, num_elites=10, nthread=2)),
+        task="rotation", duration_s=3.0, seed=0,
+        controller=ControllerConfig(planner=PlannerSettings(num_samples=64, num_elites=10, nthread=2)),
         logging=LoggingConfig(plots=False, replay=False))
     result = run_simulation(config, tmp_path / "run", progress=False)
     assert result.status == "completed"
@@ -18,4 +19,6 @@ def test_shipped_primitive_closed_loop_keeps_the_prism_off_the_table(tmp_path):
     assert metrics["task_metrics"]["drops"] == 0
     assert metrics["task_metrics"]["palm_contact_fraction"] == 0.0
     assert metrics["commands"]["all_finite"] and metrics["commands"]["within_limits"]
-    assert metrics["planner"]["plan_updates"] >= 30  # one per 38 ms over 1.5 s
+    assert metrics["planner"]["plan_updates"] >= 78  # one per 38 ms over 3 s
+    # Measured 94 deg (seeds 1 / 2: 162 / 56; the plain [z, dq] knot: 24 / 140 / 53).
+    assert metrics["task_metrics"]["max_rotation_deg"] > 45.0

@@ -75,7 +75,11 @@ class RotationOptions:
             if getattr(self, name) is None:
                 object.__setattr__(self, name, phase if self.gait_phase else paper)
         check_space_options("RotationOptions", self)
-        if not (0 < self.phase_refine_rad < self.phase_explore_rad):
+        for name in ("phase_explore_rad", "phase_refine_rad", "phase_rate_scale", "correction_decay_s"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ValueError(f"RotationOptions.{name} must be a number, got {value!r}")
+        if not (0 < self.phase_refine_rad < self.phase_explore_rad < float("inf")):
             raise ValueError("RotationOptions: need 0 < phase_refine_rad < phase_explore_rad, got "
                              f"{self.phase_refine_rad!r} / {self.phase_explore_rad!r}")
         if not (0 <= self.phase_rate_scale < float("inf")):
