@@ -144,6 +144,13 @@ def actuator_ctrl_range(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     return low, high
 
 
+def absorbed_residual(base: np.ndarray, dq: np.ndarray, space: ActionSpace, start: int) -> np.ndarray:
+    """The residual that makes ``base + dq`` the clamped command it decodes to (module
+    docstring), kept in ``space``'s latent box from index ``start`` on."""
+    absorbed = np.clip(base + dq, space.ctrl_low, space.ctrl_high) - base
+    return np.clip(absorbed, space.latent_low[start:], space.latent_high[start:])
+
+
 def _checked_range(owner: str, low: object, high: object, size: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     low_a = as_float_array(f"{owner}.ctrl_low", low, (size,))
     high_a = as_float_array(f"{owner}.ctrl_high", high, (low_a.size,))
@@ -300,8 +307,7 @@ class PrimitiveResidualSpace(ActionSpace):
             return eta
         d = self.primitive.dim
         base = self.primitive.q_bar + eta[..., :d] @ self.primitive.basis.T
-        dq = np.clip(base + eta[..., d:], self.ctrl_low, self.ctrl_high) - base
-        eta[..., d:] = np.clip(dq, self.latent_low[d:], self.latent_high[d:])
+        eta[..., d:] = absorbed_residual(base, eta[..., d:], self, d)
         return eta
 
 

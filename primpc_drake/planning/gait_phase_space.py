@@ -35,7 +35,7 @@ import dataclasses
 
 import numpy as np
 
-from primpc_drake.planning.action_space import ActionSpace, _checked_floors, _checked_range
+from primpc_drake.planning.action_space import ActionSpace, _checked_floors, _checked_range, absorbed_residual
 from primpc_drake.planning.validation import as_float_array, frozen_copy
 from primpc_drake.primitives.primitive import Primitive
 
@@ -155,8 +155,6 @@ class GaitPhaseSpace(ActionSpace):
         eta = super().project(latent)
         if not (self.residual and self.absorb_clamp):
             return eta
-        d = self.primitive.dim
-        base = self._base(eta)
-        dq = np.clip(base + eta[..., 1 + d:], self.ctrl_low, self.ctrl_high) - base
-        eta[..., 1 + d:] = np.clip(dq, self.latent_low[1 + d:], self.latent_high[1 + d:])
+        start = 1 + self.primitive.dim
+        eta[..., start:] = absorbed_residual(self._base(eta), eta[..., start:], self, start)
         return eta
