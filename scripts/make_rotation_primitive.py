@@ -25,7 +25,7 @@ initial grasp to its joint limits. Rechecked once the residual absorbs the comma
 (``absorb_clamp``, 10 s, seed 0): d = 7 plateaus at 190 deg (197 at 10 s), d = 4 turns
 337 deg and keeps going. The explained variance kept (0.706) is in the file.
 
-``--gaits searched`` builds the alternative from the five best gaits of the open-loop
+``--gaits searched`` uses instead the five best gaits of the open-loop
 search (``scripts/search_rotation_gaits.py``, ``primitives.gait_search``), gamma = 0.9
 (7 components) unless ``--num-components``. Those gaits, replayed with the position
 actuators from the grasp, turn the prism at 32-37 deg/s for 24 s without a drop (no less
@@ -33,11 +33,12 @@ than 30 deg/s with friction x0.7 / x1.3 or mass x1.5), where the five hand-picke
 turn it at 8-13 deg/s (the searched ones lift the swinging finger 17-25 mm instead of 15
 and are commanded faster; with the lift cut to 5 mm they turn 0-14 deg in 4 s instead of
 98-134). Projected onto the 7 components they still turn it open loop (9-29 deg/s, no
-drop); onto 4 they do not (0.1-0.3 deg/s). In closed loop it is not the better default
-(N = 350, max rotation): with the residual at the paper's floors 301 deg in 20 s (seed
+drop); onto 4 they do not (0.1-0.3 deg/s). Without its cycle, with the plain knot, it
+turns less than the hand-picked one in closed loop (N = 350, max rotation): with the residual at the paper's floors 301 deg in 20 s (seed
 0; the hand-picked primitive had 399 by then); with residual floors 0.3 / 0.03 rad 551 /
 573 deg in 60 s (seeds 0 / 1), no drop, against the hand-picked primitive's 786 / 695 at
-the paper's floors. Commands and the other probes in the README.
+the paper's floors; with its cycle it is the default (5-6 revolutions in 60 s). Commands
+and the other probes in the README.
 Deterministic: rerunning gives the same arrays.
 """
 
@@ -56,7 +57,7 @@ from primpc_drake.primitives.extraction import ExtractionConfig, extract_primiti
 from primpc_drake.primitives.finger_gait import GaitConfig, gait_cycle, gait_trajectory
 from primpc_drake.primitives.io import save_primitive
 
-GAITS = (  # hand-picked: the shipped primitive
+GAITS = (  # hand-picked: the shipped primitive for gait_phase=false
     GaitConfig(speed_deg_s=30.0, window_deg=15.0, swing_fraction=0.20, press_m=0.005),
     GaitConfig(speed_deg_s=20.0, window_deg=15.0, swing_fraction=0.25, press_m=0.005),
     GaitConfig(speed_deg_s=35.0, window_deg=12.0, swing_fraction=0.20, press_m=0.004),
@@ -80,7 +81,7 @@ SEARCHED_GAITS = (
                phase_order=("ff", "th", "mf", "rf")),
 )
 # The gait cycle (``--cycle``): the second searched gait with its stance window rounded
-# (14.8364 -> 14.8444 deg) so that its finger cycle is exactly 40 deg and the joint targets
+# (14.8364 -> 14.844 deg) so that its finger cycle is exactly 40 deg and the joint targets
 # repeat every 120 deg of prism rotation (``finger_gait.cycle_period_deg``).
 CYCLE_GAIT = dataclasses.replace(SEARCHED_GAITS[1], window_deg=20.0 * (1.0 - SEARCHED_GAITS[1].swing_fraction))
 DEFAULT_OUT = pathlib.Path(__file__).resolve().parents[1] / "primpc_drake" / "data" / "rotation_primitive_40mm.npz"
@@ -94,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--num-components", type=int, default=None,
                         help="force d (0: from --gamma; default 4 for hand-picked gaits, gamma for searched)")
     parser.add_argument("--cycle", action="store_true",
-                        help="also store CYCLE_GAIT's gait cycle (for action_space=gait_phase)")
+                        help="also store CYCLE_GAIT's gait cycle (for the rotation option gait_phase)")
     args = parser.parse_args(argv)
     searched = args.gaits == "searched"
     gaits = SEARCHED_GAITS if searched else GAITS

@@ -136,10 +136,9 @@ def cycle_period_deg(config: GaitConfig, max_multiple: int = 12) -> float:
 
 def gait_cycle(model: mujoco.MjModel, config: GaitConfig, scene: HandSceneConfig, start_qpos: np.ndarray,
                step_deg: float = 0.5) -> tuple[GaitCycle, float]:
-    """One period of the gait's joint targets against prism angle, every ``step_deg``, at
-    the gait's speed as nominal rate; and
-    the worst IK error (m). The period taken is the second one, so the IK's warm start
-    from ``start_qpos`` has settled onto the cycle."""
+    """One period of the gait's joint targets against prism angle, every ``step_deg``,
+    with the gait's speed as its nominal rate; and the worst IK error (m). The period
+    taken is the second one, so the IK's warm start from ``start_qpos`` has settled."""
     period = cycle_period_deg(config)
     rows = round(period / step_deg)
     if abs(rows * step_deg - period) > 1e-9:

@@ -2,13 +2,13 @@
 
 A kinematic gait (``finger_gait``) is only a fingertip schedule; whether tracking it with
 the position actuators turns the prism depends on contact dynamics the IK ignores: the
-hand-picked gaits of the shipped primitive, replayed open loop, turn it at only
+hand-picked gaits of the plain-knot primitive, replayed open loop, turn it at only
 8-13 deg/s for a commanded 20-35 deg/s. :func:`replay_gait` runs a gait's joint targets
 open loop in the hand scene from the grasp keyframe and measures what the prism did;
 :func:`search_gaits` samples gait parameters, replays each and ranks them by the
 slowest rotation rate over a set of scene variations (a gait that only works at one
 friction is not coordination, it is luck). ``scripts/make_rotation_primitive.py
---gaits searched`` builds a primitive from the best five (not the shipped one: see there).
+--gaits searched --cycle`` builds the rotation default from the best five and a cycle.
 """
 
 from __future__ import annotations
