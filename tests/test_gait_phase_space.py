@@ -211,3 +211,14 @@ def test_gait_phase_with_a_primitive_without_cycle_names_the_file(hand_model, tm
         get_task("rotation").make(hand_model, {"phase_refine_rad": 0.2})
     with pytest.raises(ValueError, match="correction_decay_s must be a number"):
         get_task("rotation").make(hand_model, {"correction_decay_s": "fast"})
+
+
+def test_an_arm_hand_space_goes_on_with_its_hands_gait_and_holds_the_pose():
+    from primpc_drake.planning.action_space import ArmHandSpace
+
+    hand = GaitPhaseSpace(primitive(GaitCycle(circle_cycle().q, PERIOD, rate_rad_s=0.8)), LOW, HIGH)
+    space = ArmHandSpace(hand, pos_low_m=[-1, -1, 0], pos_high_m=[1, 1, 1])
+    end = np.concatenate((hand.latent_from_control(hand.primitive.cycle.q[5]), [0.1, 0.2, 0.3, 0.0, 0.1, 0.0]))
+    went_on = space.continue_latent(end, np.array([0.0, 0.5]))
+    np.testing.assert_allclose(went_on[:, 0], end[0] + 0.8 * np.array([0.0, 0.5]))
+    np.testing.assert_array_equal(went_on[:, hand.dim:], np.tile(end[hand.dim:], (2, 1)))

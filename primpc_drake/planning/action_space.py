@@ -151,6 +151,28 @@ def absorbed_residual(base: np.ndarray, dq: np.ndarray, space: ActionSpace, star
     return np.clip(absorbed, space.latent_low[start:], space.latent_high[start:])
 
 
+def checked_primitive_space(owner: str, space: object, num_actuators: int) -> tuple[np.ndarray, np.ndarray]:
+    """The checks every primitive-based space shares -- ``space.primitive`` a Primitive over
+    the ``num_actuators`` actuators, its bool switches, its (explore, refine) pairs -- and
+    its coefficient floors ``coef_floor_scale * coef_range`` (explore (d,), refine (d,))."""
+    prim = space.primitive
+    if not isinstance(prim, Primitive):
+        raise ValueError(f"{owner}.primitive must be a Primitive, got {type(prim).__name__}")
+    if prim.num_joints != num_actuators:
+        raise ValueError(
+            f"{owner}: primitive spans {prim.num_joints} joints but there are {num_actuators} actuators; "
+            "use Primitive.embedded(actuator_joint_names, q_fill) to cover all of them"
+        )
+    for name in ("residual", "absorb_clamp"):
+        if not isinstance(getattr(space, name), bool):
+            raise ValueError(f"{owner}.{name} must be a bool, got {getattr(space, name)!r}")
+    for name in ("coef_floor_scale", "residual_floors", "phase_floors_rad"):
+        if hasattr(space, name) and len(getattr(space, name)) != 2:
+            raise ValueError(f"{owner}.{name} must be an (explore, refine) pair")
+    return _checked_floors(f"{owner} coefficient", space.coef_floor_scale[0] * prim.coef_range,
+                           space.coef_floor_scale[1] * prim.coef_range, prim.dim)
+
+
 def _checked_range(owner: str, low: object, high: object, size: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     low_a = as_float_array(f"{owner}.ctrl_low", low, (size,))
     high_a = as_float_array(f"{owner}.ctrl_high", high, (low_a.size,))
@@ -235,21 +257,8 @@ class PrimitiveResidualSpace(ActionSpace):
     def __post_init__(self) -> None:
         owner = "PrimitiveResidualSpace"
         prim = self.primitive
-        if not isinstance(prim, Primitive):
-            raise ValueError(f"{owner}.primitive must be a Primitive, got {type(prim).__name__}")
         low, high = _checked_range(owner, self.ctrl_low, self.ctrl_high)
-        if prim.num_joints != low.size:
-            raise ValueError(
-                f"{owner}: primitive spans {prim.num_joints} joints but there are {low.size} actuators; "
-                "use Primitive.embedded(actuator_joint_names, q_fill) to cover all of them"
-            )
-        if not isinstance(self.absorb_clamp, bool):
-            raise ValueError(f"{owner}.absorb_clamp must be a bool, got {self.absorb_clamp!r}")
-        if len(self.coef_floor_scale) != 2 or len(self.residual_floors) != 2:
-            raise ValueError(f"{owner}: coef_floor_scale and residual_floors are (explore, refine) pairs")
-        coef_explore, coef_refine = _checked_floors(
-            f"{owner} coefficient", self.coef_floor_scale[0] * prim.coef_range,
-            self.coef_floor_scale[1] * prim.coef_range, prim.dim)
+        coef_explore, coef_refine = checked_primitive_space(owner, self, low.size)
         # One explore floor beyond the data range each way: exploration reaches past the
         # demonstrated postures, but the mean cannot wander off indefinitely.
         z_low = prim.coef_min - coef_explore
@@ -392,6 +401,13 @@ class ArmHandSpace(ActionSpace):
         h = self.hand.dim
         return np.concatenate((self.hand.project(eta[..., :h]),
                                np.clip(eta[..., h:], self.latent_low[h:], self.latent_high[h:])), axis=-1)
+
+    def continue_latent(self, latent: np.ndarray, elapsed_s: np.ndarray) -> np.ndarray:
+        """The hand space continues its part (a gait goes on); the pose holds."""
+        eta = self._check_latent("latent", latent)
+        h = self.hand.dim
+        return np.concatenate((self.hand.continue_latent(eta[:h], elapsed_s),
+                               super().continue_latent(eta, elapsed_s)[:, h:]), axis=-1)
 
     def latent_from_control(self, control: np.ndarray) -> np.ndarray:
         u = as_float_array("control", control, (self.ncontrol,))

@@ -35,7 +35,8 @@ import dataclasses
 
 import numpy as np
 
-from primpc_drake.planning.action_space import ActionSpace, _checked_floors, _checked_range, absorbed_residual
+from primpc_drake.planning.action_space import (ActionSpace, _checked_floors, _checked_range, absorbed_residual,
+                                                checked_primitive_space)
 from primpc_drake.planning.validation import as_float_array, frozen_copy
 from primpc_drake.primitives.primitive import Primitive
 
@@ -64,20 +65,13 @@ class GaitPhaseSpace(ActionSpace):
     def __post_init__(self) -> None:
         owner = "GaitPhaseSpace"
         prim = self.primitive
-        if not isinstance(prim, Primitive) or prim.cycle is None:
+        low, high = _checked_range(owner, self.ctrl_low, self.ctrl_high)
+        coef_explore, coef_refine = checked_primitive_space(owner, self, low.size)
+        if prim.cycle is None:
             raise ValueError(f"{owner}.primitive must be a Primitive with a gait cycle "
                              "(scripts/make_rotation_primitive.py --cycle writes one)")
-        low, high = _checked_range(owner, self.ctrl_low, self.ctrl_high)
-        if prim.num_joints != low.size:
-            raise ValueError(f"{owner}: primitive spans {prim.num_joints} joints but there are {low.size} actuators")
-        for name in ("residual", "absorb_clamp"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{owner}.{name} must be a bool, got {getattr(self, name)!r}")
         if not (np.isfinite(self.phase_limit_rad) and self.phase_limit_rad > 0):
             raise ValueError(f"{owner}.phase_limit_rad must be finite and > 0, got {self.phase_limit_rad!r}")
-        for name in ("phase_floors_rad", "residual_floors", "coef_floor_scale"):
-            if len(getattr(self, name)) != 2:
-                raise ValueError(f"{owner}.{name} must be an (explore, refine) pair")
         rate = prim.cycle.rate_rad_s if self.phase_rate_rad_s is None else self.phase_rate_rad_s
         if not (np.isfinite(rate) and rate >= 0):
             raise ValueError(f"{owner}.phase_rate_rad_s must be None or finite and >= 0, got {self.phase_rate_rad_s!r}")
@@ -85,9 +79,6 @@ class GaitPhaseSpace(ActionSpace):
         if decay is not None and not (np.isfinite(decay) and decay > 0):
             raise ValueError(f"{owner}.correction_decay_s must be None or finite and > 0, got {decay!r}")
         phase_explore, phase_refine = _checked_floors(f"{owner} phase", *self.phase_floors_rad, 1)
-        coef_explore, coef_refine = _checked_floors(
-            f"{owner} coefficient", self.coef_floor_scale[0] * prim.coef_range,
-            self.coef_floor_scale[1] * prim.coef_range, prim.dim)
         # Coefficients are deviations from the cycle: bounded by the data's extent plus
         # one explore floor, either way.
         coef_bound = np.maximum(np.abs(prim.coef_min), np.abs(prim.coef_max)) + coef_explore

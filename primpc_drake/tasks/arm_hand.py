@@ -228,6 +228,9 @@ class ActuatorSubsetSpace(ActionSpace):
     def project(self, latent: np.ndarray) -> np.ndarray:
         return self.inner.project(latent)
 
+    def continue_latent(self, latent: np.ndarray, elapsed_s: np.ndarray) -> np.ndarray:
+        return self.inner.continue_latent(latent, elapsed_s)
+
     def latent_from_control(self, control: np.ndarray) -> np.ndarray:
         u = np.asarray(control, dtype=float)
         if u.shape != (self.ncontrol,):
