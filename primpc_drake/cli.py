@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import os
+import pathlib
 import sys
 import warnings
+
+from primpc_drake.core.arguments import OneLineArgumentParser
 
 
 def _scene_show(args: argparse.Namespace) -> int:
@@ -40,14 +44,28 @@ def _primitives_extract(args: argparse.Namespace) -> int:
     from primpc_drake.primitives.show import primitive_summary
     from primpc_drake.primitives.sources import load_trajectory_file
 
+    from primpc_drake.core.paths import check_output_file
+
+    out = pathlib.Path(args.out)
+    if out.suffix != ".npz":  # save_primitive appends it
+        out = out.with_suffix(out.suffix + ".npz")
+    check_output_file(out, "--out")
+    ExtractionConfig(args.gamma)  # gamma named before any work; --components is checked per source below
+    if args.components is not None and args.components < (0 if args.gait else 1):
+        raise ValueError(f"--components must be an integer >= {0 if args.gait else 1}, got {args.components}")
+    if sum(map(bool, (args.files, args.gait, getattr(args, "ninapro", None)))) > 1:
+        raise ValueError("primitives extract: give trajectory files, --gait or --ninapro DIR, not several")
     if getattr(args, "ninapro", None):
         from primpc_drake.primitives.ninapro import extract_from_args
 
-        return int(extract_from_args(args) or 0)
+        primitive = extract_from_args(args)
+        print(primitive_summary(primitive))
+        print(f"wrote {out}")
+        return 0
     if args.gait:
         import runpy
 
-        script = __import__("pathlib").Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"
+        script = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"
         if not script.is_file():
             raise RuntimeError(f"--gait needs the repository's {script}; run it from a source checkout")
         module = runpy.run_path(str(script))
@@ -57,11 +75,13 @@ def _primitives_extract(args: argparse.Namespace) -> int:
         raise ValueError("primitives extract: give trajectory files (.csv/.npy), --gait or --ninapro DIR")
     from primpc_drake.models.grasp import hand_scene_with_grasp
     from primpc_drake.models.hand_scene import HandSceneConfig
+    from primpc_drake.primitives.ninapro import ALLEGRO_ACTUATORS
 
+    extraction = ExtractionConfig(args.gamma, args.components)
+    trajectories = [load_trajectory_file(f, len(ALLEGRO_ACTUATORS)) for f in args.files]  # before the scene
     model = hand_scene_with_grasp(HandSceneConfig())
     names = [model.actuator(i).name for i in range(model.nu)]
-    trajectories = [load_trajectory_file(f, len(names)) for f in args.files]
-    primitive = extract_primitive(trajectories, names, ExtractionConfig(args.gamma, args.components),
+    primitive = extract_primitive(trajectories, names, extraction,
                                   metadata={"source": "trajectory files", "files": [str(f) for f in args.files],
                                             "name": args.name})
     path = save_primitive(primitive, args.out)
@@ -74,15 +94,17 @@ def _primitives_show(args: argparse.Namespace) -> int:
     from primpc_drake.primitives.io import load_primitive
     from primpc_drake.primitives.show import plot_primitive, primitive_summary
 
+    from primpc_drake.core.paths import check_output_file
+
     primitive = load_primitive(args.file)
+    png = check_output_file(args.png or pathlib.Path(args.file).with_suffix(".png"), "--png")
     print(primitive_summary(primitive))
-    png = args.png or __import__("pathlib").Path(args.file).with_suffix(".png")
     print(f"components plot: {plot_primitive(primitive, png)}")
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineArgumentParser(
         prog="primpc", description="Primitive-informed sampling-based MPC for multi-fingered hands.")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
@@ -132,15 +154,37 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # a usage error, already printed on one line (--help exits 0 as argparse does)
+        if not exc.code:
+            raise
+        return exc.code if isinstance(exc.code, int) else 2
     # MjSpec.attach warns about option conflicts it resolves the way we want (the
     # scene's own options win); that is not news to a user.
     warnings.filterwarnings("ignore", message="Attach conflict")
     try:
         return int(args.func(args) or 0)
+    except SystemExit as exc:  # a benchmark's own parser
+        return exc.code if isinstance(exc.code, int) else 2
     except (ValueError, RuntimeError) as exc:
-        print(f"primpc: error: {exc}", file=sys.stderr)
+        print(f"primpc: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a path the checks could not foresee (a disk filling up, a race)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"primpc: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # noqa: BLE001 -- a bug: one line for the user, the trace on request
+        if os.environ.get("PRIMPC_TRACEBACK"):
+            raise
+        print(f"primpc: internal error: {type(exc).__name__}: {_one_line(exc)} "
+              "(set PRIMPC_TRACEBACK=1 for the traceback, and please report it)", file=sys.stderr)
+        return 1
+
+
+def _one_line(exc: BaseException) -> str:
+    """The message on one line: YAML and scipy errors carry newlines and carets."""
+    return " ".join(str(exc).split())
 
 
 if __name__ == "__main__":

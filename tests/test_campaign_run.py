@@ -20,7 +20,6 @@ TINY = {
     "conditions": [
         {"name": "ours", "label": "Ours"},
         {"name": "no_constraint", "label": "No constraint", "task_options": {"drop_constraint": False}},
-        {"name": "later", "task": "no_such_task"},
     ],
     "experiments": [{"name": "ablation", "kind": "rotation_ablation", "reference": "ours",
                      "conditions": ["ours", "no_constraint"]}],
@@ -42,10 +41,9 @@ def tiny_campaign(tmp_path_factory):
 
 def test_a_campaign_writes_one_run_folder_per_trial(tiny_campaign):
     campaign, out, summary = tiny_campaign
-    assert summary.status == "completed" and (summary.completed, summary.not_run, summary.failed) == (4, 2, 0)
+    assert summary.status == "completed" and (summary.completed, summary.not_run, summary.failed) == (4, 0, 0)
     found = records(out)
-    assert sorted(found) == ["later/trial_000", "later/trial_001", "no_constraint/trial_000",
-                             "no_constraint/trial_001", "ours/trial_000", "ours/trial_001"]
+    assert sorted(found) == ["no_constraint/trial_000", "no_constraint/trial_001", "ours/trial_000", "ours/trial_001"]
     for name in ("ours/trial_000", "no_constraint/trial_001"):
         record = found[name]
         assert record["status"] == "completed" and record["sim_status"] == "completed"
@@ -56,19 +54,16 @@ def test_a_campaign_writes_one_run_folder_per_trial(tiny_campaign):
         assert metrics["simulated_s"] == pytest.approx(0.3) and "attempts" in metrics["task_metrics"]
         assert metrics["config"]["scene"]["object_offset_m"] == record["object_offset_m"]
     assert found["ours/trial_001"]["seed"] == 1 and found["no_constraint/trial_001"]["seed"] == 1
-    later = found["later/trial_000"]
-    assert later["status"] == "not_run" and later["failure"]["kind"] == "unknown_task"
-    assert "unknown task 'no_such_task'" in later["failure"]["message"] and "rotation" in later["failure"]["message"]
-    assert (out / "campaign.yaml").is_file() and len(json.loads((out / "plan.json").read_text())) == 6
+    assert (out / "campaign.yaml").is_file() and len(json.loads((out / "plan.json").read_text())) == 4
 
 
 def test_rerunning_resumes_without_redoing_finished_trials(tiny_campaign, tmp_path):
     campaign, out, _ = tiny_campaign
     before = {k: v["finished_at"] for k, v in records(out).items()}
     again = run_campaign(campaign, out, workers=2, progress=False, log=lambda _: None)
-    assert (again.ran, again.already_finished, again.not_run) == (0, 4, 2)
+    assert (again.ran, again.already_finished, again.not_run) == (0, 4, 0)
     after = records(out)
-    assert all(after[k]["finished_at"] == before[k] for k in before if not k.startswith("later/"))
+    assert all(after[k]["finished_at"] == before[k] for k in before)
     # A killed trial leaves a folder without trial.json: only it reruns, in a clean folder.
     killed = out / "ours" / "trial_001"
     (killed / trial_exec.TRIAL_RECORD).unlink()
@@ -166,26 +161,31 @@ def test_cli_dry_run_and_report(tiny_campaign, tmp_path, capsys):
     args = parser.parse_args(["campaign", "run", str(path), "--dry-run", "--out", str(tmp_path / "x")])
     assert args.func(args) == 0
     printed = capsys.readouterr().out
-    assert "ours: 2 x 0.3 s, task rotation, N = 8" in printed and "6 trials" in printed
+    assert "ours: 2 x 0.3 s, task rotation, N = 8" in printed and "4 trials" in printed
     assert not (tmp_path / "x").exists()
     args = parser.parse_args(["campaign", "report", str(out)])
     assert args.func(args) == 0
     report = (out / "report" / "report.md").read_text()
-    assert "## ablation" in report and "unknown task 'no_such_task'" in report
-    assert len(plan_trials(campaign_from_mapping(TINY))) == 6
+    assert "## ablation" in report
+    assert len(plan_trials(campaign_from_mapping(TINY))) == 4
 
 
-def test_one_run_per_campaign_folder_at_a_time(tmp_path):
+def test_one_run_per_campaign_folder_at_a_time(tmp_path, monkeypatch):
     import os
 
+    import primpc_drake.sim.run as sim_run
     from primpc_drake.experiments.runner import LOCK_FILE
 
-    campaign = campaign_from_mapping({**TINY, "conditions": TINY["conditions"][2:], "experiments": []})
+    def broken(*args, **kwargs):
+        raise RuntimeError("not run in this test")
+
+    monkeypatch.setattr(sim_run, "run_simulation", broken)  # workers=1 runs in this process
+    campaign = campaign_from_mapping({**TINY, "conditions": TINY["conditions"][:1], "experiments": []})
     (tmp_path / LOCK_FILE).write_text(str(os.getpid()))  # a live process holds it
     with pytest.raises(RuntimeError, match="is being run by process"):
         run_campaign(campaign, tmp_path, workers=1, progress=False, log=lambda _: None)
     (tmp_path / LOCK_FILE).write_text("999999999")  # its owner is gone: taken over
-    assert run_campaign(campaign, tmp_path, workers=1, progress=False, log=lambda _: None).not_run == 2
+    assert run_campaign(campaign, tmp_path, workers=1, progress=False, log=lambda _: None).errors == 2
     assert not (tmp_path / LOCK_FILE).exists()
 
 

@@ -292,3 +292,21 @@ def test_extract_from_cli_style_args(tmp_path):
                                                      "--components", "2", "--ninapro-units", "deg"]))
     assert primitive.dim == 2 and primitive.metadata["name"] == "grasp-ninapro"
     assert load_primitive(out).dim == 2
+
+
+def test_primpc_primitives_extract_ninapro_end_to_end(tmp_path, capsys):
+    """The real command on synthetic DB1 files: exit 0, the summary and the file it wrote."""
+    from primpc_drake.cli import main
+
+    data = tmp_path / "db1"
+    data.mkdir()
+    for subject in (1, 2):
+        write_mat(data / f"S{subject}_A1_E3.mat", smooth_glove(1200, subject), [0, 1, 0, 2, 0, 3], subject, 3)
+    out = tmp_path / "human.npz"
+    assert main(["primitives", "extract", "--ninapro", str(data), "--ninapro-units", "deg", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    loaded = load_primitive(out)
+    assert f"primitive: 11 joints, d = {loaded.dim} components (gamma = 0.9)" in printed
+    assert "source: NinaPro CyberGlove recordings (human grasps)" in printed
+    assert printed.strip().endswith(f"wrote {out}")
+    assert loaded.joint_names == FLEXION_ACTUATORS and loaded.metadata["subjects"] == [1, 2]

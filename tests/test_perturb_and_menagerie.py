@@ -72,3 +72,22 @@ def test_empty_menagerie_root_names_the_variable(tmp_path, monkeypatch):
     monkeypatch.setenv("MENAGERIE_ROOT", str(tmp_path))
     with pytest.raises(MenagerieModelNotFound, match="MENAGERIE_ROOT"):
         build_hand_model(HandSceneConfig())
+
+
+def test_a_relative_menagerie_root_means_relative_to_where_it_was_given(tmp_path):
+    """``export MENAGERIE_ROOT=../shared/menagerie`` (the README's offline line) must hold
+    in processes that start elsewhere (notebook kernels run in notebooks/): importing the
+    package makes it absolute, and a child started in another folder inherits that."""
+    import os
+    import subprocess
+    import sys
+
+    (tmp_path / "models").mkdir()
+    (tmp_path / "elsewhere").mkdir()
+    env = {**os.environ, "MENAGERIE_ROOT": "models"}
+    child = ("import os, subprocess, sys, primpc_drake; "
+             "print(subprocess.run([sys.executable, '-c', 'import os; print(os.environ[\"MENAGERIE_ROOT\"])'], "
+             "cwd='elsewhere', capture_output=True, text=True, check=True).stdout.strip())")
+    printed = subprocess.run([sys.executable, "-c", child], cwd=tmp_path, env=env, capture_output=True, text=True,
+                             check=True).stdout.strip()
+    assert printed == str(tmp_path / "models")

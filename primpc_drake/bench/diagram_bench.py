@@ -25,6 +25,7 @@ import time
 import mujoco
 
 from primpc_drake.bench.machine import machine_line
+from primpc_drake.core.arguments import OneLineArgumentParser
 
 
 def _configs(samples: int, threads: int):
@@ -195,7 +196,7 @@ def measure_closed_loop(seconds: float, samples: int, threads: int) -> dict[str,
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="primpc bench diagram", description=__doc__.splitlines()[0])
+    parser = OneLineArgumentParser(prog="primpc bench diagram", description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per overhead repeat")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--loop-seconds", type=float, default=2.0,

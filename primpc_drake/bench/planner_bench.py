@@ -50,6 +50,7 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
+from primpc_drake.core.arguments import OneLineArgumentParser
 from primpc_drake.planning.action_space import PrimitiveResidualSpace, actuator_ctrl_range
 from primpc_drake.planning.cem import CemConfig
 from primpc_drake.planning.planner import PlannerConfig, SamplingPlanner
@@ -258,7 +259,7 @@ def termination_table(scene: Scene, space, samples: int, nthread: int, repeats: 
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="primpc bench planner", description=__doc__.split("\n\n")[0])
+    parser = OneLineArgumentParser(prog="primpc bench planner", description=__doc__.split("\n\n")[0])
     parser.add_argument("--samples", type=int, nargs="+", default=[100, 350, 600], help="N values of table 1")
     parser.add_argument("--termination-samples", type=int, default=350, help="N of table 2")
     parser.add_argument("--repeats", type=int, default=7, help="timed updates per row (median)")

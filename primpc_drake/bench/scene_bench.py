@@ -18,6 +18,7 @@ import numpy as np
 from mujoco import rollout
 
 from primpc_drake.bench.machine import machine_line
+from primpc_drake.core.arguments import OneLineArgumentParser
 
 
 def _median_time(fn, repeats: int) -> float:
@@ -59,7 +60,7 @@ def bench_model(model: mujoco.MjModel, key: str, samples: int, steps: int, threa
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="primpc bench scene", description=__doc__.splitlines()[0])
+    parser = OneLineArgumentParser(prog="primpc bench scene", description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=350)
     parser.add_argument("--steps", type=int, default=50)
     parser.add_argument("--repeats", type=int, default=5)

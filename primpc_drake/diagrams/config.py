@@ -31,6 +31,7 @@ import types
 import typing
 from collections.abc import Mapping
 
+from primpc_drake.core.paths import read_text_file
 from primpc_drake.planning.cem import CemConfig
 from primpc_drake.planning.planner import PlannerConfig
 from primpc_drake.planning.spline import Interpolation
@@ -150,8 +151,30 @@ class SimulationConfig:
     def __post_init__(self) -> None:
         checks.positive(self, "duration_s")
         checks.integer(self, "seed", 0)
-        if not isinstance(self.task, str) or not self.task:
-            raise ValueError(f"SimulationConfig.task must be a task name, got {self.task!r}")
+        check_task_name(self, "task")
+        if not isinstance(self.task_options, Mapping):
+            raise ValueError(f"SimulationConfig.task_options must be a mapping of option: value, "
+                             f"got {self.task_options!r}")
+
+
+def check_task_name(owner: object, name: str) -> None:
+    """The field ``name`` of ``owner`` names a registered task. Only the name: the
+    options are checked against the task that finally runs (:func:`check_task_selection`),
+    since a file's ``task_options`` may be meant for the task a command line picks."""
+    from primpc_drake.tasks.registry import task_names
+
+    value = getattr(owner, name)
+    known = task_names()
+    if not isinstance(value, str) or value not in known:
+        raise ValueError(f"{type(owner).__name__}.{name}: unknown task {value!r}; known tasks: {known}")
+
+
+def check_task_selection(config: object) -> None:
+    """``config.task_options`` are valid options of ``config.task`` (types, ranges, the
+    primitive files they name); for a config about to run, before anything is built."""
+    from primpc_drake.tasks.registry import check_task_options
+
+    check_task_options(config.task, config.task_options)
 
 
 # -- YAML ------------------------------------------------------------------------------
@@ -284,6 +307,8 @@ def config_from_yaml(data: str | None = None, filename: str | os.PathLike | None
     defaults = schema() if defaults is None else defaults
     source = str(filename) if filename is not None else "config"
     filename = None if filename is None else os.fspath(filename)
+    if filename is not None:
+        read_text_file(filename, "config file")  # missing, a folder or binary: say so, not "bad YAML"
     try:
         document = yaml_load(data=data, filename=filename)
     except Exception as exc:  # noqa: BLE001 -- yaml syntax errors of any kind

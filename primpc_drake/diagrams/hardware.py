@@ -58,8 +58,9 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
-from primpc_drake.diagrams.config import ControllerConfig, TwinConfig, config_from_yaml
+from primpc_drake.diagrams.config import ControllerConfig, TwinConfig, check_task_name, config_from_yaml
 from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, connect_plant, initial_command
+from primpc_drake.diagrams.live_view import LiveView, LiveViewConfig, prepare_live_view
 from primpc_drake.diagrams.simulation import scene_model
 from primpc_drake.hardware.allegro_config import AllegroDriverConfig
 from primpc_drake.hardware.driver_status import AllegroHandFault
@@ -126,8 +127,7 @@ class HardwareConfig:
     def __post_init__(self) -> None:
         checks.positive(self, "duration_s")
         checks.integer(self, "seed", 0)
-        if not isinstance(self.task, str) or not self.task:
-            raise ValueError(f"HardwareConfig.task must be a task name, got {self.task!r}")
+        check_task_name(self, "task")
         timing = self.controller.mpc.timing
         if timing not in ("realtime", "off"):
             raise ValueError(f"HardwareConfig.controller.mpc.timing must be 'realtime' (or 'off') on hardware, "
@@ -161,6 +161,7 @@ class HardwareDiagram:
     entry: TaskEntry
     config: HardwareConfig
     fixed_pose: np.ndarray  # the pose fake/constant sources report (7,)
+    live_view: LiveView | None = None  # with ``meshcat``: the live view's handles
 
     @property
     def driver(self):
@@ -250,7 +251,7 @@ def make_pose_source(config: ObjectPoseConfig, fixed_pose: np.ndarray, clock=tim
 
 
 def build_hardware_diagram(config: HardwareConfig, *, driver=None, pose_source=None, planner_factory=None,
-                           log: bool = True, clock=time.monotonic) -> HardwareDiagram:
+                           log: bool = True, clock=time.monotonic, meshcat=None) -> HardwareDiagram:
     """Build the hardware loop of ``config``. Nothing is started until the Simulator's
     initialization (or ``diagram.hardware.start()``).
 
@@ -264,6 +265,8 @@ def build_hardware_diagram(config: HardwareConfig, *, driver=None, pose_source=N
         ``joint_positions``, ``object_pose``, ``hardware_status``, ``source_status``,
         ``plan_info``, ``estimate``.
       clock: the host clock of the driver and pose source (monotonic).
+      meshcat: show the estimated state live there, with the planner's sliders
+        (``diagrams.live_view``).
     """
     from primpc_drake.hardware.allegro_driver import AllegroHandDriver
 
@@ -285,10 +288,17 @@ def build_hardware_diagram(config: HardwareConfig, *, driver=None, pose_source=N
     command0 = initial_command(twin_model, entry.keyframe)
     hardware = builder.AddNamedSystem("allegro_hardware", AllegroHardwareInterface(
         driver, pose_source, config.interface, initial_command=command0, initial_pose=fixed_pose, clock=clock))
+    live = None
+    if meshcat is not None:
+        live = prepare_live_view(meshcat, entry, twin_model, config.task_options, task, space, controller_config,
+                                 planner_factory, LiveViewConfig(max_time_s=config.duration_s))
+        planner_factory = live.planner_factory
     parts = build_controller_diagram(controller_config, twin_model, task, space, keyframe=entry.keyframe,
                                      seed=config.seed, planner_factory=planner_factory)
     controller = builder.AddSystem(parts.diagram)
     connect_plant(builder, hardware, controller)
+    if live is not None:
+        live.add_to(builder, twin_model, controller.GetOutputPort("estimate"), controller_config.mpc)
 
     loggers: dict[str, VectorLogSink] = {}
     if log:
@@ -308,7 +318,8 @@ def build_hardware_diagram(config: HardwareConfig, *, driver=None, pose_source=N
             loggers[name] = sink
     diagram = builder.Build()
     diagram.set_name("primpc_hardware")
-    return HardwareDiagram(diagram, hardware, parts, loggers, twin_model, task, space, entry, config, fixed_pose)
+    return HardwareDiagram(diagram, hardware, parts, loggers, twin_model, task, space, entry, config, fixed_pose,
+                           live)
 
 
 # -- the emulator ------------------------------------------------------------------------

@@ -34,6 +34,7 @@ from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from primpc_drake.diagrams.config import PlantConfig, SimulationConfig, TwinConfig
 from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, connect_plant
+from primpc_drake.diagrams.live_view import LiveView, LiveViewConfig, prepare_live_view
 from primpc_drake.models.perturb import perturb_object, with_solver
 from primpc_drake.planning.action_space import ActionSpace
 from primpc_drake.systems.mujoco_plant import CTRL, MujocoPlant, MujocoPlantConfig, command_layout
@@ -56,6 +57,7 @@ class SimulationDiagram:
     action_space: ActionSpace
     entry: TaskEntry
     config: SimulationConfig
+    live_view: LiveView | None = None  # with ``meshcat``: the live view's handles
 
     def close(self) -> None:
         """Stop planner threads (call when done with the diagram)."""
@@ -140,7 +142,8 @@ def scene_model(entry: TaskEntry, config: SimulationConfig, part: PlantConfig | 
     return model
 
 
-def build_simulation_diagram(config: SimulationConfig, *, planner_factory=None, log: bool = True) -> SimulationDiagram:
+def build_simulation_diagram(config: SimulationConfig, *, planner_factory=None, log: bool = True,
+                             meshcat=None) -> SimulationDiagram:
     """Build the closed loop of ``config`` (task from ``tasks.registry``).
 
     Args:
@@ -148,6 +151,8 @@ def build_simulation_diagram(config: SimulationConfig, *, planner_factory=None, 
       planner_factory: ``(twin_model, task, action_space, PlannerConfig) -> planner``
         instead of ``SamplingPlanner`` (tests, instrumented planners).
       log: add the signal loggers (off for overhead benchmarks).
+      meshcat: a ``pydrake.geometry.Meshcat`` to show the plant live in, with sliders
+        that retune the planner (``diagrams.live_view``).
     """
     entry = get_task(config.task)
     plant_model = scene_model(entry, config, config.plant)
@@ -165,10 +170,17 @@ def build_simulation_diagram(config: SimulationConfig, *, planner_factory=None, 
     # given, so hand tasks build the controller with exactly the hardware diagram's call.
     extra = {} if entry.initial_command is None else {
         "command0": entry.initial_command(twin_model, entry.keyframe)}
+    live = None
+    if meshcat is not None:
+        live = prepare_live_view(meshcat, entry, twin_model, config.task_options, task, space, controller_config,
+                                 planner_factory, LiveViewConfig(max_time_s=config.duration_s))
+        planner_factory = live.planner_factory
     parts = build_controller_diagram(controller_config, twin_model, task, space, keyframe=entry.keyframe,
                                      seed=config.seed, planner_factory=planner_factory, **extra)
     controller = builder.AddSystem(parts.diagram)
     connect_plant(builder, plant, controller)
+    if live is not None:
+        live.add_to(builder, plant_model, plant.GetOutputPort("true_state"), controller_config.mpc)
 
     loggers: dict[str, VectorLogSink] = {}
     if log:
@@ -187,4 +199,5 @@ def build_simulation_diagram(config: SimulationConfig, *, planner_factory=None, 
             loggers[name] = sink
     diagram = builder.Build()
     diagram.set_name("primpc_simulation")
-    return SimulationDiagram(diagram, plant, parts, loggers, plant_model, twin_model, task, space, entry, config)
+    return SimulationDiagram(diagram, plant, parts, loggers, plant_model, twin_model, task, space, entry, config,
+                             live)

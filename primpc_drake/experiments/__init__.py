@@ -5,7 +5,6 @@ Modules (import from them directly; this package imports nothing, so that the pu
 
 * ``config``        -- ``CampaignConfig`` / ``ConditionConfig`` / ``ExperimentConfig``,
   ``load_campaign(file)`` (YAML, errors name the field).
-* ``typed_yaml``    -- mapping -> frozen dataclass, the loader behind ``config``.
 * ``trials``        -- ``plan_trials(campaign)`` -> ``TrialSpec`` per trial (its
   SimulationConfig, seed, placement), ``placement_offset``, the cost model.
 * ``trial_exec``    -- ``execute_trial(spec, folder)``: one run folder + ``trial.json``.

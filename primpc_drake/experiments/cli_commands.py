@@ -20,10 +20,13 @@ def _run(args: argparse.Namespace) -> int:
     from primpc_drake.experiments.runner import default_workers, run_campaign
     from primpc_drake.experiments.trials import estimate_campaign, plan_trials
 
+    from primpc_drake.core.paths import check_output_dir
+
     campaign = load_campaign(args.file)
     out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / "campaigns" / campaign.name
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    check_output_dir(out, "--out")
     if args.dry_run:
         specs = plan_trials(campaign)
         workers = args.workers or default_workers(campaign.threads_per_trial)
@@ -47,7 +50,15 @@ def _run(args: argparse.Namespace) -> int:
             print(f"report not written ({type(exc).__name__}: {exc}); retry with: primpc campaign report {out}",
                   file=sys.stderr)
     print(f"campaign folder: {out}")
-    return 130 if summary.status == "interrupted" else 0
+    if summary.status == "interrupted":
+        return 130
+    unfinished = summary.total - summary.completed - summary.already_completed
+    if unfinished:
+        print(f"primpc: error: {unfinished} of {summary.total} trials did not complete ({summary.failed} failed, "
+              f"{summary.errors} error(s), {summary.not_run} not run, {summary.already_failed} failed earlier); "
+              f"see their log.txt under {out}", file=sys.stderr)
+        return 1
+    return 0
 
 
 def _report(args: argparse.Namespace) -> int:

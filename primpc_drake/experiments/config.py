@@ -30,8 +30,9 @@ import math
 import os
 import re
 
-from primpc_drake.diagrams.config import SimulationConfig, config_from_yaml
-from primpc_drake.experiments.typed_yaml import from_mapping
+from primpc_drake.diagrams.config import SimulationConfig, check_task_name, config_from_yaml
+from primpc_drake.core.paths import read_text_file
+from primpc_drake.core.typed_values import from_mapping
 
 # Which table columns, tests and figure an experiment gets (see report.py / figures.py).
 EXPERIMENT_KINDS = ("rotation_budget", "rotation_ablation", "object_size", "model_mismatch",
@@ -58,8 +59,8 @@ class ConditionConfig:
       name: folder of its trials, and how experiments refer to it.
       label: shown in tables and figures (default: ``name``).
       group: series it belongs to in figures, e.g. "Ours" / "No primitive" (default: label).
-      task: a registered task name (``primpc sim --help``); an unknown one fails this
-        condition's trials with a message and does not stop the campaign.
+      task: a registered task name (``primpc sim --help``); checked, with its merged
+        ``task_options`` and the primitive files they name, when the campaign loads.
       task_options: merged over ``base.task_options`` (e.g. ``action_space: joint``).
       num_samples: rollouts per planner update N.
       object_af_m: prism across-flats size, m (the primitive stays the 40 mm one).
@@ -90,8 +91,7 @@ class ConditionConfig:
         _check_name("ConditionConfig.name", self.name)
         if not isinstance(self.paper, str):
             raise ValueError(f"ConditionConfig.paper must be text, got {self.paper!r}")
-        if not isinstance(self.task, str) or not self.task:
-            raise ValueError(f"ConditionConfig.task must be a task name, got {self.task!r}")
+        check_task_name(self, "task")
         if self.num_samples is not None and (isinstance(self.num_samples, bool) or not isinstance(self.num_samples, int)
                                              or self.num_samples < 2):
             raise ValueError(f"ConditionConfig.num_samples must be an integer >= 2, got {self.num_samples!r}")
@@ -197,6 +197,13 @@ class CampaignConfig:
         experiments = [e.name for e in self.experiments]
         if len(set(experiments)) != len(experiments):
             raise ValueError(f"CampaignConfig.experiments: duplicate names in {experiments}")
+        from primpc_drake.tasks.registry import check_task_options
+
+        for condition in self.conditions:  # before anything runs, so no trial fails on its input
+            try:
+                check_task_options(condition.task, {**dict(self.base.task_options), **dict(condition.task_options)})
+            except ValueError as exc:
+                raise ValueError(f"CampaignConfig.conditions[{condition.name}]: {exc}") from None
         for experiment in self.experiments:
             missing = [c for c in experiment.conditions if c not in names]
             if missing:
@@ -238,7 +245,7 @@ def load_campaign(filename: str | os.PathLike) -> CampaignConfig:
     """Read and validate a campaign YAML file."""
     import yaml
 
-    text = open(filename, encoding="utf-8").read()  # noqa: SIM115 -- tiny file
+    text = read_text_file(filename, "campaign file")
     try:
         document = yaml.safe_load(text)
     except yaml.YAMLError as exc:

@@ -63,6 +63,8 @@ class CampaignRunSummary:
     not_run: int
     interrupted: int
     wall_s: float
+    already_completed: int = 0  # of already_finished: completed; the rest failed earlier
+    already_failed: int = 0
 
     def describe(self) -> str:
         return (f"{self.status}: {self.ran} trial(s) run in {self.wall_s:.0f} s ({self.completed} completed, "
@@ -323,9 +325,11 @@ def run_campaign(campaign: CampaignConfig, out_dir: str | os.PathLike, *, worker
         if status == "interrupted":
             log("interrupted: trials that were in progress have no trial.json and rerun at the next 'campaign run'")
     ran = counts["completed"] + counts["failed"] + counts["error"] + counts["interrupted"]
+    done_completed = sum((read_trial_record(out / spec.folder) or {}).get("status") == "completed" for spec in done)
     return CampaignRunSummary(out, status, len(todo) + len(done) + len(not_run), len(done), ran,
                               counts["completed"], counts["failed"], counts["error"], counts["not_run"],
-                              counts["interrupted"], time.perf_counter() - started)
+                              counts["interrupted"], time.perf_counter() - started,
+                              done_completed, len(done) - done_completed)
 
 
 def load_plan(out_dir: str | os.PathLike) -> list[dict]:

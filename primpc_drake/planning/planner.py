@@ -140,6 +140,8 @@ class SamplingPlanner:
         # Diagnostics of the last CEM iteration (overwritten by every update).
         self.last_result: RolloutResult | None = None
         self.last_controls: np.ndarray | None = None
+        self.last_costs: np.ndarray | None = None  # (N,) feasible costs, failure_cost elsewhere
+        self._num_elites = config.cem.num_elites  # as configured; retune caps it at N
 
     @property
     def config(self) -> PlannerConfig:
@@ -157,6 +159,22 @@ class SamplingPlanner:
 
     def close(self) -> None:
         self._engine.close()
+
+    def retune(self, *, num_samples: int | None = None, action_space: ActionSpace | None = None) -> None:
+        """From the next :meth:`update` on, sample ``num_samples`` (N; the elites stay as
+        configured, at most N) and/or use ``action_space`` (e.g. the same space with other
+        std floors: same latent size and control vector). The CEM mean and std carry over."""
+        if num_samples is not None:
+            cem_config = dataclasses.replace(self._config.cem, num_samples=int(num_samples),
+                                             num_elites=min(self._num_elites, int(num_samples)))
+            self._config = dataclasses.replace(self._config, cem=cem_config)
+        if action_space is not None:
+            old = self._space
+            if (not isinstance(action_space, ActionSpace) or action_space.dim != old.dim
+                    or action_space.ncontrol != old.ncontrol or action_space.control_spec != old.control_spec):
+                raise ValueError("retune: the new action space must have the old one's latent size, control "
+                                 f"vector and control_spec (dim {old.dim}, ncontrol {old.ncontrol})")
+            self._space = action_space
 
     def __enter__(self) -> SamplingPlanner:
         return self
@@ -209,7 +227,7 @@ class SamplingPlanner:
 
         self._cem = dist
         self._plan = Plan(now, now + self._knot_offsets_s, dist.mean, cfg.interpolation, space)
-        self.last_result, self.last_controls = result, controls
+        self.last_result, self.last_controls, self.last_costs = result, controls, costs
         self.last_stats = PlannerStats(
             update_time_s=time.perf_counter() - started,
             steps_simulated=simulated,

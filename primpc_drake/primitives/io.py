@@ -44,7 +44,10 @@ def load_primitive(path: str | pathlib.Path) -> Primitive:
     """Read and validate a primitive file; ValueError naming the file on any problem."""
     path = pathlib.Path(path)
     if not path.is_file():
-        raise ValueError(f"primitive file {path} does not exist")
+        raise ValueError(f"primitive file {path} does not exist" if not path.exists()
+                         else f"primitive file {path} is not a file")
+    if not zipfile.is_zipfile(path):  # numpy would blame "pickled data" for any foreign bytes
+        raise ValueError(f"primitive file {path} is not a .npz archive (see primpc primitives extract)")
     try:
         with np.load(path, allow_pickle=False) as npz:
             contents = {key: npz[key] for key in npz.files}

@@ -8,26 +8,46 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
+from primpc_drake.core.paths import read_text_file
+
 
 def load_trajectory_file(path: str | pathlib.Path, num_joints: int) -> np.ndarray:
     """A (T, num_joints) trajectory in rad from ``.npy`` or ``.csv`` (one row per sample).
 
-    CSV files may start with a header line naming the joints; it is skipped.
+    CSV files may start with a header line naming the joints; it is skipped. Every
+    problem (missing, not a NumPy file, truncated, not numbers, ragged rows, not UTF-8,
+    wrong shape, NaN) is a ValueError naming the file.
     """
     path = pathlib.Path(path)
     if not path.is_file():
-        raise ValueError(f"trajectory file {path} does not exist")
+        raise ValueError(f"trajectory file {path} does not exist" if not path.exists()
+                         else f"trajectory file {path} is not a file")
     if path.suffix == ".npy":
-        data = np.load(path, allow_pickle=False)
+        with open(path, "rb") as f:
+            magic = f.read(6)
+        if magic != b"\x93NUMPY":  # numpy would blame "pickled data" for any foreign bytes
+            raise ValueError(f"trajectory file {path} is not a .npy file (no NumPy header)")
+        try:
+            data = np.load(path, allow_pickle=False)
+        except (OSError, ValueError, EOFError) as exc:
+            raise ValueError(f"trajectory file {path} is not a readable .npy array ({exc})") from None
+        if not (np.issubdtype(data.dtype, np.number) or data.dtype == np.bool_):
+            raise ValueError(f"trajectory file {path}: expected numbers (joint angles in rad), "
+                             f"got an array of dtype {data.dtype}")
     elif path.suffix == ".csv":
-        with open(path) as f:
-            first = f.readline()
-        skip = 0 if _is_numeric_row(first) else 1
-        data = np.loadtxt(path, delimiter=",", skiprows=skip, ndmin=2)
+        text = read_text_file(path, "trajectory file")
+        lines = [line for line in text.splitlines() if line.strip()]
+        skip = 1 if lines and not _is_numeric_row(lines[0]) else 0
+        if len(lines) <= skip:
+            raise ValueError(f"trajectory file {path} holds no rows of joint angles")
+        try:
+            data = np.loadtxt(lines[skip:], delimiter=",", ndmin=2)
+        except ValueError as exc:
+            raise ValueError(f"trajectory file {path}: not a table of numbers ({exc})") from None
     else:
         raise ValueError(f"trajectory file {path}: expected .npy or .csv, got {path.suffix!r}")
     data = np.asarray(data, dtype=float)
-    if data.ndim != 2 or data.shape[1] != num_joints:
+    if data.ndim != 2 or data.shape[1] != num_joints or data.shape[0] < 1:
         raise ValueError(f"trajectory file {path}: expected shape (T, {num_joints}), got {data.shape}")
     if not np.all(np.isfinite(data)):
         raise ValueError(f"trajectory file {path} contains NaN or inf")

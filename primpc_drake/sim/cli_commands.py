@@ -16,7 +16,7 @@ import sys
 
 
 def _config_from_args(args: argparse.Namespace):
-    from primpc_drake.diagrams.config import SimulationConfig, load_simulation_config
+    from primpc_drake.diagrams.config import SimulationConfig, check_task_selection, load_simulation_config
 
     config = load_simulation_config(args.config) if args.config else SimulationConfig()
     task = getattr(args, "task", None) or config.task
@@ -43,6 +43,7 @@ def _config_from_args(args: argparse.Namespace):
         config = dataclasses.replace(config, logging=dataclasses.replace(
             config.logging, replay=config.logging.replay and not args.no_replay,
             plots=config.logging.plots and not args.no_plots))
+    check_task_selection(config)
     return config
 
 
@@ -55,7 +56,10 @@ def _parse_options(items: list[str]) -> dict[str, float | bool | str]:
         key, sep, value = item.partition("=")
         if not sep or not key:
             raise ValueError(f"--option must look like KEY=VALUE, got {item!r}")
-        value = yaml.safe_load(value)
+        try:
+            value = yaml.safe_load(value)
+        except yaml.YAMLError:  # not a YAML scalar ("[x"): the text itself, typed by the option
+            pass
         # Option maps hold float | bool | str (as in YAML files); an int field gets its
         # integral float back in ``tasks.registry.options_into``.
         parsed[key.strip()] = float(value) if isinstance(value, int) and not isinstance(value, bool) else value
@@ -63,12 +67,16 @@ def _parse_options(items: list[str]) -> dict[str, float | bool | str]:
 
 
 def _sim(args: argparse.Namespace) -> int:
+    from primpc_drake.core.paths import check_output_dir
+    from primpc_drake.sim.live_meshcat import live_meshcat_from_args
     from primpc_drake.sim.run import run_simulation
 
     config = _config_from_args(args)
     out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / (
         f"{config.task}-{datetime.datetime.now().strftime('%Y%m%d-%H%M%S')}")
-    result = run_simulation(config, out, progress=not args.quiet)
+    check_output_dir(out, "--out")
+    meshcat = live_meshcat_from_args(args)
+    result = run_simulation(config, out, progress=not args.quiet, meshcat=meshcat)
     metrics = result.metrics
     obj = metrics.get("object", {})
     planner = metrics.get("planner", {})
@@ -81,9 +89,11 @@ def _sim(args: argparse.Namespace) -> int:
 
 
 def _diagram(args: argparse.Namespace) -> int:
+    from primpc_drake.core.paths import check_output_file
     from primpc_drake.diagrams.graphviz import write_diagram_graphviz
     from primpc_drake.diagrams.simulation import build_simulation_diagram
 
+    check_output_file(args.out, "--out")
     config = _config_from_args(args)
     sim = build_simulation_diagram(config)
     try:
@@ -96,6 +106,7 @@ def _diagram(args: argparse.Namespace) -> int:
 
 def add_sim_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``primpc sim <task>``."""
+    from primpc_drake.sim.live_meshcat import add_meshcat_arguments
     from primpc_drake.tasks.registry import task_names
 
     parser = subparsers.add_parser(
@@ -109,11 +120,14 @@ def add_sim_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--threads", type=int, default=None, help="planner threads (default: all cores)")
     parser.add_argument("--timing", choices=["simulated", "realtime", "off"], default=None,
                         help="MPC timing: simulated latency (deterministic), real-time worker, or no planning")
-    parser.add_argument("--config", default=None, help="SimulationConfig YAML (see primpc_drake/diagrams/config.py)")
+    parser.add_argument("--config", default=None,
+                        help="SimulationConfig YAML (see primpc_drake/diagrams/config.py); the TASK argument "
+                             "replaces the file's task")
     parser.add_argument("--out", default=None, help="run folder (default runs/<task>-<date>-<time>)")
     parser.add_argument("--no-replay", action="store_true", help="skip the Meshcat replay HTML")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_meshcat_arguments(parser)
     parser.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
                         help="task option (repeatable), e.g. --option action_space=joint --option w_pos=5000")
     parser.set_defaults(func=_sim)

@@ -47,6 +47,8 @@ import time
 
 import numpy as np
 
+from primpc_drake.sim.live_meshcat import add_live_tuning, add_meshcat_arguments, live_meshcat_from_args, stopped_by_view
+
 EMULATE_POSITION_TIMEOUT_MS = 50.0
 
 
@@ -58,6 +60,7 @@ class HardwareRunResult:
 
 
 def _config_from_args(args: argparse.Namespace):
+    from primpc_drake.diagrams.config import check_task_selection
     from primpc_drake.diagrams.hardware import HardwareConfig, emulation_config, load_hardware_config
     from primpc_drake.sim.cli_commands import _parse_options
 
@@ -92,6 +95,7 @@ def _config_from_args(args: argparse.Namespace):
     if args.object_pose:
         config = dataclasses.replace(config, object_pose=dataclasses.replace(config.object_pose,
                                                                              source=args.object_pose))
+    check_task_selection(config)
     return config
 
 
@@ -202,19 +206,20 @@ def hardware_metrics(hw, root_context, wall_s: float, emulator=None) -> dict:
 
 
 def run_hardware(config, *, emulate: bool, chunk_s: float = 0.1, planner_factory=None,
-                 emulator_initial_q=None, on_started=None) -> HardwareRunResult:
+                 emulator_initial_q=None, on_started=None, meshcat=None) -> HardwareRunResult:
     """Build the hardware diagram of ``config``, run it ``config.duration_s`` at real-time
     rate 1 (against a fresh emulator when ``emulate``; ``config`` must then already be an
     ``emulation_config``) and measure it. ``on_started(hw, emulator)`` is called once the
     hardware streams (tests inject faults there). A driver fault ends the run early with
-    status ``"faulted"`` and the driver's message in ``error``."""
+    status ``"faulted"`` and the driver's message in ``error``; ``meshcat``: the live view
+    (``sim.live_meshcat``), whose Stop button ends the run with status ``"stopped"``."""
     from primpc_drake.diagrams.hardware import build_hardware_diagram, emulated_hand
     from primpc_drake.hardware.driver_status import AllegroHandFault
 
     status, error = "completed", None
     with contextlib.ExitStack() as stack:
         emulator = stack.enter_context(emulated_hand(config, emulator_initial_q)) if emulate else None
-        hw = build_hardware_diagram(config, planner_factory=planner_factory)
+        hw = build_hardware_diagram(config, planner_factory=planner_factory, meshcat=meshcat)
         simulator = hw.make_simulator(1.0)
         started = time.perf_counter()
         try:
@@ -225,7 +230,9 @@ def run_hardware(config, *, emulate: bool, chunk_s: float = 0.1, planner_factory
             now = 0.0
             while now < config.duration_s - 1e-12:
                 target = min(config.duration_s, now + chunk_s)
-                hw.advance_to(simulator, target)
+                if stopped_by_view(hw.live_view, hw.advance_to(simulator, target)):
+                    status = "stopped"
+                    break
                 now = target
         except AllegroHandFault as exc:
             status, error = "faulted", str(exc)
@@ -238,6 +245,8 @@ def run_hardware(config, *, emulate: bool, chunk_s: float = 0.1, planner_factory
             time.sleep(0.02)  # let the emulator thread take the driver's last frames
         metrics = hardware_metrics(hw, simulator.get_context(), wall, emulator)
     metrics["status"], metrics["error"] = status, error
+    if hw.live_view is not None:
+        add_live_tuning(hw.live_view, config, metrics)
     return HardwareRunResult(status, error, metrics)
 
 
@@ -299,18 +308,22 @@ def format_report(metrics: dict, emulate: bool) -> str:
 
 
 def _hardware(args: argparse.Namespace) -> int:
+    from primpc_drake.core.paths import check_output_file
+
+    if args.json:  # before the hand is driven: a run's metrics must have somewhere to go
+        check_output_file(args.json, "--json")
     config = _config_from_args(args)
     if not args.emulate:
         print(f"driving the hand on CAN {config.driver.bus.interface}:{config.driver.bus.channel} "
               f"(no emulator; pass --emulate for the fake hand)", file=sys.stderr)
-    result = run_hardware(config, emulate=args.emulate)
+    result = run_hardware(config, emulate=args.emulate, meshcat=live_meshcat_from_args(args))
     print(format_report(result.metrics, args.emulate))
     if args.json:
         path = pathlib.Path(args.json)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(result.metrics, indent=2, default=str))
         print(f"metrics: {path}")
-    return {"completed": 0, "faulted": 1, "interrupted": 130}[result.status]
+    return {"completed": 0, "stopped": 0, "faulted": 1, "interrupted": 130}[result.status]
 
 
 def add_hardware_parser(subparsers) -> argparse.ArgumentParser:
@@ -337,6 +350,7 @@ def add_hardware_parser(subparsers) -> argparse.ArgumentParser:
                         help="object pose source (--emulate default: fake_udp)")
     parser.add_argument("--option", action="append", default=[], metavar="KEY=VALUE", help="task option (repeatable)")
     parser.add_argument("--json", default=None, help="also write the metrics as JSON to this file")
+    add_meshcat_arguments(parser)
     parser.set_defaults(func=_hardware)
     return parser
 

@@ -1,8 +1,10 @@
 """``run_simulation``: the closed loop under Drake's Simulator, written to a run folder.
 
 The simulation runs as fast as it can (simulated timing; real-time timing runs at a
-target real-time rate of 1), advancing in chunks of ``chunk_s`` simulated seconds so a
-tqdm bar can show simulated time and the real-time factor. Whatever happens -- the end,
+target real-time rate of 1), advancing in chunks of ``chunk_s`` simulated seconds so the
+progress display (``sim.progress``) can show simulated time and the real-time factor.
+With ``meshcat`` the live view's Stop button ends the run early (``status = "stopped"``).
+Whatever happens -- the end,
 Ctrl-C, an exception in a system -- the ``finally`` block stops the planner threads and
 writes the run folder from what the loggers hold (they live in the Context, which
 survives the exception), with ``metrics.json`` saying how the run ended. Ctrl-C returns
@@ -13,15 +15,17 @@ from __future__ import annotations
 
 import dataclasses
 import pathlib
-import sys
 import time
 import traceback
 
 import numpy as np
 
+from primpc_drake.core.paths import check_output_dir
 from primpc_drake.diagrams.config import SimulationConfig, config_as_dict, config_to_yaml
 from primpc_drake.diagrams.simulation import SimulationDiagram, build_simulation_diagram
+from primpc_drake.sim.live_meshcat import record_live_tuning, stopped_by_view
 from primpc_drake.sim.metrics import Signals, compute_metrics
+from primpc_drake.sim.progress import SimProgress
 from primpc_drake.sim.run_folder import write_metrics, write_signals
 
 
@@ -54,18 +58,26 @@ def _log_periods(config: SimulationConfig) -> dict[str, float]:
 
 
 def run_simulation(config: SimulationConfig, out_dir: str | pathlib.Path, *, progress: bool = True,
-                   planner_factory=None, chunk_s: float = 0.05) -> RunResult:
-    """Simulate ``config`` and write the run folder ``out_dir`` (created if needed).
+                   planner_factory=None, chunk_s: float = 0.05, meshcat=None) -> RunResult:
+    """Simulate ``config`` and write the run folder ``out_dir`` (created if needed, once
+    the diagram is built; an unwritable path fails before any work).
 
     ``planner_factory``: see ``build_simulation_diagram``; ``chunk_s``: simulated seconds
-    between progress-bar updates (and chances to notice Ctrl-C).
+    between progress-bar updates (and chances to notice Ctrl-C); ``meshcat``: show the
+    run live there (``sim.live_meshcat``): its Stop button ends it with status
+    ``"stopped"``, and the run folder's ``config.yaml`` gets the sliders' final values.
     """
     from pydrake.systems.analysis import Simulator
 
-    out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "config.yaml").write_text(config_to_yaml(config))
-    sim = build_simulation_diagram(config, planner_factory=planner_factory)
+    out = check_output_dir(out_dir, "run folder")
+    # Built before the folder exists: a config the task rejects leaves nothing behind.
+    sim = build_simulation_diagram(config, planner_factory=planner_factory, meshcat=meshcat)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "config.yaml").write_text(config_to_yaml(config))
+    except BaseException:
+        sim.close()
+        raise
     simulator = Simulator(sim.diagram)
     realtime = config.controller.mpc.timing == "realtime"
     if realtime:
@@ -76,15 +88,16 @@ def run_simulation(config: SimulationConfig, out_dir: str | pathlib.Path, *, pro
     bar = None
     try:
         simulator.Initialize()
-        bar = _progress_bar(config.duration_s, progress)
+        bar = SimProgress(config.duration_s) if progress else None
         now = 0.0
         while now < config.duration_s - 1e-12:
             target = min(config.duration_s, now + chunk_s)
-            simulator.AdvanceTo(target)
+            stopped = stopped_by_view(sim.live_view, simulator.AdvanceTo(target))
             if bar is not None:
-                bar.update(target - now)
-                wall = time.perf_counter() - started
-                bar.set_postfix_str(f"rtf {target / wall:.2f}" if wall > 0 else "")
+                bar.advance(context.get_time(), time.perf_counter() - started)
+            if stopped:
+                status = "stopped"
+                break
             now = target
     except KeyboardInterrupt:
         status = "interrupted"
@@ -143,18 +156,14 @@ def run_simulation(config: SimulationConfig, out_dir: str | pathlib.Path, *, pro
             except Exception:  # noqa: BLE001
                 artifact_errors["replay"] = traceback.format_exc(limit=3)
         metrics["config"] = config_as_dict(config)
+        if sim.live_view is not None:  # config.yaml and metrics say what the sliders ended at
+            try:
+                record_live_tuning(sim.live_view, config, out, metrics)
+            except Exception:  # noqa: BLE001
+                artifact_errors["live_tuning"] = traceback.format_exc(limit=3)
         if artifact_errors:
             metrics["artifact_errors"] = artifact_errors
         write_metrics(out, metrics)
     if failure is not None:
         raise failure
     return RunResult(out, status, simulated, wall, metrics, signals)
-
-
-def _progress_bar(total_s: float, enabled: bool):
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total_s, unit="sim s", file=sys.stderr, dynamic_ncols=True,
-                bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} sim s [{elapsed}<{remaining}{postfix}]")

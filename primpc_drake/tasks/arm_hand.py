@@ -303,6 +303,10 @@ class ArmHandOptions:
             target_dz_m=self.target_dz_m, symmetric_orientation=self.symmetric_orientation,
             floor_constraint=self.floor_constraint)
 
+    def check_files(self) -> None:
+        """The primitive file these options would load (``registry.check_task_options``)."""
+        self.hand_options().check_files()
+
     def hand_options(self) -> GraspOptions:
         return GraspOptions(action_space=self.action_space, primitive_file=self.primitive_file,
                             residual_explore_rad=self.residual_explore_rad, residual_refine_rad=self.residual_refine_rad,

@@ -26,7 +26,10 @@ from collections.abc import Mapping
 
 import mujoco
 
+from primpc_drake.tasks.arm_hand import ArmHandOptions
+from primpc_drake.tasks.grasp import GraspOptions
 from primpc_drake.tasks.registry import SceneConfig, TaskEntry, options_into, register_task
+from primpc_drake.tasks.reorientation import ReorientationConfig
 
 
 def _object_xy(scene: SceneConfig) -> tuple[float, float]:
@@ -60,19 +63,19 @@ def _hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
 
 
 def _make_grasp(model: mujoco.MjModel, options: Mapping[str, object]):
-    from primpc_drake.tasks.grasp import GraspOptions, make_grasp
+    from primpc_drake.tasks.grasp import make_grasp
 
     return make_grasp(model, options_into(GraspOptions, options, "task 'grasp'"))
 
 
 def _make_reorientation(model: mujoco.MjModel, options: Mapping[str, object]):
-    from primpc_drake.tasks.reorientation import ReorientationConfig, make_reorientation
+    from primpc_drake.tasks.reorientation import make_reorientation
 
     return make_reorientation(model, options_into(ReorientationConfig, options, "task 'reorientation'"))
 
 
 def _make_arm_hand(model: mujoco.MjModel, options: Mapping[str, object]):
-    from primpc_drake.tasks.arm_hand import ArmHandOptions, make_arm_hand
+    from primpc_drake.tasks.arm_hand import make_arm_hand
 
     return make_arm_hand(model, options_into(ArmHandOptions, options, "task 'arm-hand'"))
 
@@ -104,13 +107,13 @@ def _arm_hand_metrics(*args):
 MORE_TASKS = (
     TaskEntry("grasp", grasp_scene, "open", _make_grasp,
               "lift the prism off the table from an open hand (grasp primitive + residual; paper Sec. III-C)",
-              _grasp_metrics),
+              _grasp_metrics, options=GraspOptions),
     TaskEntry("reorientation", _hand_scene, "grasp", _make_reorientation,
               "track a 60 deg back-and-forth heading profile (joint-space CEM, drop constraint; Sec. III-D)",
-              _reorientation_metrics),
+              _reorientation_metrics, options=ReorientationConfig),
     TaskEntry("arm-hand", arm_hand_task_scene, "home", _make_arm_hand,
               "reach, grasp and carry the prism with the Panda + Allegro (palm pose + hand knots; Sec. III-E)",
-              _arm_hand_metrics, initial_command=_arm_hand_initial_command),
+              _arm_hand_metrics, initial_command=_arm_hand_initial_command, options=ArmHandOptions),
 )
 
 

@@ -51,7 +51,11 @@ from primpc_drake.primitives.primitive import Primitive
 from primpc_drake.tasks.base import Task
 from primpc_drake.tasks.orientation import quat_conj, quat_mul, quat_to_rotvec
 from primpc_drake.tasks.sensors import read, sensor_slice
-from primpc_drake.tasks.space_options import ACTION_SPACES, check_space_options  # noqa: F401 (re-exported)
+from primpc_drake.tasks.space_options import (  # noqa: F401 (ACTION_SPACES re-exported)
+    ACTION_SPACES,
+    check_primitive_file,
+    check_space_options,
+)
 
 DEFAULT_GRASP_PRIMITIVE = pathlib.Path(__file__).resolve().parents[1] / "data" / "grasp_primitive_sim.npz"
 
@@ -126,6 +130,10 @@ class GraspOptions:
 
     def task_config(self) -> GraspConfig:
         return GraspConfig(w_height=self.w_height, w_rot=self.w_rot, lift_target_m=self.lift_target_m)
+
+    def check_files(self) -> None:
+        """The primitive file these options would load (``registry.check_task_options``)."""
+        check_primitive_file(self, DEFAULT_GRASP_PRIMITIVE)
 
 
 def load_grasp_primitive(path: str | pathlib.Path = "") -> Primitive:

@@ -30,6 +30,7 @@ from collections.abc import Callable, Mapping
 import mujoco
 import numpy as np
 
+from primpc_drake.core.typed_values import convert_value
 from primpc_drake.planning.action_space import ActionSpace
 from primpc_drake.tasks.base import Task
 
@@ -82,6 +83,9 @@ class TaskEntry:
         the first plan holds, in the action space's control layout. None: the
         keyframe's ctrl (``diagrams.controller.initial_command``, which appends the
         keyframe's mocap pose when the action space carries mocap controls).
+      options: the task's options dataclass, so ``task_options`` can be checked
+        (:func:`check_task_options`) before any model is built. None: the factory
+        alone validates them.
     """
 
     name: str
@@ -91,6 +95,7 @@ class TaskEntry:
     description: str = ""
     metrics: TaskMetrics | None = None
     initial_command: InitialCommand | None = None
+    options: type | None = None
 
 
 _REGISTRY: dict[str, TaskEntry] = {}
@@ -116,26 +121,62 @@ def task_names() -> list[str]:
 
 
 def options_into(cls: type, options: Mapping[str, object], owner: str):
-    """``cls(**options)`` for a dataclass, with unknown keys named in the error and the
-    coercions YAML/CLI scalars need: a whole float for an int field (``cycles: 2.0``), an
-    int for a float field. A fractional value for an int field is refused by name; other
-    wrong types fail in the dataclass's own validation."""
+    """``cls(**options)`` for an options dataclass, every value checked against its field's
+    annotation first (``core.typed_values``: bool, int, finite float, str, ``X | None``),
+    so ``w_pos=abc``, ``w_pos=nan`` or ``drop_constraint=maybe`` fail naming the option
+    and the value. YAML/CLI scalars are coerced where nothing is lost: a whole float for
+    an int field (``cycles: 2.0``), an int or a numeric string for a float field. Ranges
+    are the dataclass's own ``__post_init__``; its errors get ``owner`` in front."""
+    if not isinstance(options, Mapping):
+        raise ValueError(f"{owner}: task options must be a mapping of option: value, got {options!r}")
     known = {f.name for f in dataclasses.fields(cls) if f.init}
-    unknown = sorted(set(options) - known)
+    unknown = sorted(str(k) for k in set(options) - known)
     if unknown:
         raise ValueError(f"{owner}: unknown task option(s) {unknown}; known: {sorted(known)}")
     hints = typing.get_type_hints(cls)
     coerced = {}
     for key, value in dict(options).items():
         hint = hints.get(key)
-        if hint is int and isinstance(value, float):
-            if not value.is_integer():
-                raise ValueError(f"{owner}.{key} must be an integer, got {value!r}")
-            value = int(value)
-        elif hint is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        coerced[key] = value
-    return cls(**coerced)
+        if hint is int and isinstance(value, float) and math.isfinite(value) and not value.is_integer():
+            raise ValueError(f"{owner}.{key} must be an integer, got {value!r}")
+        try:
+            coerced[key] = convert_value(value, hint, f"{owner}.{key}")
+        except ValueError:
+            raise ValueError(f"{owner}.{key} must be {_option_kind(hint, value)}, got {value!r}") from None
+    try:
+        return cls(**coerced)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{owner}: {exc}") from None
+
+
+def _option_kind(hint: object, value: object) -> str:
+    """What an option of annotation ``hint`` must be, in words, for the error message."""
+    kinds = {bool: "true or false", int: "an integer", float: "a number", str: "text"}
+    args = [a for a in typing.get_args(hint) if a is not type(None)] or [hint]
+    words = " or ".join(kinds.get(a, getattr(a, "__name__", str(a))) for a in args)
+    if float in args and isinstance(value, float) and not math.isfinite(value):
+        words = "finite"
+    return words + (" (or null)" if type(None) in typing.get_args(hint) else "")
+
+
+def check_task_options(task: str, options: Mapping[str, object]) -> object:
+    """Validate ``options`` for the registered ``task`` without building anything: the
+    typed options (:func:`options_into`) and the files they name (an options class may
+    define ``check_files()``). Returns the options object (None for a task registered
+    without an ``options`` class, whose factory validates on its own)."""
+    entry = get_task(task)
+    if entry.options is None:
+        if not isinstance(options, Mapping):
+            raise ValueError(f"task {task!r}: task options must be a mapping, got {options!r}")
+        return None
+    typed = options_into(entry.options, options, f"task {task!r}")
+    check_files = getattr(typed, "check_files", None)
+    if callable(check_files):
+        try:
+            check_files()
+        except ValueError as exc:
+            raise ValueError(f"task {task!r}: {exc}") from None
+    return typed
 
 
 def hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
@@ -176,13 +217,17 @@ def _register_builtin() -> None:
     if _BUILTIN_DONE:
         return
     _BUILTIN_DONE = True
+    from primpc_drake.tasks.hold import HoldConfig
+    from primpc_drake.tasks.rotation_entry import RotationOptions
+
     if "hold" not in _REGISTRY:
         register_task(TaskEntry("hold", hand_scene, "grasp", _make_hold,
-                                "keep the prism at its grasp pose (joint-space CEM, drop constraint)"))
+                                "keep the prism at its grasp pose (joint-space CEM, drop constraint)",
+                                options=HoldConfig))
     if "rotation" not in _REGISTRY:
         register_task(TaskEntry("rotation", hand_scene, "grasp", _make_rotation,
                                 "turn the prism about its axis, palm down (primitive + residual CEM, drop constraint)",
-                                metrics=_rotation_metrics))
+                                metrics=_rotation_metrics, options=RotationOptions))
     from primpc_drake.tasks.builtin_more import register_more_tasks
 
     register_more_tasks()

@@ -36,7 +36,7 @@ from primpc_drake.tasks.rotation import RotationConfig, RotationTask
 from primpc_drake.tasks.grasp_metrics import unique_times
 from primpc_drake.tasks.rotation_metrics import rotation_metrics
 from primpc_drake.tasks.sensors import contact_flags
-from primpc_drake.tasks.space_options import check_space_options
+from primpc_drake.tasks.space_options import check_primitive_file, check_space_options
 
 DATA = pathlib.Path(__file__).resolve().parents[1] / "data"
 # The defaults: with ``gait_phase`` the searched gaits' primitive and cycle, without it the
@@ -86,6 +86,12 @@ class RotationOptions:
             raise ValueError(f"RotationOptions.phase_rate_scale must be finite and >= 0, got {self.phase_rate_scale!r}")
         if not (0 <= self.correction_decay_s < float("inf")):
             raise ValueError(f"RotationOptions.correction_decay_s must be finite and >= 0, got {self.correction_decay_s!r}")
+        self.task_config()  # validates the cost fields, naming RotationConfig's
+
+    def check_files(self) -> None:
+        """The primitive file these options would load (``registry.check_task_options``)."""
+        check_primitive_file(self, DEFAULT_GAIT_PRIMITIVE if self.gait_phase else DEFAULT_PRIMITIVE,
+                             needs_cycle=self.gait_phase)
 
     def task_config(self) -> RotationConfig:
         return RotationConfig(w_pos=self.w_pos, w_par=self.w_par, w_perp=self.w_perp, direction=self.direction,

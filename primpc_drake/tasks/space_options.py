@@ -22,6 +22,7 @@ the prism; the arm-hand's reach-and-grasp got the same (seed 0, 6 s: off, lifted
 from __future__ import annotations
 
 import math
+import pathlib
 
 ACTION_SPACES = ("primitive", "no_residual", "joint")
 
@@ -42,3 +43,20 @@ def check_space_options(owner: str, options: object) -> None:
         raise ValueError(f"{owner}.absorb_clamp must be true or false, got {options.absorb_clamp!r}")
     if not options.coef_explore_scale > options.coef_refine_scale:
         raise ValueError(f"{owner}.coef_explore_scale must exceed coef_refine_scale")
+
+
+def check_primitive_file(options: object, default: str | pathlib.Path = "", needs_cycle: bool = False) -> None:
+    """Load the primitive file ``options`` would use (``primitive_file`` or ``default``)
+    unless the action space is ``joint``; ValueError naming the file. ``needs_cycle``:
+    the file must hold a gait cycle (the gait-phase space decodes about it)."""
+    if options.action_space == "joint":
+        return
+    path = options.primitive_file or default
+    if not path:
+        return
+    from primpc_drake.primitives.io import load_primitive
+
+    primitive = load_primitive(path)
+    if needs_cycle and primitive.cycle is None:
+        raise ValueError(f"primitive file {path} holds no gait cycle; "
+                         "set gait_phase=false or make one with scripts/make_rotation_primitive.py --cycle")

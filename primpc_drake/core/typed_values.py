@@ -1,15 +1,15 @@
-"""A plain mapping (parsed YAML) -> a frozen dataclass, with errors naming the dotted field.
+"""A plain mapping (parsed YAML, ``--option`` values) -> a dataclass, each value checked
+against its annotation, errors naming the dotted field and the value.
 
-``diagrams.config`` loads ``SimulationConfig`` through ``pydrake.common.yaml``; that
-loader cannot hold a *list of dataclasses* (a campaign's conditions), so campaign files
-are read here instead: PyYAML parses, :func:`from_mapping` builds the dataclasses and
-checks every value against its annotation. Fields typed with a class listed in
-``delegates`` are handed, as a sub-document, to a loader of their own (the campaign's
-``base`` goes to ``diagrams.config``, so it validates exactly like ``primpc sim --config``).
+Used for campaign files (a list of dataclasses, which ``pydrake.common.yaml`` cannot
+hold) and for task options, so a wrong type fails at the boundary with its name instead
+of deep inside a cost. Fields typed with a class listed in ``delegates`` are handed, as
+a sub-document, to a loader of their own (a campaign's ``base`` goes to
+``diagrams.config``, so it validates exactly like ``primpc sim --config``).
 
-Supported annotations: ``bool``, ``int``, ``float``, ``str``, ``X | None``, nested
-dataclasses, ``tuple[X, ...]`` / ``tuple[X, Y, Z]`` (from YAML lists) and
-``dict[str, scalar]``.
+Supported annotations: ``bool``, ``int``, ``float`` (finite only), ``str``,
+``X | None``, nested dataclasses, ``tuple[X, ...]`` / ``tuple[X, Y, Z]`` (from YAML
+lists) and ``dict[str, scalar]``.
 """
 
 from __future__ import annotations
@@ -85,6 +85,11 @@ def _convert(value: object, tp: object, path: str, delegates: Delegates) -> obje
     return _scalar(value, tp, path)
 
 
+def convert_value(value: object, tp: object, path: str) -> object:
+    """``value`` as annotation ``tp`` (see the module docstring); ValueError naming ``path``."""
+    return _convert(value, tp, path, {})
+
+
 def _scalar(value: object, tp: object, path: str) -> object:
     if tp is bool:
         if isinstance(value, bool):
@@ -95,16 +100,18 @@ def _scalar(value: object, tp: object, path: str) -> object:
         if isinstance(value, float) and value.is_integer():
             return int(value)
     elif tp is float:
+        number = None
         if isinstance(value, int | float) and not isinstance(value, bool):
-            return float(value)
-        if isinstance(value, str):  # YAML 1.1 reads 1e-3 (no dot) as a string
+            number = float(value)
+        elif isinstance(value, str):  # YAML 1.1 reads 1e-3 (no dot) as a string
             try:
                 number = float(value)
             except ValueError:
                 pass
-            else:
-                if math.isfinite(number):
-                    return number
+        if number is not None:
+            if math.isfinite(number):
+                return number
+            raise ValueError(f"{path}: expected a finite float, got {value!r}")
     elif tp is str:
         if isinstance(value, str):
             return value

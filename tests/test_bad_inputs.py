@@ -1,0 +1,423 @@
+"""A catalogue of bad inputs through the real ``primpc`` entry point, in-process.
+
+Each case must give a non-zero exit, exactly one line on stderr that names the field,
+option or file at fault, no traceback, and leave the working folder exactly as it was
+(no run folder, no half-written output). The cases run in a fresh folder holding the bad
+files they refer to; ``{d}`` in an argument is that folder.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import pathlib
+
+import numpy as np
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from primpc_drake.cli import main
+
+ROTATION_PRIMITIVE_NO_CYCLE = str(pathlib.Path(__file__).resolve().parents[1] / "primpc_drake" / "data"
+                                  / "rotation_primitive_40mm.npz")
+TINY_BASE = {"controller": {"planner": {"num_samples": 8, "num_elites": 2}}, "logging": {"plots": False,
+                                                                                        "replay": False}}
+
+
+def campaign(conditions, **extra) -> str:
+    return yaml.safe_dump({"name": "bad", "trials": 1, "duration_s": 0.1, "base": TINY_BASE,
+                           "conditions": conditions, **extra})
+
+
+def _npy_bytes(array) -> bytes:
+    import io
+
+    buffer = io.BytesIO()
+    np.save(buffer, array, allow_pickle=True)
+    return buffer.getvalue()
+
+
+GOOD_TRAJECTORY = np.zeros((5, 16))
+# name -> contents (bytes or text) of the bad files every case can use.
+FILES = {
+    "random.npy": bytes(range(256)) * 4,
+    "truncated.npy": _npy_bytes(np.ones((50, 16)))[:300],
+    "strings.npy": _npy_bytes(np.array([["a"] * 16] * 3)),
+    "objects.npy": _npy_bytes(np.array([[object()] * 16] * 2, dtype=object)),
+    "nan.npy": _npy_bytes(np.full((4, 16), np.nan)),
+    "narrow.npy": _npy_bytes(np.zeros((4, 15))),
+    "empty.npy": _npy_bytes(np.zeros((0, 16))),
+    "latin1.csv": ("é," * 15 + "é\n").encode("latin-1"),
+    "ragged.csv": "\n".join([",".join(["0.1"] * 16), ",".join(["0.1"] * 15), ",".join(["0.1"] * 16)]) + "\n",
+    "letters.csv": "\n".join([",".join(["0.1"] * 16), ",".join(["x"] * 16)]) + "\n",
+    "empty.csv": "",
+    "traj.txt": "0.1\n",
+    "binary.yaml": bytes(range(256)) * 8,
+    "broken.yaml": "duration_s: [1, 2\n",
+    "list.yaml": "- 1\n- 2\n",
+    "scalar.yaml": "17\n",
+    "unknown_task.yaml": "task: juggle\n",
+    "bad_option.yaml": "task_options: {w_pos: abc}\n",
+    "nan_option.yaml": "task_options: {w_pos: .nan}\n",
+    "maybe_option.yaml": "task_options: {drop_constraint: maybe}\n",
+    "options_not_mapping.yaml": "task_options: 5\n",
+    "option_list.yaml": "task_options: {w_pos: [1, 2]}\n",
+    "unknown_field.yaml": "duratoin_s: 3\n",
+    "negative_duration.yaml": "duration_s: -1\n",
+    "zero_timestep.yaml": "plant: {timestep_s: 0}\n",
+    "elites.yaml": "controller: {planner: {num_samples: 8, num_elites: 9}}\n",
+    "bad_timing.yaml": "controller: {mpc: {timing: sometimes}}\n",
+    "hw_simulated.yaml": "controller: {mpc: {timing: simulated}}\n",
+    "hw_bad_option.yaml": "task: rotation\ntask_options: {direction: 2}\n",
+    "not_a_primitive.npz": "this is text, not a zip archive\n",
+    "truncated.npz": b"PK\x03\x04" + bytes(40),
+    "campaign_unknown_task.yaml": campaign([{"name": "a", "task": "juggle"}]),
+    "campaign_unknown_option.yaml": campaign([{"name": "a", "task_options": {"w_spin": 1}}]),
+    "campaign_bad_option.yaml": campaign([{"name": "a", "task_options": {"w_pos": "abc"}}]),
+    "campaign_nan_option.yaml": campaign([{"name": "a", "task_options": {"w_pos": float("nan")}}]),
+    "campaign_maybe.yaml": campaign([{"name": "a", "task_options": {"drop_constraint": "maybe"}}]),
+    "campaign_missing_primitive.yaml": campaign([{"name": "a", "task_options": {"primitive_file": "nope.npz"}}]),
+    "campaign_no_cycle.yaml": campaign([{"name": "a", "task_options": {"primitive_file": ROTATION_PRIMITIVE_NO_CYCLE}}]),
+    "campaign_base_option.yaml": yaml.safe_dump({"name": "bad", "base": {"task_options": {"w_pos": -5.0}},
+                                                 "conditions": [{"name": "a"}]}),
+    "campaign_bad_name.yaml": campaign([{"name": "a/b"}]),
+    "campaign_no_conditions.yaml": campaign([]),
+    "campaign_unknown_condition.yaml": campaign([{"name": "a"}], experiments=[
+        {"name": "e", "kind": "rotation_ablation", "conditions": ["a", "zz"]}]),
+    "campaign_bad_kind.yaml": campaign([{"name": "a"}], experiments=[
+        {"name": "e", "kind": "rotation_tables", "conditions": ["a"]}]),
+    "campaign_list.yaml": "- name: a\n",
+    "calibration.json": "{\"gain_deg\": [1, 2]}",
+    "a_file": "not a folder\n",
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class Bad:
+    """``primpc ARGV`` must fail with one stderr line containing every string of ``says``."""
+
+    id: str
+    argv: tuple[str, ...]
+    says: tuple[str, ...]
+
+
+def bad(id: str, argv: str, *says: str) -> Bad:
+    return Bad(id, tuple(argv.split()), says)
+
+
+CATALOGUE = [
+    # -- primpc sim: arguments ------------------------------------------------------------
+    bad("sim-unknown-task", "sim juggle", "juggle", "invalid choice"),
+    bad("sim-samples-text", "sim rotation --samples many", "--samples", "many"),
+    bad("sim-samples-one", "sim rotation --samples 1", "num_samples", "1"),
+    bad("sim-samples-zero", "sim rotation --samples 0", "num_samples"),
+    bad("sim-seconds-zero", "sim rotation --seconds 0", "duration_s"),
+    bad("sim-seconds-negative", "sim rotation --seconds -2", "duration_s"),
+    bad("sim-seconds-nan", "sim rotation --seconds nan", "duration_s"),
+    bad("sim-seconds-inf", "sim rotation --seconds inf", "duration_s"),
+    bad("sim-seed-negative", "sim rotation --seed -1", "seed"),
+    bad("sim-threads-negative", "sim hold --threads -3", "nthread"),
+    bad("sim-timing-choice", "sim hold --timing sometimes", "--timing", "sometimes"),
+    bad("sim-unknown-flag", "sim hold --sampels 3", "--sampels"),
+    # -- primpc sim --option --------------------------------------------------------------
+    bad("option-text-for-float", "sim rotation --option w_pos=abc", "w_pos", "abc"),
+    bad("option-nan", "sim rotation --option w_pos=nan", "w_pos", "nan"),
+    bad("option-yaml-nan", "sim rotation --option w_pos=.nan", "w_pos", "finite"),
+    bad("option-inf", "sim rotation --option w_par=.inf", "w_par", "inf"),
+    bad("option-empty-value", "sim rotation --option w_pos=", "w_pos", "None"),
+    bad("option-negative-weight", "sim hold --option w_pos=-1", "w_pos", "-1"),
+    bad("option-maybe-bool", "sim rotation --option drop_constraint=maybe", "drop_constraint", "maybe"),
+    bad("option-number-for-bool", "sim rotation --option gait_phase=1", "gait_phase", "true or false"),
+    bad("option-fractional-int", "sim rotation --option direction=1.5", "direction", "1.5"),
+    bad("option-direction-range", "sim rotation --option direction=2", "direction", "2"),
+    bad("option-unknown-key", "sim rotation --option w_spin=3", "w_spin", "unknown task option"),
+    bad("option-no-equals", "sim rotation --option w_pos", "--option", "KEY=VALUE"),
+    bad("option-no-key", "sim rotation --option =3", "--option", "KEY=VALUE"),
+    bad("option-action-space", "sim rotation --option action_space=pca", "action_space", "pca"),
+    bad("option-floors-order", "sim rotation --option residual_explore_rad=0.01", "residual_explore_rad"),
+    bad("option-missing-primitive", "sim rotation --option primitive_file={d}/nope.npz", "nope.npz", "does not exist"),
+    bad("option-text-primitive", "sim rotation --option primitive_file={d}/not_a_primitive.npz",
+        "not_a_primitive.npz", "not a .npz"),
+    bad("option-truncated-primitive", "sim grasp --option primitive_file={d}/truncated.npz", "truncated.npz"),
+    bad("option-primitive-without-cycle", f"sim rotation --option primitive_file={ROTATION_PRIMITIVE_NO_CYCLE}",
+        "rotation_primitive_40mm.npz", "no gait cycle"),
+    bad("option-grasp-weight-text", "sim grasp --option w_height=high", "w_height", "high"),
+    bad("option-reorientation-cycles", "sim reorientation --option cycles=0", "cycles"),
+    bad("option-arm-hand-workspace", "sim arm-hand --option workspace_x_min_m=2", "workspace_x"),
+    bad("option-string-for-str-field", "sim rotation --option action_space=3", "action_space", "3"),
+    # -- primpc sim --config --------------------------------------------------------------
+    bad("config-missing", "sim hold --config {d}/missing.yaml", "missing.yaml", "does not exist"),
+    bad("config-folder", "sim hold --config {d}", "is a directory"),
+    bad("config-binary", "sim hold --config {d}/binary.yaml", "binary.yaml", "UTF-8"),
+    bad("config-broken-yaml", "sim hold --config {d}/broken.yaml", "broken.yaml", "YAML"),
+    bad("config-a-list", "sim hold --config {d}/list.yaml", "list.yaml"),
+    bad("config-a-scalar", "sim hold --config {d}/scalar.yaml", "scalar.yaml"),
+    bad("config-unknown-task", "sim hold --config {d}/unknown_task.yaml", "unknown_task.yaml", "juggle"),
+    bad("config-option-text", "sim rotation --config {d}/bad_option.yaml", "w_pos", "abc"),
+    bad("config-option-nan", "sim rotation --config {d}/nan_option.yaml", "w_pos", "finite"),
+    bad("config-option-maybe", "sim rotation --config {d}/maybe_option.yaml", "drop_constraint", "maybe"),
+    bad("config-options-not-mapping", "sim rotation --config {d}/options_not_mapping.yaml", "task_options"),
+    bad("config-option-list", "sim rotation --config {d}/option_list.yaml", "task_options.w_pos"),
+    bad("config-unknown-field", "sim hold --config {d}/unknown_field.yaml", "duratoin_s"),
+    bad("config-negative-duration", "sim hold --config {d}/negative_duration.yaml", "duration_s"),
+    bad("config-zero-timestep", "sim hold --config {d}/zero_timestep.yaml", "timestep_s"),
+    bad("config-elites", "sim hold --config {d}/elites.yaml", "num_elites"),
+    bad("config-timing", "sim hold --config {d}/bad_timing.yaml", "timing", "sometimes"),
+    # -- primpc sim --out -----------------------------------------------------------------
+    bad("out-proc", "sim hold --seconds 0.01 --out /proc/primpc-run", "--out", "/proc/primpc-run"),
+    bad("out-is-a-file", "sim hold --seconds 0.01 --out {d}/a_file", "--out", "a_file", "not a folder"),
+    bad("out-under-a-file", "sim hold --seconds 0.01 --out {d}/a_file/run", "--out", "a_file"),
+    # -- primpc diagram -------------------------------------------------------------------
+    bad("diagram-out-proc", "diagram --out /proc/primpc.svg", "--out", "/proc/primpc.svg"),
+    bad("diagram-out-folder", "diagram --out {d}", "--out", "is a directory"),
+    bad("diagram-unknown-task", "diagram --out {d}/x.dot --task juggle", "juggle"),
+    bad("diagram-config-missing", "diagram --out {d}/x.dot --config {d}/missing.yaml", "missing.yaml"),
+    # -- primpc hardware (nothing here may start the emulator or a driver) ----------------
+    bad("hw-json-proc", "hardware --emulate --seconds 0.5 --json /proc/primpc.json", "--json", "/proc/primpc.json"),
+    bad("hw-json-folder", "hardware --emulate --seconds 0.5 --json {d}", "--json", "is a directory"),
+    bad("hw-option-text", "hardware --emulate --task rotation --option w_pos=abc", "w_pos", "abc"),
+    bad("hw-option-maybe", "hardware --emulate --option drop_constraint=maybe", "drop_constraint", "maybe"),
+    bad("hw-option-unknown", "hardware --emulate --option w_spin=1", "w_spin"),
+    bad("hw-unknown-task", "hardware --emulate --task juggle", "juggle"),
+    bad("hw-timing-choice", "hardware --emulate --timing simulated", "--timing", "simulated"),
+    bad("hw-timeout-negative", "hardware --emulate --position-timeout-ms -5", "position_timeout_s"),
+    bad("hw-timeout-nan", "hardware --emulate --position-timeout-ms nan", "position_timeout_s"),
+    bad("hw-seconds-zero", "hardware --emulate --seconds 0", "duration_s"),
+    bad("hw-config-missing", "hardware --emulate --config {d}/missing.yaml", "missing.yaml"),
+    bad("hw-config-simulated-timing", "hardware --emulate --config {d}/hw_simulated.yaml", "timing"),
+    bad("hw-config-option-range", "hardware --emulate --config {d}/hw_bad_option.yaml", "direction"),
+    bad("hw-config-binary", "hardware --emulate --config {d}/binary.yaml", "binary.yaml"),
+    # -- primpc primitives extract --------------------------------------------------------
+    bad("extract-no-input", "primitives extract --out {d}/p.npz", "trajectory files"),
+    bad("extract-missing-file", "primitives extract {d}/nope.npy --out {d}/p.npz", "nope.npy", "does not exist"),
+    bad("extract-random-npy", "primitives extract {d}/random.npy --out {d}/p.npz", "random.npy", "not a .npy"),
+    bad("extract-truncated-npy", "primitives extract {d}/truncated.npy --out {d}/p.npz", "truncated.npy"),
+    bad("extract-string-npy", "primitives extract {d}/strings.npy --out {d}/p.npz", "strings.npy", "numbers"),
+    bad("extract-object-npy", "primitives extract {d}/objects.npy --out {d}/p.npz", "objects.npy"),
+    bad("extract-nan-npy", "primitives extract {d}/nan.npy --out {d}/p.npz", "nan.npy", "NaN"),
+    bad("extract-narrow-npy", "primitives extract {d}/narrow.npy --out {d}/p.npz", "narrow.npy", "(T, 16)"),
+    bad("extract-empty-npy", "primitives extract {d}/empty.npy --out {d}/p.npz", "empty.npy", "(T, 16)"),
+    bad("extract-latin1-csv", "primitives extract {d}/latin1.csv --out {d}/p.npz", "latin1.csv", "UTF-8"),
+    bad("extract-ragged-csv", "primitives extract {d}/ragged.csv --out {d}/p.npz", "ragged.csv"),
+    bad("extract-letters-csv", "primitives extract {d}/letters.csv --out {d}/p.npz", "letters.csv"),
+    bad("extract-empty-csv", "primitives extract {d}/empty.csv --out {d}/p.npz", "empty.csv"),
+    bad("extract-txt", "primitives extract {d}/traj.txt --out {d}/p.npz", "traj.txt", ".csv"),
+    bad("extract-folder-as-file", "primitives extract {d} --out {d}/p.npz", "is not a file"),
+    bad("extract-out-proc", "primitives extract {d}/random.npy --out /proc/p.npz", "--out", "/proc/p.npz"),
+    bad("extract-out-under-file", "primitives extract --gait --out {d}/a_file/p.npz", "--out", "a_file"),
+    bad("extract-gamma-nan", "primitives extract --gait --gamma nan --out {d}/p.npz", "gamma"),
+    bad("extract-gamma-big", "primitives extract --gait --gamma 2 --out {d}/p.npz", "gamma"),
+    bad("extract-components-negative", "primitives extract --gait --components -1 --out {d}/p.npz", "--components"),
+    bad("extract-components-zero", "primitives extract {d}/random.npy --components 0 --out {d}/p.npz", "--components"),
+    bad("extract-two-sources", "primitives extract {d}/random.npy --gait --out {d}/p.npz", "not several"),
+    bad("ninapro-missing-dir", "primitives extract --ninapro {d}/nope --out {d}/p.npz", "nope"),
+    bad("ninapro-empty-dir", "primitives extract --ninapro {d} --out {d}/p.npz", "no NinaPro files"),
+    bad("ninapro-bad-list", "primitives extract --ninapro {d} --ninapro-movements 1-x --out {d}/p.npz",
+        "--ninapro-movements"),
+    bad("ninapro-calibration-missing", "primitives extract --ninapro {d} --ninapro-calibration {d}/nope.json "
+        "--out {d}/p.npz", "--ninapro-calibration"),
+    bad("ninapro-calibration-short", "primitives extract --ninapro {d} --ninapro-calibration {d}/calibration.json "
+        "--out {d}/p.npz", "--ninapro-calibration"),
+    # -- primpc primitives show -----------------------------------------------------------
+    bad("show-missing", "primitives show {d}/nope.npz", "nope.npz", "does not exist"),
+    bad("show-text", "primitives show {d}/not_a_primitive.npz", "not_a_primitive.npz"),
+    bad("show-truncated", "primitives show {d}/truncated.npz", "truncated.npz"),
+    bad("show-png-proc", f"primitives show {ROTATION_PRIMITIVE_NO_CYCLE} --png /proc/p.png", "--png", "/proc/p.png"),
+    # -- primpc campaign ------------------------------------------------------------------
+    bad("campaign-missing", "campaign run {d}/missing.yaml", "missing.yaml", "does not exist"),
+    bad("campaign-folder", "campaign run {d}", "is a directory"),
+    bad("campaign-binary", "campaign run {d}/binary.yaml", "binary.yaml", "UTF-8"),
+    bad("campaign-broken-yaml", "campaign run {d}/broken.yaml", "broken.yaml", "YAML"),
+    bad("campaign-a-list", "campaign run {d}/campaign_list.yaml", "campaign_list.yaml", "mapping"),
+    bad("campaign-unknown-task", "campaign run {d}/campaign_unknown_task.yaml", "conditions", "juggle"),
+    bad("campaign-unknown-task-dry", "campaign run {d}/campaign_unknown_task.yaml --dry-run", "juggle"),
+    bad("campaign-unknown-option", "campaign run {d}/campaign_unknown_option.yaml --dry-run", "[a]", "w_spin"),
+    bad("campaign-option-text", "campaign run {d}/campaign_bad_option.yaml", "[a]", "w_pos", "abc"),
+    bad("campaign-option-nan", "campaign run {d}/campaign_nan_option.yaml --dry-run", "w_pos"),
+    bad("campaign-option-maybe", "campaign run {d}/campaign_maybe.yaml", "drop_constraint", "maybe"),
+    bad("campaign-missing-primitive", "campaign run {d}/campaign_missing_primitive.yaml", "nope.npz"),
+    bad("campaign-primitive-no-cycle", "campaign run {d}/campaign_no_cycle.yaml", "no gait cycle"),
+    bad("campaign-base-option", "campaign run {d}/campaign_base_option.yaml", "w_pos", "-5"),
+    bad("campaign-bad-name", "campaign run {d}/campaign_bad_name.yaml", "name", "a/b"),
+    bad("campaign-no-conditions", "campaign run {d}/campaign_no_conditions.yaml", "conditions"),
+    bad("campaign-unknown-condition", "campaign run {d}/campaign_unknown_condition.yaml", "zz"),
+    bad("campaign-bad-kind", "campaign run {d}/campaign_bad_kind.yaml", "kind", "rotation_tables"),
+    bad("campaign-workers-zero", "campaign run {d}/campaign.yaml --workers 0", "--workers", "0"),
+    bad("campaign-out-proc", "campaign run {d}/campaign.yaml --out /proc/primpc-campaign", "--out", "/proc"),
+    bad("campaign-out-file", "campaign run {d}/campaign.yaml --out {d}/a_file", "--out", "a_file"),
+    bad("campaign-report-missing", "campaign report {d}/nope", "nope"),
+    bad("campaign-report-not-a-campaign", "campaign report {d}/empty_folder", "empty_folder", "campaign.yaml"),
+    # -- primpc scene / bench -------------------------------------------------------------
+    bad("scene-size-zero", "scene show --size-mm 0", "object_af_m"),
+    bad("scene-size-nan", "scene show --size-mm nan", "object_af_m"),
+    bad("scene-timestep-negative", "scene show --timestep-ms -1", "timestep"),
+    bad("scene-unknown", "scene show --scene octopus", "--scene", "octopus"),
+    bad("bench-unknown", "bench octopus", "octopus"),
+    bad("bench-bad-flag", "bench scene --sampels 3", "--sampels"),
+    bad("bench-samples-text", "bench planner --samples many", "--samples"),
+    bad("no-command", "", "COMMAND"),
+]
+
+
+@pytest.fixture
+def bad_files(tmp_path, monkeypatch):
+    for name, contents in FILES.items():
+        path = tmp_path / name
+        path.write_bytes(contents if isinstance(contents, bytes) else contents.encode())
+    (tmp_path / "campaign.yaml").write_text(campaign([{"name": "a"}]))
+    (tmp_path / "empty_folder").mkdir()
+    monkeypatch.chdir(tmp_path)  # default outputs (runs/...) would land here
+    return tmp_path
+
+
+def tree(folder: pathlib.Path) -> dict[str, int]:
+    return {str(p.relative_to(folder)): p.stat().st_size for p in sorted(folder.rglob("*"))}
+
+
+def run_bad(argv: list[str], capsys) -> tuple[int, str, str]:
+    capsys.readouterr()
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # the entry point must not exit by itself on bad input
+        pytest.fail(f"main() raised SystemExit({exc.code!r}) instead of returning")
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def assert_clean_failure(code: int, out: str, err: str, says) -> None:
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert code != 0, f"accepted (exit 0); stdout: {out!r}"
+    assert "Traceback" not in err and "Traceback" not in out, err
+    assert len(lines) == 1, f"expected one line on stderr, got {len(lines)}:\n{err}"
+    assert "internal error" not in lines[0], lines[0]
+    for word in says:
+        assert word in lines[0], f"{word!r} not in: {lines[0]}"
+
+
+@pytest.mark.parametrize("case", CATALOGUE, ids=lambda c: c.id)
+def test_bad_input_fails_cleanly_and_leaves_nothing(case: Bad, bad_files, capsys):
+    argv = [a.replace("{d}", str(bad_files)) for a in case.argv]
+    before = tree(bad_files)
+    code, out, err = run_bad(argv, capsys)
+    assert_clean_failure(code, out, err, [w.replace("{d}", str(bad_files)) for w in case.says])
+    assert tree(bad_files) == before, "the failed command created or changed files"
+    assert not pathlib.Path("/proc/primpc-run").exists()
+
+
+def test_the_catalogue_covers_every_command_and_is_large():
+    commands = {c.argv[0] for c in CATALOGUE if c.argv}
+    assert commands == {"sim", "diagram", "hardware", "primitives", "campaign", "scene", "bench"}
+    assert len(CATALOGUE) >= 130
+    assert len({c.id for c in CATALOGUE}) == len(CATALOGUE)
+
+
+def test_a_campaign_with_failed_trials_exits_nonzero_and_says_how_many(bad_files, capsys, monkeypatch):
+    import primpc_drake.sim.run as sim_run
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("the diagram cannot drive this task yet")
+
+    monkeypatch.setattr(sim_run, "run_simulation", broken)  # --workers 1 runs trials in this process
+    code, out, err = run_bad(["campaign", "run", "campaign.yaml", "--workers", "1", "--quiet", "--no-report",
+                              "--out", "c"], capsys)
+    assert code == 1
+    assert "primpc: error: 1 of 1 trials did not complete (0 failed, 1 error(s), 0 not run, 0 failed earlier)" in err
+    # A rerun finds nothing left to run but the error trial, which reruns and fails again.
+    code, out, err = run_bad(["campaign", "run", "campaign.yaml", "--workers", "1", "--quiet", "--no-report",
+                              "--out", "c"], capsys)
+    assert code == 1 and "1 of 1 trials did not complete" in err
+
+
+def test_a_rejected_sim_leaves_no_run_folder_even_when_the_task_factory_rejects(bad_files, capsys, monkeypatch):
+    """A config that passes the options check but that the task's factory refuses (here
+    a custom task registered without an options class) is refused before the run folder
+    exists."""
+    from primpc_drake.tasks import registry
+
+    hold = registry.get_task("hold")
+
+    def refusing(model, options):
+        raise ValueError("task 'picky': option 'style' is not to its taste")
+
+    registry.register_task(dataclasses.replace(hold, name="picky", make=refusing, options=None))
+    try:
+        code, out, err = run_bad(["sim", "picky", "--seconds", "0.01", "--out", "run", "--option", "style=odd"],
+                                 capsys)
+    finally:
+        registry._REGISTRY.pop("picky")
+    assert_clean_failure(code, out, err, ["picky", "style"])
+    assert not (bad_files / "run").exists()
+
+
+# -- spaces of values -----------------------------------------------------------------------
+
+FLOAT_OPTION, BOOL_OPTION, INT_OPTION = "w_pos", "drop_constraint", "direction"
+
+
+def _accepted_float(text: str) -> bool:
+    try:
+        value = yaml.safe_load(text) if text else None
+    except yaml.YAMLError:
+        value = text
+    if isinstance(value, bool) or value is None:
+        return False
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return False
+    return math.isfinite(number) and number >= 0
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(text=st.one_of(st.text(alphabet=st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"),
+                              max_size=12),
+                      st.sampled_from(["nan", ".nan", ".inf", "-.inf", "1e400", "-0", "1_0", "0x10", "true", "~",
+                                       "[1]", "{a: 1}", "'3'", "1e3", "3.", "-1"])))
+def test_any_option_text_is_parsed_to_the_typed_option_or_refused_by_name(text):
+    """Whatever text follows ``w_pos=``, the command line either configures a finite
+    weight >= 0 or refuses naming ``w_pos``; never a traceback, never a non-number."""
+    from primpc_drake.sim.cli_commands import _config_from_args, add_sim_parser
+    from primpc_drake.core.arguments import OneLineArgumentParser
+    from primpc_drake.tasks.registry import check_task_options
+
+    parser = OneLineArgumentParser(prog="primpc")
+    add_sim_parser(parser.add_subparsers())
+    try:
+        args = parser.parse_args(["sim", "rotation", "--option", f"{FLOAT_OPTION}={text}"])
+    except SystemExit:
+        return  # argparse refused it (e.g. a value starting with '-'), one line, as tested above
+    try:
+        config = _config_from_args(args)
+    except ValueError as exc:
+        assert FLOAT_OPTION in str(exc) or "--option" in str(exc)
+        assert "\n" not in " ".join(str(exc).split())
+        return
+    value = check_task_options("rotation", config.task_options).w_pos
+    assert isinstance(value, float) and math.isfinite(value) and value >= 0
+    assert _accepted_float(text), f"{text!r} was accepted as {value!r}"
+
+
+@settings(max_examples=100, deadline=None)
+@given(value=st.one_of(st.none(), st.booleans(), st.integers(-10, 10), st.floats(allow_nan=True, allow_infinity=True),
+                       st.text(max_size=8), st.lists(st.integers(), max_size=2)))
+def test_any_yaml_scalar_for_a_typed_option_is_taken_by_its_type_or_refused(value):
+    """A campaign condition's option value of any YAML type: a bool option takes only a
+    bool, an int option only an integer +-1, a float option only a finite number >= 0."""
+    from primpc_drake.experiments.config import campaign_from_mapping
+
+    for option, ok in ((BOOL_OPTION, isinstance(value, bool)),
+                       (INT_OPTION, not isinstance(value, bool) and isinstance(value, int | float)
+                        and value in (1, -1)),
+                       (FLOAT_OPTION, not isinstance(value, bool) and isinstance(value, int | float)
+                        and math.isfinite(value) and value >= 0)):
+        document = {"name": "c", "conditions": [{"name": "a", "task_options": {option: value}}]}
+        try:
+            loaded = campaign_from_mapping(yaml.safe_load(yaml.safe_dump(document)))
+        except ValueError as exc:
+            assert not ok, f"{option}={value!r} refused: {exc}"
+            assert option in str(exc) and "conditions[" in str(exc)
+            continue
+        assert ok, f"{option}={value!r} was accepted"
+        assert loaded.conditions[0].task_options[option] == value
