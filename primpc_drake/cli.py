@@ -39,12 +39,11 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _primitives_extract(args: argparse.Namespace) -> int:
+    from primpc_drake.core.paths import check_output_file
     from primpc_drake.primitives.extraction import ExtractionConfig, extract_primitive
     from primpc_drake.primitives.io import save_primitive
     from primpc_drake.primitives.show import primitive_summary
     from primpc_drake.primitives.sources import load_trajectory_file
-
-    from primpc_drake.core.paths import check_output_file
 
     out = pathlib.Path(args.out)
     if out.suffix != ".npz":  # save_primitive appends it
@@ -91,10 +90,9 @@ def _primitives_extract(args: argparse.Namespace) -> int:
 
 
 def _primitives_show(args: argparse.Namespace) -> int:
+    from primpc_drake.core.paths import check_output_file
     from primpc_drake.primitives.io import load_primitive
     from primpc_drake.primitives.show import plot_primitive, primitive_summary
-
-    from primpc_drake.core.paths import check_output_file
 
     primitive = load_primitive(args.file)
     png = check_output_file(args.png or pathlib.Path(args.file).with_suffix(".png"), "--png")
@@ -155,7 +153,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     try:
-        args = build_parser().parse_args(argv)
+        parser = build_parser()
+    except ValueError as exc:  # e.g. a task file in PRIMPC_TASK_FILES that does not import
+        print(f"primpc: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    try:
+        args = parser.parse_args(argv)
     except SystemExit as exc:  # a usage error, already printed on one line (--help exits 0 as argparse does)
         if not exc.code:
             raise

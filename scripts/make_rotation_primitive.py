@@ -117,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
         "source": ("scripted kinematic finger gait (primpc_drake.primitives.finger_gait)"
                    + (", gaits chosen by open-loop replay in simulation (scripts/search_rotation_gaits.py)"
                       if searched else "") + ", NOT a learned policy"),
-        "how": (f"5 gaits x 12 s at 100 Hz, fingertip IK on the palm-down 40 mm prism grasp, PCA, "
+        "how": ("5 gaits x 12 s at 100 Hz, fingertip IK on the palm-down 40 mm prism grasp, PCA, "
                 + (f"d = {args.num_components} forced" if args.num_components else f"gamma = {args.gamma}")),
         "gaits": [repr(g) for g in gaits],
         "object_af_m": scene.object_af_m,

@@ -17,7 +17,7 @@ import pathlib
 import matplotlib
 import numpy as np
 
-from primpc_drake.tasks.reorientation_metrics import unwrapped_heading
+from primpc_drake.tasks.reorientation import unwrapped_heading
 
 
 def rotation_deg(run: pathlib.Path) -> tuple[np.ndarray, np.ndarray, float | None]:

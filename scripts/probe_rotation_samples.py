@@ -25,7 +25,7 @@ import numpy as np
 
 from primpc_drake.diagrams.config import load_simulation_config
 from primpc_drake.diagrams.simulation import scene_model
-from primpc_drake.planning.cem import sample_groups
+from primpc_drake.planning.optimizers.base import sample_groups
 from primpc_drake.planning.planner import SamplingPlanner
 from primpc_drake.sim.cli_commands import _parse_options
 from primpc_drake.sim.run_folder import read_signals
@@ -54,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     for x in states[:i0 + 1]:
         task.observe_quat(x[4:8])  # the unwrapped angle, as the run's estimator had it
     planner_config = dataclasses.replace(config.controller.planner, nthread=1).planner_config(config.seed)
-    explore_rows, refine_rows = sample_groups(planner_config.cem)
+    explore_rows, refine_rows = sample_groups(planner_config.num_samples, planner_config.optimizer.explore_fraction)
     planner = SamplingPlanner(twin, task, space, planner_config)
     latency_s, period_s = config.controller.mpc.latency_s, config.controller.mpc.update_period_s
     plant_data, twin_data = mujoco.MjData(plant), mujoco.MjData(twin)
@@ -89,7 +89,7 @@ def _inspect(task, planner, explore_rows, refine_rows, now_s, show):
     result, controls = planner.last_result, planner.last_controls
     feasible = ~result.violated
     cost = np.where(feasible, task.running_cost(result.state, result.sensordata, controls), np.inf)
-    order = np.argsort(cost, kind="stable")[:planner.config.cem.num_elites]
+    order = np.argsort(cost, kind="stable")[:planner.config.optimizer.num_elites]
     pos, psi, e_perp = task.object_track(result.sensordata)
     turn = np.degrees(psi[:, -1] - task.psi_measured)
     turn[~feasible] = np.nan

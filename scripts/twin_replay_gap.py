@@ -20,7 +20,7 @@ import numpy as np
 from primpc_drake.diagrams.config import load_simulation_config
 from primpc_drake.sim.run_folder import read_signals
 from primpc_drake.tasks.registry import get_task
-from primpc_drake.tasks.reorientation_metrics import unwrapped_heading
+from primpc_drake.tasks.reorientation import unwrapped_heading
 
 
 def turn_deg(quats: np.ndarray) -> float:

@@ -5,13 +5,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from primpc_drake.planning.action_space import (
-    ArmHandSpace,
-    JointSpace,
-    PrimitiveResidualSpace,
-    actuator_ctrl_range,
-)
-from primpc_drake.planning.rotations import quat_from_rotvec, quat_mul, rotvec_from_quat
+from primpc_drake.core.mujoco_model import actuator_ctrl_range
+from primpc_drake.core.quaternions import quat_from_rotvec, quat_mul, rotvec_from_quat
+from primpc_drake.planning.action_space import ArmHandSpace, JointSpace, PrimitiveResidualSpace
 from primpc_drake.planning.rollout import RolloutEngine
 from primpc_drake.primitives.primitive import Primitive
 

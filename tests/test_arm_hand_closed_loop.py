@@ -15,20 +15,22 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
+from primpc_drake.core.quaternions import quat_from_rotvec, quat_mul
 from primpc_drake.diagrams.config import ControllerConfig, PlannerSettings, SimulationConfig
 from primpc_drake.diagrams.controller import build_controller_diagram, initial_command
 from primpc_drake.diagrams.simulation import build_simulation_diagram
 from primpc_drake.models import arm_hand_task_scene
 from primpc_drake.planning.action_space import JointSpace
+from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.planning.plan import Plan
-from primpc_drake.planning.rotations import quat_from_rotvec, quat_mul
 from primpc_drake.systems.mujoco_plant import CTRL, MujocoPlant, MujocoPlantConfig, command_layout
 from primpc_drake.systems.plan_message import PlanMessage
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
 from primpc_drake.systems.spline_trajectory_source import SplineTrajectorySource
 from primpc_drake.tasks.arm_hand import make_arm_hand, orientation_error
-from primpc_drake.tasks.builtin_more import arm_hand_task_scene as build_scene
-from primpc_drake.tasks.registry import SceneConfig, get_task
+from primpc_drake.tasks.registry import get_task
+from primpc_drake.tasks.scenes import SceneConfig
+from primpc_drake.tasks.scenes import arm_hand_scene as build_scene
 
 PERIOD = 0.003
 SPEC = CTRL | int(mujoco.mjtState.mjSTATE_MOCAP_POS) | int(mujoco.mjtState.mjSTATE_MOCAP_QUAT)
@@ -227,7 +229,7 @@ def test_controller_uses_the_given_initial_command_and_checks_its_size():
 
 CLOSED_LOOP = SimulationConfig(
     task="arm-hand", duration_s=0.3,
-    controller=ControllerConfig(planner=PlannerSettings(num_samples=8, num_elites=3, nthread=2)))
+    controller=ControllerConfig(planner=PlannerSettings(num_samples=8, optimizer=CemConfig(num_elites=3), nthread=2)))
 
 
 def simulate(config: SimulationConfig):

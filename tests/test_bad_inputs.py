@@ -22,7 +22,7 @@ from primpc_drake.cli import main
 
 ROTATION_PRIMITIVE_NO_CYCLE = str(pathlib.Path(__file__).resolve().parents[1] / "primpc_drake" / "data"
                                   / "rotation_primitive_40mm.npz")
-TINY_BASE = {"controller": {"planner": {"num_samples": 8, "num_elites": 2}}, "logging": {"plots": False,
+TINY_BASE = {"controller": {"planner": {"num_samples": 8, "optimizer": {"num_elites": 2}}}, "logging": {"plots": False,
                                                                                         "replay": False}}
 
 
@@ -67,7 +67,7 @@ FILES = {
     "unknown_field.yaml": "duratoin_s: 3\n",
     "negative_duration.yaml": "duration_s: -1\n",
     "zero_timestep.yaml": "plant: {timestep_s: 0}\n",
-    "elites.yaml": "controller: {planner: {num_samples: 8, num_elites: 9}}\n",
+    "elites.yaml": "controller: {planner: {num_samples: 8, optimizer: !CemConfig {num_elites: 0}}}\n",
     "bad_timing.yaml": "controller: {mpc: {timing: sometimes}}\n",
     "hw_simulated.yaml": "controller: {mpc: {timing: simulated}}\n",
     "hw_bad_option.yaml": "task: rotation\ntask_options: {direction: 2}\n",
@@ -163,7 +163,7 @@ CATALOGUE = [
     bad("config-unknown-field", "sim hold --config {d}/unknown_field.yaml", "duratoin_s"),
     bad("config-negative-duration", "sim hold --config {d}/negative_duration.yaml", "duration_s"),
     bad("config-zero-timestep", "sim hold --config {d}/zero_timestep.yaml", "timestep_s"),
-    bad("config-elites", "sim hold --config {d}/elites.yaml", "num_elites"),
+    bad("config-elites", "sim hold --config {d}/elites.yaml", "num_elites", "0"),
     bad("config-timing", "sim hold --config {d}/bad_timing.yaml", "timing", "sometimes"),
     # -- primpc sim --out -----------------------------------------------------------------
     bad("out-proc", "sim hold --seconds 0.01 --out /proc/primpc-run", "--out", "/proc/primpc-run"),
@@ -346,7 +346,7 @@ def test_a_rejected_sim_leaves_no_run_folder_even_when_the_task_factory_rejects(
         code, out, err = run_bad(["sim", "picky", "--seconds", "0.01", "--out", "run", "--option", "style=odd"],
                                  capsys)
     finally:
-        registry._REGISTRY.pop("picky")
+        registry.TASKS.pop("picky")
     assert_clean_failure(code, out, err, ["picky", "style"])
     assert not (bad_files / "run").exists()
 
@@ -378,8 +378,8 @@ def _accepted_float(text: str) -> bool:
 def test_any_option_text_is_parsed_to_the_typed_option_or_refused_by_name(text):
     """Whatever text follows ``w_pos=``, the command line either configures a finite
     weight >= 0 or refuses naming ``w_pos``; never a traceback, never a non-number."""
-    from primpc_drake.sim.cli_commands import _config_from_args, add_sim_parser
     from primpc_drake.core.arguments import OneLineArgumentParser
+    from primpc_drake.sim.cli_commands import _config_from_args, add_sim_parser
     from primpc_drake.tasks.registry import check_task_options
 
     parser = OneLineArgumentParser(prog="primpc")

@@ -24,7 +24,7 @@ def small(**overrides) -> dict:
         {"name": "ours", "num_samples": 8},
         {"name": "mismatch", "num_samples": 4, "twin_friction_scale": 0.5, "object_af_m": 0.035,
          "task_options": {"action_space": "joint", "residual_explore_rad": 0.5}},
-    ], "base": {"controller": {"planner": {"num_samples": 16, "num_elites": 6}}}}
+    ], "base": {"controller": {"planner": {"num_samples": 16, "optimizer": {"num_elites": 6}}}}}
     document.update(overrides)
     return document
 
@@ -58,11 +58,12 @@ def test_trial_configs_apply_the_condition_over_the_base():
     config = trial_config(campaign, mismatch, 2)
     assert config.task == "rotation" and config.seed == 2 and config.duration_s == 0.5
     planner = config.controller.planner
-    assert planner.num_samples == 4 and planner.num_elites == 4 and planner.nthread == campaign.threads_per_trial
+    assert planner.num_samples == 4 and planner.nthread == campaign.threads_per_trial
+    assert min(planner.optimizer.num_elites, planner.num_samples) == 4  # CEM uses at most N elites
     assert config.twin.friction_scale == 0.5 and config.twin.mass_scale == 1.0 and config.plant.friction_scale == 1.0
     assert config.scene.object_af_m == 0.035
     assert config.task_options == {"action_space": "joint", "residual_explore_rad": 0.5}
-    assert trial_config(campaign, campaign.condition("ours"), 0).controller.planner.num_elites == 6
+    assert trial_config(campaign, campaign.condition("ours"), 0).controller.planner.optimizer.num_elites == 6
 
 
 def test_placements_vary_within_the_disc_and_pair_trials_across_conditions():
@@ -84,7 +85,7 @@ def test_placements_vary_within_the_disc_and_pair_trials_across_conditions():
 
 def test_scene_default_placement_is_the_hand_scene_default():
     from primpc_drake.models.hand_scene import HandSceneConfig
-    from primpc_drake.tasks.registry import SceneConfig
+    from primpc_drake.tasks.scenes import SceneConfig
 
     assert SceneConfig().object_offset_m == HandSceneConfig().object_offset_m
     with pytest.raises(ValueError, match="SceneConfig.object_offset_m"):
@@ -132,7 +133,7 @@ def test_campaign_dataclasses_are_frozen():
         campaign.trials = 3  # type: ignore[misc]
 
 
-TASK_OPTIONS = {"rotation": ("primpc_drake.tasks.rotation_entry", "RotationOptions"),
+TASK_OPTIONS = {"rotation": ("primpc_drake.tasks.rotation", "RotationOptions"),
                 "grasp": ("primpc_drake.tasks.grasp", "GraspOptions"),
                 "reorientation": ("primpc_drake.tasks.reorientation", "ReorientationConfig"),
                 "arm-hand": ("primpc_drake.tasks.arm_hand", "ArmHandOptions")}
@@ -144,7 +145,7 @@ def test_shipped_task_options_are_accepted_by_the_tasks(name):
     being written are skipped), so no shipped trial fails on an option name."""
     import importlib
 
-    from primpc_drake.tasks.registry import options_into
+    from primpc_drake.tasks.task_entry import options_into
 
     checked = 0
     for condition in load_campaign(CAMPAIGNS / f"{name}.yaml").conditions:

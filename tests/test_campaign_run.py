@@ -15,7 +15,7 @@ from primpc_drake.experiments.trials import plan_trials
 
 TINY = {
     "name": "tiny", "trials": 2, "duration_s": 0.3,
-    "base": {"controller": {"planner": {"num_samples": 8, "num_elites": 2}},
+    "base": {"controller": {"planner": {"num_samples": 8, "optimizer": {"num_elites": 2}}},
              "logging": {"plots": False, "replay": False}},
     "conditions": [
         {"name": "ours", "label": "Ours"},

@@ -8,12 +8,19 @@ import dataclasses
 import numpy as np
 import pytest
 
-from primpc_drake.diagrams.config import (ControllerConfig, PlannerSettings, SimulationConfig, config_from_yaml,
-                                          config_to_yaml, load_simulation_config)
+from primpc_drake.diagrams.config import (
+    ControllerConfig,
+    PlannerSettings,
+    SimulationConfig,
+    config_from_yaml,
+    config_to_yaml,
+    load_simulation_config,
+)
 from primpc_drake.diagrams.graphviz import write_diagram_graphviz
 from primpc_drake.diagrams.simulation import build_simulation_diagram
+from primpc_drake.planning.optimizers import CemConfig
 
-SMALL = SimulationConfig(controller=ControllerConfig(planner=PlannerSettings(num_samples=16, num_elites=3, nthread=1)))
+SMALL = SimulationConfig(controller=ControllerConfig(planner=PlannerSettings(num_samples=16, optimizer=CemConfig(num_elites=3), nthread=1)))
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +87,7 @@ def test_cli_diagram_command_writes_the_graph(tmp_path, capsys, monkeypatch):
     add_sim_parser(commands)
     add_diagram_parser(commands)
     config = tmp_path / "c.yaml"
-    config.write_text("controller: {planner: {num_samples: 16, num_elites: 3, nthread: 1}}\n")
+    config.write_text("controller: {planner: {num_samples: 16, optimizer: {num_elites: 3}, nthread: 1}}\n")
     args = parser.parse_args(["diagram", "--out", str(tmp_path / "diagram.svg"), "--config", str(config)])
     assert args.func(args) == 0
     assert (tmp_path / "diagram.dot").is_file()
@@ -121,7 +128,7 @@ task_options: {w_pos: 50, drop_constraint: false}
     ("plant: {timestep_s: -0.002}", r"PlantConfig.timestep_s must be > 0"),
     ("controller: {mpc: {timing: fast}}", r"SamplingMpcConfig.timing must be one of"),
     ("controller: {mpc: {latency_s: 0.05}}", r"SamplingMpcConfig.latency_s=0.05 must be <= update_period_s"),
-    ("controller: {planner: {num_elites: 400}}", r"PlannerSettings.num_elites=400"),
+    ("controller: {planner: {num_elites: 400}}", r"num_elites is now controller.planner.optimizer: !CemConfig"),
     ("plant: {sensors: {mocap_dropout_probability: 1.0}}", r"PlantSensorsConfig.mocap_dropout_probability"),
 ])
 def test_yaml_errors_name_the_field(text, message):
@@ -140,9 +147,9 @@ def test_cli_integer_options_reach_float_and_int_task_fields():
     """``--option w_pos=100000`` (a YAML int) must configure a float weight, and an integral
     value an int field; a fractional value for an int field is refused by name."""
     from primpc_drake.sim.cli_commands import _parse_options
-    from primpc_drake.tasks.registry import options_into
     from primpc_drake.tasks.reorientation import ReorientationConfig
-    from primpc_drake.tasks.rotation_entry import RotationOptions
+    from primpc_drake.tasks.rotation import RotationOptions
+    from primpc_drake.tasks.task_entry import options_into
 
     parsed = _parse_options(["w_pos=100000", "direction=-1", "action_space=joint", "drop_constraint=false"])
     assert parsed == {"w_pos": 100000.0, "direction": -1.0, "action_space": "joint", "drop_constraint": False}

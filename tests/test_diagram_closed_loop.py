@@ -9,9 +9,10 @@ from pydrake.systems.analysis import Simulator
 
 from primpc_drake.diagrams.config import ControllerConfig, PlannerSettings, SimulationConfig
 from primpc_drake.diagrams.simulation import build_simulation_diagram
+from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
 
-SMALL = SimulationConfig(controller=ControllerConfig(planner=PlannerSettings(num_samples=16, num_elites=3, nthread=2)))
+SMALL = SimulationConfig(controller=ControllerConfig(planner=PlannerSettings(num_samples=16, optimizer=CemConfig(num_elites=3), nthread=2)))
 
 
 def simulate(config: SimulationConfig, seconds: float, realtime: bool = False):

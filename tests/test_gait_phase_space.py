@@ -3,8 +3,6 @@ inverse map, clamp absorption, the file format, and that the cycle turns the pri
 
 import dataclasses
 import math
-import pathlib
-import runpy
 
 import numpy as np
 import pytest
@@ -201,7 +199,7 @@ def test_without_gait_phase_rotation_is_the_papers_space_with_the_hand_picked_pr
 
 def test_gait_phase_with_a_primitive_without_cycle_names_the_file(hand_model, tmp_path):
     from primpc_drake.tasks.registry import get_task
-    from primpc_drake.tasks.rotation_entry import DEFAULT_PRIMITIVE
+    from primpc_drake.tasks.rotation import DEFAULT_PRIMITIVE
 
     with pytest.raises(ValueError, match="rotation_primitive_40mm.npz holds no gait cycle"):
         get_task("rotation").make(hand_model, {"primitive_file": str(DEFAULT_PRIMITIVE)})

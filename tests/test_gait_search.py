@@ -10,8 +10,14 @@ import pytest
 from primpc_drake.models.grasp import hand_scene_with_grasp
 from primpc_drake.models.hand_scene import HandSceneConfig
 from primpc_drake.primitives.finger_gait import GaitConfig, gait_cycle
-from primpc_drake.primitives.gait_search import (SearchConfig, gait_literal, project_gait, replay_gait, replay_targets,
-                                                 search_gaits)
+from primpc_drake.primitives.gait_search import (
+    SearchConfig,
+    gait_literal,
+    project_gait,
+    replay_gait,
+    replay_targets,
+    search_gaits,
+)
 
 SCENE = HandSceneConfig(object_af_m=0.040)
 SCRIPT = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"

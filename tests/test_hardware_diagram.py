@@ -23,18 +23,28 @@ from primpc_drake.diagrams import hardware as hardware_module
 from primpc_drake.diagrams import simulation as simulation_module
 from primpc_drake.diagrams.config import ControllerConfig, PlannerSettings, SimulationConfig, config_from_yaml
 from primpc_drake.diagrams.hardware import (
-    HardwareConfig, ObjectPoseConfig, build_hardware_diagram, emulated_hand, emulation_config)
+    HardwareConfig,
+    ObjectPoseConfig,
+    build_hardware_diagram,
+    emulated_hand,
+    emulation_config,
+)
 from primpc_drake.hardware.allegro_config import SafetyConfig
 from primpc_drake.hardware.allegro_protocol import StatusBit
 from primpc_drake.hardware.clock import ManualClock
 from primpc_drake.hardware.driver_status import AllegroHandFault, DriverState, DriverStatus
+from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.sim.hardware_cli import add_hardware_parser, format_report, run_hardware
 from primpc_drake.systems.allegro_hardware import (
-    HARDWARE_STATUS_FIELDS, AllegroHardwareConfig, AllegroHardwareInterface, ConstantPoseSource)
+    HARDWARE_STATUS_FIELDS,
+    AllegroHardwareConfig,
+    AllegroHardwareInterface,
+    ConstantPoseSource,
+)
 from primpc_drake.systems.mujoco_plant import MujocoPlant
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
 
-TINY = PlannerSettings(num_samples=8, num_elites=2, nthread=1)
+TINY = PlannerSettings(num_samples=8, optimizer=CemConfig(num_elites=2), nthread=1)
 RELAXED = SafetyConfig(position_timeout_s=0.2, command_timeout_periods=50.0, startup_timeout_s=3.0)
 
 

@@ -5,7 +5,11 @@ import pytest
 
 from primpc_drake.hardware.allegro_config import PdGainsConfig
 from primpc_drake.hardware.allegro_limits import (
-    DEFAULT_KD_NMS_PER_RAD, DEFAULT_KP_NM_PER_RAD, PWM_LIMIT, TORQUE_LIMIT_NM)
+    DEFAULT_KD_NMS_PER_RAD,
+    DEFAULT_KP_NM_PER_RAD,
+    PWM_LIMIT,
+    TORQUE_LIMIT_NM,
+)
 from primpc_drake.hardware.allegro_protocol import decode_set_torque
 from primpc_drake.hardware.joint_pd import JointPd
 from primpc_drake.hardware.torque_gate import torque_frames, torque_to_pwm

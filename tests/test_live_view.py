@@ -13,8 +13,14 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
 from primpc_drake.diagrams.config import (
-    ControllerConfig, LoggingConfig, PlannerSettings, SimulationConfig, load_simulation_config)
+    ControllerConfig,
+    LoggingConfig,
+    PlannerSettings,
+    SimulationConfig,
+    load_simulation_config,
+)
 from primpc_drake.diagrams.simulation import build_simulation_diagram
+from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.planning.planner import SamplingPlanner
 from primpc_drake.sim.run import run_simulation
 from primpc_drake.systems.live_view import RTF_SLIDER, SIM_TIME_SLIDER, STOP_BUTTON
@@ -22,7 +28,7 @@ from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
 from primpc_drake.tasks.registry import get_task
 from primpc_drake.tasks.tunable import TaskTuning
 
-TINY = PlannerSettings(num_samples=8, num_elites=2, nthread=1)
+TINY = PlannerSettings(num_samples=8, optimizer=CemConfig(num_elites=2), nthread=1)
 ROTATION = SimulationConfig(task="rotation", duration_s=0.3, controller=ControllerConfig(planner=TINY),
                             logging=LoggingConfig(plots=False, replay=False))
 # Simulated timing: an update every 38 ms from 2 ms.
@@ -138,7 +144,7 @@ def test_stop_ends_the_run_and_config_yaml_repeats_it_with_the_final_values(mesh
     assert metrics["live_tuning"]["changes"] == [{"time_s": pytest.approx(0.078), "num_samples": 10.0,
                                                   "w_perp": 50.0}]
     final = load_simulation_config(tmp_path / "run" / "config.yaml")
-    assert final.controller.planner.num_samples == 10 and final.controller.planner.num_elites == 2
+    assert final.controller.planner.num_samples == 10 and final.controller.planner.optimizer.num_elites == 2
     assert dict(final.task_options) == {"w_perp": 50.0}
     assert load_simulation_config(tmp_path / "run" / "config_initial.yaml") == ROTATION
     assert final == dataclasses.replace(
@@ -209,3 +215,27 @@ def test_primpc_hardware_meshcat_shows_the_estimate_and_takes_sliders(meshcat):
     # The view drew the estimate up to the end (its last drawing within 1/30 s of it).
     assert meshcat.GetSliderValue(SIM_TIME_SLIDER) == pytest.approx(0.5, abs=0.034)
     assert meshcat.HasPath("/primpc_live/scene")
+
+
+def test_primpc_sim_meshcat_runs_and_bad_ports_get_one_line_errors(tmp_path, capsys):
+    from primpc_drake.cli import main
+
+    args = ["sim", "hold", "--seconds", "0.1", "--samples", "8", "--threads", "1", "--quiet", "--no-replay",
+            "--no-plots", "--meshcat"]
+    assert main(args + ["--out", str(tmp_path / "run")]) == 0
+    err = capsys.readouterr().err
+    assert "live view: http://localhost:" in err
+    tuning = json.loads((tmp_path / "run" / "metrics.json").read_text())["live_tuning"]
+    assert tuning["knobs"] == ["num_samples", "w_pos", "w_rot", "sigma_explore_rad", "sigma_refine_rad"]
+    assert tuning["changes"] == [] and tuning["final"] == tuning["initial"] and tuning["stopped"] is False
+    assert not (tmp_path / "run" / "config_initial.yaml").exists()  # nothing moved: config.yaml is the start's
+
+    assert main(args + ["--meshcat-port", "70000", "--out", str(tmp_path / "bad")]) == 2
+    assert capsys.readouterr().err.strip() == \
+        "primpc: error: --meshcat-port must be a TCP port 1-65535, got 70000"
+    taken = Meshcat()
+    port = taken.port()
+    assert main(args + ["--meshcat-port", str(port), "--out", str(tmp_path / "taken")]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines[-1] == f"primpc: error: Meshcat could not start on localhost:{port}: Meshcat failed to open a " \
+                        "websocket port." and not (tmp_path / "taken").exists()

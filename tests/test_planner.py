@@ -7,13 +7,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from primpc_drake.planning.action_space import JointSpace, PrimitiveResidualSpace, actuator_ctrl_range
-from primpc_drake.planning.cem import CemConfig
+from primpc_drake.core.mujoco_model import actuator_ctrl_range
+from primpc_drake.planning.action_space import JointSpace, PrimitiveResidualSpace
+from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.planning.plan import Plan, shift_plan
 from primpc_drake.planning.planner import PlannerConfig, SamplingPlanner
 from primpc_drake.planning.rollout import FULLPHYSICS, state_slices
+from primpc_drake.planning.task import Task
 from primpc_drake.primitives.primitive import Primitive
-from primpc_drake.tasks.base import Task
 
 # A point mass on two rails under position control, no gravity: at rest at the origin
 # with zero commands it stays exactly there.
@@ -34,7 +35,7 @@ POINT_XML = """
 </mujoco>
 """
 
-CONFIG = PlannerConfig(horizon_s=0.3, num_knots=4, cem=CemConfig(num_samples=64, num_elites=8), nthread=2)
+CONFIG = PlannerConfig(horizon_s=0.3, num_knots=4, num_samples=64, optimizer=CemConfig(num_elites=8), nthread=2)
 
 
 class Reach(Task):
@@ -215,7 +216,7 @@ def test_same_seed_same_plans_whatever_the_thread_count(model):
 
 
 def test_iterations_refit_several_times_per_update(model):
-    config = dataclasses.replace(CONFIG, cem=CemConfig(num_samples=16, num_elites=4, iterations=3))
+    config = dataclasses.replace(CONFIG, num_samples=16, iterations=3, optimizer=CemConfig(num_elites=4))
     with SamplingPlanner(model, Reach(model, [0.5, 0.0]), space_of(model), config) as planner:
         run_updates(planner, model, 1)
         assert planner.last_stats.steps_budget == planner.last_stats.steps_simulated == 3 * 16 * 30

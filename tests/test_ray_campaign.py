@@ -23,7 +23,7 @@ ray = pytest.importorskip("ray")  # the README's test command installs the ray e
 
 SMALL = {
     "name": "ray-vs-pool", "trials": 2, "duration_s": 0.3, "threads_per_trial": 1,
-    "base": {"controller": {"planner": {"num_samples": 8, "num_elites": 2}},
+    "base": {"controller": {"planner": {"num_samples": 8, "optimizer": {"num_elites": 2}}},
              "logging": {"plots": False, "replay": False}},
     "conditions": [{"name": "ours", "label": "Ours"},
                    {"name": "joint", "label": "No primitive", "task_options": {"action_space": "joint"}}],

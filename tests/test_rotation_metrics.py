@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from primpc_drake.tasks.rotation_metrics import rotation_metrics
+from primpc_drake.tasks.rotation import rotation_metrics
 
 
 def test_steady_rotation_then_a_drop():

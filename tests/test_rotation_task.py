@@ -6,10 +6,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from primpc_drake.core.mujoco_sensors import sensor_slice
 from primpc_drake.models.grasp import hand_scene_with_grasp
 from primpc_drake.models.hand_scene import HandSceneConfig
 from primpc_drake.tasks.rotation import RotationConfig, RotationTask
-from primpc_drake.tasks.sensors import sensor_slice
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +43,7 @@ def test_cost_terms_match_hand_computation(model):
     task = _task(model, w_pos=200.0, w_par=1.0, w_perp=5.0)
     # 1 cm off in x, turned 0.5 rad about the axis and tilted 0.1 rad about x.
     tilt = np.array([math.cos(0.05), math.sin(0.05), 0.0, 0.0])
-    from primpc_drake.tasks.orientation import quat_mul
+    from primpc_drake.core.quaternions import quat_mul
     quat = quat_mul(_zquat(0.5), tilt)  # body-frame: twist, then a tilt in the body frame
     sd = _sensordata(model, [[[0.01, 0.0, 0.1]]], [[quat]])
     expected = 200.0 * 0.01**2 + 1.0 * (0.5 - 2 * math.pi) ** 2 + 5.0 * 0.1**2

@@ -9,14 +9,20 @@ import json
 import numpy as np
 import pytest
 
-from primpc_drake.diagrams.config import (ControllerConfig, LoggingConfig, PlannerSettings, SimulationConfig,
-                                          load_simulation_config)
+from primpc_drake.diagrams.config import (
+    ControllerConfig,
+    LoggingConfig,
+    PlannerSettings,
+    SimulationConfig,
+    load_simulation_config,
+)
+from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.planning.planner import SamplingPlanner
 from primpc_drake.sim.run import run_simulation
 from primpc_drake.sim.run_folder import read_signals
 
 SMALL = SimulationConfig(duration_s=0.2, controller=ControllerConfig(
-    planner=PlannerSettings(num_samples=16, num_elites=3, nthread=2)))
+    planner=PlannerSettings(num_samples=16, optimizer=CemConfig(num_elites=3), nthread=2)))
 
 
 def test_run_folder_has_signals_metrics_plots_and_replay(tmp_path):

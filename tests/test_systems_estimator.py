@@ -12,10 +12,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
-from primpc_drake.planning.rotations import quat_from_rotvec, quat_mul
+from primpc_drake.core.quaternions import quat_from_rotvec, quat_mul
 from primpc_drake.systems.mujoco_plant import MujocoPlant, MujocoPlantConfig
 from primpc_drake.systems.state_estimator import StateEstimator, StateEstimatorConfig
-from primpc_drake.tasks.registry import SceneConfig, hand_scene
+from primpc_drake.tasks.scenes import SceneConfig, hand_scene
 
 NU = 16
 

@@ -18,7 +18,7 @@ from primpc_drake.planning.plan import Plan
 from primpc_drake.systems.mujoco_plant import MujocoPlant, MujocoPlantConfig, PlantSensorsConfig
 from primpc_drake.systems.plan_message import PlanMessage
 from primpc_drake.systems.spline_trajectory_source import SplineTrajectorySource
-from primpc_drake.tasks.registry import SceneConfig, hand_scene
+from primpc_drake.tasks.scenes import SceneConfig, hand_scene
 
 PERIOD = 0.003
 

@@ -7,26 +7,26 @@ import mujoco
 import numpy as np
 import pytest
 
+from primpc_drake.core.mujoco_sensors import sensor_slice
+from primpc_drake.core.quaternions import quat_from_rotvec, quat_mul, rotate, rotvec_from_quat
 from primpc_drake.models.arm_hand_task_scene import designed_grasp_in_palm, initial_command
 from primpc_drake.models.grasp_scene import OPEN_POSTURE
 from primpc_drake.models.hex_prism import hex_prism_vertices
 from primpc_drake.planning.action_space import ArmHandSpace, JointSpace
 from primpc_drake.planning.rollout import RolloutEngine
-from primpc_drake.planning.rotations import quat_from_rotvec, quat_mul, rotvec_from_quat
 from primpc_drake.tasks.arm_hand import (
     ActuatorSubsetSpace,
     ArmHandConfig,
     ArmHandOptions,
     ArmHandTask,
+    arm_hand_metrics,
+    arm_hand_run_metrics,
     make_arm_hand,
     orientation_error,
     prism_symmetries,
 )
-from primpc_drake.tasks.arm_hand_metrics import arm_hand_metrics, arm_hand_run_metrics
-from primpc_drake.tasks.builtin_more import arm_hand_task_scene
-from primpc_drake.tasks.grasp_metrics import rotate
-from primpc_drake.tasks.registry import SceneConfig
-from primpc_drake.tasks.sensors import sensor_slice
+from primpc_drake.tasks.scenes import SceneConfig
+from primpc_drake.tasks.scenes import arm_hand_scene as arm_hand_task_scene
 
 
 @pytest.fixture(scope="module")
@@ -244,10 +244,8 @@ def test_run_metrics_from_a_logged_qpos(twin):
 
 
 def test_registry_entry(twin):
-    from primpc_drake.tasks.builtin_more import register_more_tasks
     from primpc_drake.tasks.registry import get_task
 
-    register_more_tasks()
     entry = get_task("arm-hand")
     assert entry.keyframe == "home" and entry.metrics is not None
     task, space = entry.make(twin, {"target_dy_m": -0.1, "action_space": "no_residual"})

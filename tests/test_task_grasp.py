@@ -8,19 +8,23 @@ import mujoco
 import numpy as np
 import pytest
 
+from primpc_drake.core.mujoco_sensors import sensor_slice
 from primpc_drake.models.grasp_scene import OPEN_POSTURE, GraspSceneConfig, build_grasp_scene
 from primpc_drake.planning.action_space import JointSpace, PrimitiveResidualSpace
 from primpc_drake.primitives.io import load_primitive
 from primpc_drake.primitives.ninapro import FLEXION_ACTUATORS
-from primpc_drake.tasks.grasp import DEFAULT_GRASP_PRIMITIVE, GraspConfig, GraspOptions, GraspTask, make_grasp
-from primpc_drake.tasks.grasp_metrics import (
+from primpc_drake.tasks.grasp import (
+    DEFAULT_GRASP_PRIMITIVE,
+    GraspConfig,
+    GraspOptions,
+    GraspTask,
     grasp_metrics,
     grasp_run_metrics,
+    make_grasp,
     object_vertices_body,
     prism_clearance,
     table_top_z,
 )
-from primpc_drake.tasks.sensors import sensor_slice
 
 EXCLUDED = ("hand/ffa0", "hand/mfa0", "hand/rfa0", "hand/tha0", "hand/tha1")
 
@@ -90,7 +94,7 @@ def test_primitive_space_spans_flexion_and_leaves_abduction_to_the_residual(twin
     _, joint = make_grasp(twin, GraspOptions(action_space="joint"))
     assert isinstance(joint, JointSpace) and joint.dim == 16
     np.testing.assert_allclose(joint.floors()[0], 1.0)
-    # Grasping keeps the clamp latch by default (tasks.space_options); the option reaches the space.
+    # Grasping keeps the clamp latch by default (tasks.action_space_options); the option reaches the space.
     assert space.absorb_clamp is False
     assert make_grasp(twin, GraspOptions(absorb_clamp=True))[1].absorb_clamp is True
 
@@ -179,11 +183,10 @@ def test_run_metrics_from_a_logged_qpos(twin):
 
 
 def test_registry_entry_builds_the_scene_and_rejects_unknown_options():
-    from primpc_drake.tasks.builtin_more import register_more_tasks
-    from primpc_drake.tasks.registry import SceneConfig, get_task
+    from primpc_drake.tasks.registry import TASKS, get_task
+    from primpc_drake.tasks.scenes import SceneConfig
 
-    assert register_more_tasks() == ["grasp", "reorientation", "arm-hand"]
-    register_more_tasks()  # idempotent
+    assert list(TASKS) == ["hold", "rotation", "grasp", "reorientation", "arm-hand"]
     entry = get_task("grasp")
     model = entry.build_scene(SceneConfig(), 0.01)
     assert entry.keyframe == "open" and model.opt.timestep == 0.01

@@ -8,11 +8,12 @@ import mujoco
 import numpy as np
 import pytest
 
+from primpc_drake.core.mujoco_sensors import sensor_slice
+from primpc_drake.core.quaternions import quat_mul
 from primpc_drake.models.grasp import hand_scene_with_grasp
 from primpc_drake.models.hand_scene import HandSceneConfig
 from primpc_drake.planning.action_space import JointSpace
 from primpc_drake.planning.rollout import state_slices
-from primpc_drake.tasks.orientation import quat_mul
 from primpc_drake.tasks.reorientation import (
     PHASE_DELAY,
     PHASE_DONE,
@@ -22,15 +23,12 @@ from primpc_drake.tasks.reorientation import (
     ReorientationConfig,
     ReorientationTask,
     make_reorientation,
-)
-from primpc_drake.tasks.reorientation_metrics import (
     plot_heading,
     plot_heading_from_run,
     reorientation_metrics,
     reorientation_run_metrics,
     unwrapped_heading,
 )
-from primpc_drake.tasks.sensors import sensor_slice
 
 
 @pytest.fixture(scope="module")
@@ -197,10 +195,9 @@ def test_run_metrics_and_heading_plot_from_a_run_folder(model, tmp_path):
 
 
 def test_registry_entry_takes_yaml_style_options():
-    from primpc_drake.tasks.builtin_more import register_more_tasks
-    from primpc_drake.tasks.registry import SceneConfig, get_task
+    from primpc_drake.tasks.registry import get_task
+    from primpc_drake.tasks.scenes import SceneConfig
 
-    register_more_tasks()
     entry = get_task("reorientation")
     model = entry.build_scene(SceneConfig(), 0.01)
     task, _ = entry.make(model, {"cycles": 3.0, "drop_constraint": False})

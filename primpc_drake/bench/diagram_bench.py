@@ -17,7 +17,6 @@
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import statistics
 import time
@@ -119,7 +118,7 @@ def measure_skeleton(seconds: float, repeats: int) -> dict[str, float]:
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
-    from primpc_drake.tasks.registry import SceneConfig, hand_scene
+    from primpc_drake.tasks.scenes import SceneConfig, hand_scene
 
     model = hand_scene(SceneConfig(), 0.002)
     spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS) | int(mujoco.mjtState.mjSTATE_WARMSTART)

@@ -3,10 +3,11 @@
 Run: ``primpc bench planner [--chunk-sweep]``. Not a test: it prints tables, it asserts
 nothing.
 
-Table 1 -- overhead. For N in {100, 350, 600}: median wall time of one
-``SamplingPlanner.update`` (H = 0.5 s at dt = 10 ms, K = 6, no constraint) and of a bare
-``mujoco.rollout`` of the *same* N x H controls (the planner's last samples) on the same
-number of threads, timed alternately in the same run. Target ratio <= 1.03.
+Table 1 -- overhead, per optimiser (CEM, MPPI, predictive sampling). For N in
+{100, 350, 600}: median wall time of one ``SamplingPlanner.update`` (H = 0.5 s at
+dt = 10 ms, K = 6, no constraint) and of a bare ``mujoco.rollout`` of the *same* N x H
+controls (the planner's last samples) on the same number of threads, timed alternately
+in the same run. Target ratio <= 1.03.
 
 Table 2 -- early termination at N = 350. A drop-like constraint, "the object leaves its
 start height by more than r during the first half of the horizon", with r calibrated
@@ -38,7 +39,6 @@ Scene: ``primpc_drake.models.grasp.hand_scene_with_grasp`` at dt = 10 ms, from t
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import os
 import platform
@@ -51,12 +51,13 @@ import mujoco.rollout
 import numpy as np
 
 from primpc_drake.core.arguments import OneLineArgumentParser
-from primpc_drake.planning.action_space import PrimitiveResidualSpace, actuator_ctrl_range
-from primpc_drake.planning.cem import CemConfig
+from primpc_drake.core.mujoco_model import actuator_ctrl_range
+from primpc_drake.planning.action_space import PrimitiveResidualSpace
+from primpc_drake.planning.optimizers import OPTIMIZERS, CemConfig, optimizer_config
 from primpc_drake.planning.planner import PlannerConfig, SamplingPlanner
 from primpc_drake.planning.rollout import DEFAULT_CHUNK_STEPS, FULLPHYSICS, state_slices
+from primpc_drake.planning.task import Task
 from primpc_drake.primitives.primitive import Primitive
-from primpc_drake.tasks.base import Task
 
 TIMESTEP_S = 0.01
 HORIZON_S = 0.5
@@ -143,8 +144,9 @@ def machine_info(nthread: int) -> str:
             f"mujoco {mujoco.__version__}, numpy {np.__version__}, python {platform.python_version()}")
 
 
-def _config(samples: int, nthread: int, chunk_steps: int | None, seed: int) -> PlannerConfig:
-    return PlannerConfig(horizon_s=HORIZON_S, num_knots=NUM_KNOTS, cem=CemConfig(num_samples=samples),
+def _config(samples: int, nthread: int, chunk_steps: int | None, seed: int, optimizer: object = None) -> PlannerConfig:
+    return PlannerConfig(horizon_s=HORIZON_S, num_knots=NUM_KNOTS, num_samples=samples,
+                         optimizer=optimizer if optimizer is not None else CemConfig(),
                          nthread=nthread, chunk_steps=chunk_steps, seed=seed)
 
 
@@ -166,15 +168,17 @@ class Timings:
         return 1e3 * statistics.median(self.wall), 1e3 * statistics.median(self.cpu)
 
 
-def overhead_table(scene: Scene, space, samples: Sequence[int], nthread: int, repeats: int, seed: int) -> list[str]:
+def overhead_table(scene: Scene, space, samples: Sequence[int], nthread: int, repeats: int, seed: int,
+                   optimizers: Sequence[str] = ("cem",)) -> list[str]:
     task = HoldObjectTask(scene.model, scene.state)
-    rows = ["| N | planner update wall / CPU (ms) | bare mujoco.rollout wall / CPU (ms) | ratio wall | ratio CPU |",
-            "|---|---|---|---|---|"]
+    rows = ["| optimizer | N | planner update wall / CPU (ms) | bare mujoco.rollout wall / CPU (ms) | ratio wall "
+            "| ratio CPU |", "|---|---|---|---|---|---|"]
     datas = [mujoco.MjData(scene.model) for _ in range(nthread)]
     with mujoco.rollout.Rollout(nthread=0 if nthread == 1 else nthread) as bare:
-        for num in samples:
+        for name, num in ((name, num) for name in optimizers for num in samples):
             plan_t, bare_t = Timings(), Timings()
-            with SamplingPlanner(scene.model, task, space, _config(num, nthread, None, seed)) as planner:
+            config = _config(num, nthread, None, seed, optimizer_config(name))
+            with SamplingPlanner(scene.model, task, space, config) as planner:
                 planner.reset(0.0, scene.ctrl)
                 for k in range(repeats + 1):  # round 0 warms caches and is dropped
                     plan_t.timed(lambda: planner.update(0.01 * k, scene.state))
@@ -183,7 +187,8 @@ def overhead_table(scene: Scene, space, samples: Sequence[int], nthread: int, re
             for t in (plan_t, bare_t):
                 del t.wall[0], t.cpu[0]
             (pw, pc), (bw, bc) = plan_t.median_ms(), bare_t.median_ms()
-            rows.append(f"| {num} | {pw:.1f} / {pc:.1f} | {bw:.1f} / {bc:.1f} | {pw / bw:.3f} | {pc / bc:.3f} |")
+            rows.append(f"| {name} | {num} | {pw:.1f} / {pc:.1f} | {bw:.1f} / {bc:.1f} | {pw / bw:.3f} "
+                        f"| {pc / bc:.3f} |")
     return rows
 
 
@@ -266,6 +271,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--nthread", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--chunk-sweep", action="store_true", help="table 2 for chunks of 5, 10 and 25 steps")
+    parser.add_argument("--optimizers", nargs="+", choices=[n for n, _ in OPTIMIZERS.values()],
+                        default=[n for n, _ in OPTIMIZERS.values()], help="optimisers of table 1 (default: all)")
     args = parser.parse_args(argv)
 
     scene = load_scene()
@@ -275,7 +282,8 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"latent dim {space.dim}, nq {scene.model.nq}, nv {scene.model.nv}, nu {scene.model.nu}")
     print(machine_info(args.nthread))
     print("\n## planner update vs bare rollout (target ratio <= 1.03)")
-    print("\n".join(overhead_table(scene, space, args.samples, args.nthread, args.repeats, args.seed)))
+    print("\n".join(overhead_table(scene, space, args.samples, args.nthread, args.repeats, args.seed,
+                                    args.optimizers)))
     chunks = (5, 10, 25) if args.chunk_sweep else (DEFAULT_CHUNK_STEPS,)
     print("\n## early termination, half the rollouts violate by mid-horizon (target ratio <= 0.7)")
     print("\n".join(termination_table(scene, space, args.termination_samples, args.nthread, args.repeats,

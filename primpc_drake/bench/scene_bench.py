@@ -8,8 +8,6 @@ dt) and the arm-hand scene.
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
 import statistics
 import time
 

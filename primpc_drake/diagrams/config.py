@@ -32,7 +32,7 @@ import typing
 from collections.abc import Mapping
 
 from primpc_drake.core.paths import read_text_file
-from primpc_drake.planning.cem import CemConfig
+from primpc_drake.planning.optimizers import OPTIMIZERS, CemConfig, MppiConfig, PredictiveSamplingConfig
 from primpc_drake.planning.planner import PlannerConfig
 from primpc_drake.planning.spline import Interpolation
 from primpc_drake.systems import config_checks as checks
@@ -40,7 +40,7 @@ from primpc_drake.systems.mujoco_plant import PlantSensorsConfig
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
 from primpc_drake.systems.spline_trajectory_source import SplineTrajectorySourceConfig
 from primpc_drake.systems.state_estimator import StateEstimatorConfig
-from primpc_drake.tasks.registry import SceneConfig
+from primpc_drake.tasks.scenes import SceneConfig
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,15 +76,16 @@ class TwinConfig:
 
 @dataclasses.dataclass(frozen=True)
 class PlannerSettings:
-    """``PlannerConfig`` + ``CemConfig`` as flat YAML fields (seed: the run's seed).
-    ``nthread`` 0: all cores; ``chunk_steps`` 0: the planner's default."""
+    """``PlannerConfig`` as YAML fields (seed: the run's seed). ``optimizer``: which one and
+    its own knobs, a tagged union (``optimizer: !MppiConfig {temperature: 0.1}``; untagged:
+    CEM). ``nthread`` 0: all cores; ``chunk_steps`` 0: the planner's default."""
 
     horizon_s: float = 0.5
     num_knots: int = 6
     interpolation: str = "cubic"
     num_samples: int = 350
-    num_elites: int = 10
     iterations: int = 1
+    optimizer: CemConfig | MppiConfig | PredictiveSamplingConfig = dataclasses.field(default_factory=CemConfig)
     failure_cost: float = 1.0e6
     nthread: int = 0
     chunk_steps: int = 0
@@ -94,18 +95,17 @@ class PlannerSettings:
         checks.positive(self, "horizon_s", "failure_cost")
         checks.integer(self, "num_knots", 1)
         checks.integer(self, "num_samples", 2)
-        checks.integer(self, "num_elites", 1)
         checks.integer(self, "iterations", 1)
         checks.integer(self, "nthread", 0)
         checks.integer(self, "chunk_steps", 0)
-        if self.num_elites > self.num_samples:
-            raise ValueError(f"PlannerSettings.num_elites={self.num_elites} must be <= num_samples={self.num_samples}")
+        if type(self.optimizer) not in OPTIMIZERS:
+            raise ValueError(f"PlannerSettings.optimizer must be one of {[c.__name__ for c in OPTIMIZERS]}, "
+                             f"got {self.optimizer!r}")
 
     def planner_config(self, seed: int) -> PlannerConfig:
         return PlannerConfig(
             horizon_s=self.horizon_s, num_knots=int(self.num_knots), interpolation=Interpolation(self.interpolation),
-            cem=CemConfig(num_samples=int(self.num_samples), num_elites=int(self.num_elites),
-                          iterations=int(self.iterations)),
+            num_samples=int(self.num_samples), iterations=int(self.iterations), optimizer=self.optimizer,
             failure_cost=self.failure_cost, nthread=int(self.nthread) or (os.cpu_count() or 1),
             chunk_steps=int(self.chunk_steps) or None, seed=int(seed))
 
@@ -203,8 +203,19 @@ def _mirror_type(tp: object) -> object:
 @functools.cache
 def _mirror(cls: type) -> type:
     """A mutable dataclass with ``cls``'s fields and resolved, YAML-loadable types."""
-    fields = [(name, _mirror_type(tp), dataclasses.field(default=None)) for name, tp in _resolved_fields(cls)]
-    return dataclasses.make_dataclass(f"Yaml{cls.__name__}", fields)
+    originals = {f.name: f for f in dataclasses.fields(cls)}
+
+    def default(name: str):  # cls's own defaults: a tag that picks another union member gets them
+        field = originals[name]
+        if field.default_factory is not dataclasses.MISSING:
+            return dataclasses.field(default_factory=lambda: _to_mirror(field.default_factory()))
+        value = None if field.default is dataclasses.MISSING else _to_mirror(field.default)
+        return dataclasses.field(default_factory=lambda: value) if isinstance(value, list | dict) else \
+            dataclasses.field(default=value)
+
+    fields = [(name, _mirror_type(tp), default(name)) for name, tp in _resolved_fields(cls)]
+    # The same name as cls: a tagged union's YAML tag is the class name (!MppiConfig).
+    return dataclasses.make_dataclass(cls.__name__, fields)
 
 
 def _to_mirror(value: object) -> object:
@@ -226,6 +237,8 @@ def _from_mirror(mirror: object, cls: type, path: str) -> object:
         value = getattr(mirror, name)
         if dataclasses.is_dataclass(tp):
             value = _from_mirror(value, tp, f"{path}{name}.")
+        elif dataclasses.is_dataclass(value) and _union_members(tp):
+            value = _from_mirror(value, _union_members(tp)[type(value).__name__], f"{path}{name}.")
         elif typing.get_origin(tp) is tuple:
             value = tuple(value)
         kwargs[name] = value
@@ -234,6 +247,17 @@ def _from_mirror(mirror: object, cls: type, path: str) -> object:
     except (TypeError, ValueError) as exc:
         where = path.rstrip(".") or "(top level)"
         raise ValueError(f"{where}: {exc}") from None
+
+
+def _union_members(tp: object) -> dict[str, type]:
+    """Class name -> class of the dataclasses in a Union annotation (empty otherwise)."""
+    if typing.get_origin(tp) not in (typing.Union, types.UnionType):
+        return {}
+    return {a.__name__: a for a in typing.get_args(tp) if dataclasses.is_dataclass(a)}
+
+
+# Fields that moved: the error says where they went.
+_MOVED = {("PlannerSettings", "num_elites"): "controller.planner.optimizer: !CemConfig {num_elites: N}"}
 
 
 def _scalar_ok(value: object, tp: object) -> bool:
@@ -274,13 +298,23 @@ def _check_document(document: object, cls: type, path: str) -> None:
     if not isinstance(document, Mapping):
         raise ValueError(f"{where}: expected a mapping of {cls.__name__} fields, got {document!r}")
     fields = dict(_resolved_fields(cls))
-    unknown = sorted(set(document) - set(fields))
+    unknown = sorted(set(document) - set(fields) - {"_tag"})
     if unknown:
-        raise ValueError(f"{where}: unknown field(s) {unknown} for {cls.__name__}; known: {sorted(fields)}")
+        moved = [f"{name} is now {_MOVED[cls.__name__, name]}" for name in unknown if (cls.__name__, name) in _MOVED]
+        raise ValueError(f"{where}: unknown field(s) {unknown} for {cls.__name__}; known: {sorted(fields)}"
+                         + (f" ({'; '.join(moved)})" if moved else ""))
     for name, value in document.items():
+        if name == "_tag":
+            continue
         tp, here = fields[name], f"{path}{name}"
+        members = _union_members(tp)
         if dataclasses.is_dataclass(tp):
             _check_document(value, tp, here + ".")
+        elif members and isinstance(value, Mapping):
+            tag = str(value.get("_tag", "!" + next(iter(members))))[1:]
+            if tag not in members:
+                raise ValueError(f"{here}: unknown tag !{tag}; one of {['!' + m for m in members]}")
+            _check_document(value, members[tag], here + ".")
         elif tp in _SCALARS:
             if not _scalar_ok(value, tp):
                 raise ValueError(f"{here}: expected {tp.__name__}, got {value!r}")

@@ -35,13 +35,14 @@ import mujoco
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
+from primpc_drake.core.mujoco_model import actuator_limits
 from primpc_drake.diagrams.config import ControllerConfig
 from primpc_drake.planning.action_space import ActionSpace
+from primpc_drake.planning.task import Task
 from primpc_drake.systems.mujoco_plant import CTRL, command_layout
 from primpc_drake.systems.sampling_mpc import SamplingMpc
 from primpc_drake.systems.spline_trajectory_source import SplineTrajectorySource
 from primpc_drake.systems.state_estimator import StateEstimator
-from primpc_drake.tasks.base import Task
 
 
 @dataclasses.dataclass
@@ -63,8 +64,7 @@ def initial_command(model: mujoco.MjModel, keyframe: str, control_spec: int = CT
     normalised; without a keyframe: the mocap bodies' default poses), in the
     ``mj_setState`` layout of ``control_spec``."""
     ctrl = model.key(keyframe).ctrl.copy() if keyframe else np.zeros(model.nu)
-    low, high = model.actuator_ctrlrange.T
-    ctrl = np.where(model.actuator_ctrllimited.astype(bool), np.clip(ctrl, low, high), ctrl)
+    ctrl = np.clip(ctrl, *actuator_limits(model))  # (-inf, inf) where not limited: unchanged
     layout = command_layout(model, control_spec)
     if not layout.has_mocap:
         return ctrl

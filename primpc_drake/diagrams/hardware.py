@@ -66,13 +66,19 @@ from primpc_drake.hardware.allegro_config import AllegroDriverConfig
 from primpc_drake.hardware.driver_status import AllegroHandFault
 from primpc_drake.hardware.mocap_source import MocapConfig
 from primpc_drake.planning.action_space import ActionSpace
+from primpc_drake.planning.task import Task
 from primpc_drake.systems import config_checks as checks
 from primpc_drake.systems.allegro_hardware import (
-    AllegroHardwareConfig, AllegroHardwareInterface, ConstantPoseSource, StreamedPoseSource)
+    AllegroHardwareConfig,
+    AllegroHardwareInterface,
+    ConstantPoseSource,
+    StreamedPoseSource,
+)
 from primpc_drake.systems.mujoco_plant import free_joint_addresses
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
-from primpc_drake.tasks.base import Task
-from primpc_drake.tasks.registry import SceneConfig, TaskEntry, get_task
+from primpc_drake.tasks.registry import get_task
+from primpc_drake.tasks.scenes import SceneConfig
+from primpc_drake.tasks.task_entry import TaskEntry
 
 POSE_SOURCES = ("mocap", "fake_udp", "constant")
 DRIVER_JOINT_NAMES = tuple(f"{finger}a{j}" for finger in ("ff", "mf", "rf", "th") for j in range(4))

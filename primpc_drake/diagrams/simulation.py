@@ -37,10 +37,11 @@ from primpc_drake.diagrams.controller import ControllerParts, build_controller_d
 from primpc_drake.diagrams.live_view import LiveView, LiveViewConfig, prepare_live_view
 from primpc_drake.models.perturb import perturb_object, with_solver
 from primpc_drake.planning.action_space import ActionSpace
+from primpc_drake.planning.task import Task
 from primpc_drake.systems.mujoco_plant import CTRL, MujocoPlant, MujocoPlantConfig, command_layout
 from primpc_drake.systems.plan_message import PLAN_INFO_FIELDS
-from primpc_drake.tasks.base import Task
-from primpc_drake.tasks.registry import TaskEntry, get_task
+from primpc_drake.tasks.registry import get_task
+from primpc_drake.tasks.task_entry import TaskEntry
 
 
 @dataclasses.dataclass

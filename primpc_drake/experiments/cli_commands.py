@@ -16,11 +16,10 @@ import sys
 
 
 def _run(args: argparse.Namespace) -> int:
+    from primpc_drake.core.paths import check_output_dir
     from primpc_drake.experiments.config import load_campaign
     from primpc_drake.experiments.runner import default_workers, run_campaign
     from primpc_drake.experiments.trials import estimate_campaign, plan_trials
-
-    from primpc_drake.core.paths import check_output_dir
 
     campaign = load_campaign(args.file)
     out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / "campaigns" / campaign.name

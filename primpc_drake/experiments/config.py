@@ -30,9 +30,9 @@ import math
 import os
 import re
 
-from primpc_drake.diagrams.config import SimulationConfig, check_task_name, config_from_yaml
 from primpc_drake.core.paths import read_text_file
 from primpc_drake.core.typed_values import from_mapping
+from primpc_drake.diagrams.config import SimulationConfig, check_task_name, config_from_yaml
 
 # Which table columns, tests and figure an experiment gets (see report.py / figures.py).
 EXPERIMENT_KINDS = ("rotation_budget", "rotation_ablation", "object_size", "model_mismatch",

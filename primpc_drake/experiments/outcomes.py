@@ -3,13 +3,13 @@
 A row comes from ``trial.json`` (how the trial ended) and the run's ``metrics.json``
 (generic metrics + the task's ``task_metrics``). Task metrics read, by task:
 
-* ``rotation`` (``tasks/rotation_metrics.py``): ``attempts``, ``successes``,
+* ``rotation`` (``tasks/rotation.py``): ``attempts``, ``successes``,
   ``turn_speeds_deg_s``, ``drops``, ``max_rotation_per_attempt_deg``,
   ``accumulated_rotation_deg``.
-* ``grasp`` (``tasks/grasp_metrics.py``) / ``arm-hand`` (``tasks/arm_hand_metrics.py``):
+* ``grasp`` (``tasks/grasp.py``) / ``arm-hand`` (``tasks/arm_hand.py``):
   ``success`` (bool: lifted >= 5 cm / within 3 cm of the target); arm-hand also
   ``lifted`` (grasped and lifted; ``grasped`` is read too).
-* ``reorientation`` (``tasks/reorientation_metrics.py``): ``completed`` (bool: the whole
+* ``reorientation`` (``tasks/reorientation.py``): ``completed`` (bool: the whole
   heading sequence without a drop), ``active_duration_s`` (until the drop or the end),
   ``heading_rmse_transitions_deg``, ``mean_hold_error_deg`` (shorter aliases
   ``heading_rmse_deg`` / ``hold_error_deg`` are read too) and, if a task logs one, a

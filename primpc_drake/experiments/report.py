@@ -169,7 +169,7 @@ def _measured_heading(out: pathlib.Path, row: TrialRow) -> dict | None:
     when the reorientation task's profile can be rebuilt from the trial's task options,
     the desired heading."""
     from primpc_drake.sim.run_folder import read_signals
-    from primpc_drake.tasks.reorientation_metrics import unwrapped_heading
+    from primpc_drake.tasks.reorientation import unwrapped_heading
 
     folder = out / row.condition / f"trial_{row.index:03d}"
     try:
@@ -182,8 +182,8 @@ def _measured_heading(out: pathlib.Path, row: TrialRow) -> dict | None:
     trace = {"heading_time_s": t.tolist(), "heading_measured_deg": np.degrees(heading).tolist(),
              "title": f"{row.condition}, trial {row.index} (measured twist)"}
     try:  # the task's own profile; any mismatch just leaves the desired curve out
-        from primpc_drake.tasks.registry import options_into
         from primpc_drake.tasks.reorientation import ReorientationConfig
+        from primpc_drake.tasks.task_entry import options_into
 
         options = json.loads((folder / "metrics.json").read_text())["config"]["task_options"]
         profile = options_into(ReorientationConfig, options, "task 'reorientation'").profile

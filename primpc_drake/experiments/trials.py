@@ -78,7 +78,7 @@ def trial_config(campaign: CampaignConfig, condition: ConditionConfig, index: in
     controller = base.controller
     planner = controller.planner
     n = condition.num_samples or planner.num_samples
-    planner = dataclasses.replace(planner, num_samples=n, num_elites=min(planner.num_elites, n),
+    planner = dataclasses.replace(planner, num_samples=n,
                                   nthread=campaign.threads_per_trial)
     scene = base.scene
     scene = dataclasses.replace(

@@ -16,8 +16,7 @@ from primpc_drake.hardware.allegro_config import AllegroDriverConfig, CanBusConf
 from primpc_drake.hardware.allegro_driver import AllegroHandDriver
 from primpc_drake.hardware.arm_backend import ArmBackend, FakeArmBackend
 from primpc_drake.hardware.clock import ManualClock
-from primpc_drake.hardware.driver_status import (
-    AllegroHandFault, DriverState, DriverStats, DriverStatus, JitterStats)
+from primpc_drake.hardware.driver_status import AllegroHandFault, DriverState, DriverStats, DriverStatus, JitterStats
 from primpc_drake.hardware.franka_adapter import FrankaAdapter, FrankaConfig
 from primpc_drake.hardware.mocap_source import MocapConfig, MocapSource, MocapStats
 

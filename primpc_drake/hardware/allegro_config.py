@@ -14,7 +14,12 @@ import can
 import numpy as np
 
 from primpc_drake.hardware.allegro_limits import (
-    DEFAULT_KD_NMS_PER_RAD, DEFAULT_KP_NM_PER_RAD, JOINT_LOWER_RAD, JOINT_UPPER_RAD, TORQUE_LIMIT_NM)
+    DEFAULT_KD_NMS_PER_RAD,
+    DEFAULT_KP_NM_PER_RAD,
+    JOINT_LOWER_RAD,
+    JOINT_UPPER_RAD,
+    TORQUE_LIMIT_NM,
+)
 from primpc_drake.hardware.allegro_protocol import BITRATE_BPS, MAX_HAND_ID, NUM_JOINTS
 
 

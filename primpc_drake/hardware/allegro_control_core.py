@@ -31,9 +31,24 @@ import numpy as np
 from primpc_drake.hardware.allegro_config import AllegroDriverConfig
 from primpc_drake.hardware.allegro_limits import PWM_LIMIT, clamp_to_joint_limits
 from primpc_drake.hardware.allegro_protocol import (
-    FINGER_NAMES, JOINTS_PER_FINGER, NUM_FINGERS, NUM_JOINTS, FrameError, HandInfo, Req,
-    decode_finger_pose, decode_hand_info, decode_imu, decode_serial, decode_temperature,
-    encode_request, encode_set_period, encode_system_off, encode_system_on, split_wire_id)
+    FINGER_NAMES,
+    JOINTS_PER_FINGER,
+    NUM_FINGERS,
+    NUM_JOINTS,
+    FrameError,
+    HandInfo,
+    Req,
+    decode_finger_pose,
+    decode_hand_info,
+    decode_imu,
+    decode_serial,
+    decode_temperature,
+    encode_request,
+    encode_set_period,
+    encode_system_off,
+    encode_system_on,
+    split_wire_id,
+)
 from primpc_drake.hardware.driver_status import DriverState, DriverStats, DriverStatus, JitterTracker
 from primpc_drake.hardware.joint_pd import JointPd
 from primpc_drake.hardware.torque_gate import torque_frames, torque_to_pwm, zero_torque_frames

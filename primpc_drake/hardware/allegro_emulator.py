@@ -35,12 +35,32 @@ import numpy as np
 from primpc_drake.hardware.allegro_config import CanBusConfig
 from primpc_drake.hardware.allegro_limits import PWM_LIMIT
 from primpc_drake.hardware.allegro_protocol import (
-    JOINTS_PER_FINGER, NUM_FINGERS, NUM_JOINTS, TORQUE_TO_PWM_V4, Cmd, FrameError, HandInfo, Req,
-    StatusBit, decode_set_period, decode_set_torque, encode_finger_pose, encode_hand_info, encode_imu,
-    encode_serial, encode_temperature, split_wire_id, wire_id)
+    JOINTS_PER_FINGER,
+    NUM_FINGERS,
+    NUM_JOINTS,
+    TORQUE_TO_PWM_V4,
+    Cmd,
+    FrameError,
+    HandInfo,
+    Req,
+    StatusBit,
+    decode_set_period,
+    decode_set_torque,
+    encode_finger_pose,
+    encode_hand_info,
+    encode_imu,
+    encode_serial,
+    encode_temperature,
+    split_wire_id,
+    wire_id,
+)
 from primpc_drake.hardware.clock import Clock, monotonic_clock
 from primpc_drake.hardware.emulator_model import (
-    EmulatorModelConfig, actuated_qpos_indices, build_emulator_model, default_initial_q_rad)
+    EmulatorModelConfig,
+    actuated_qpos_indices,
+    build_emulator_model,
+    default_initial_q_rad,
+)
 
 DEFAULT_PERIOD_S = 0.003
 

@@ -19,10 +19,10 @@ import threading
 
 import numpy as np
 
+from primpc_drake.core.quaternions import normalize_quat, quat_mul
 from primpc_drake.hardware.arm_backend import PANDA_DOF, ArmBackend
 from primpc_drake.hardware.clock import Clock, monotonic_clock
 from primpc_drake.hardware.driver_status import DriverState, DriverStatus
-from primpc_drake.hardware.quaternion_math import normalize_quat, quat_multiply
 
 PANDA_LOWER_RAD = (-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973)
 PANDA_UPPER_RAD = (2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973)
@@ -131,7 +131,7 @@ class FrankaAdapter:
             if measured is None:
                 return False
             step_m = float(np.linalg.norm(clipped - measured[0]))
-            rel = quat_multiply(quat, measured[1] * np.array([1, -1, -1, -1]))
+            rel = quat_mul(quat, measured[1] * np.array([1, -1, -1, -1]))
             step_rad = 2.0 * math.acos(min(1.0, abs(float(rel[0]))))
             if step_m > self.config.max_ee_step_m or step_rad > self.config.max_ee_step_rad:
                 return self._reject(f"EE target {step_m:.3f} m / {step_rad:.3f} rad from the measured pose "

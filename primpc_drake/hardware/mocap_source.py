@@ -18,10 +18,10 @@ import threading
 
 import numpy as np
 
+from primpc_drake.core.quaternions import normalize_quat, quat_mul, quat_to_matrix
 from primpc_drake.hardware.clock import Clock, monotonic_clock
 from primpc_drake.hardware.natnet_packet import NatNetParseError, check_version, parse_natnet_packet
 from primpc_drake.hardware.pose_udp_packet import PoseParseError, parse_pose_datagram
-from primpc_drake.hardware.quaternion_math import normalize_quat, quat_multiply, quat_to_matrix
 
 NATNET_MULTICAST_GROUP = "239.255.42.99"  # Motive's default
 NATNET_DATA_PORT = 1511
@@ -145,7 +145,7 @@ class MocapSource:
             return
         pos_mocap, quat_mocap = found
         pos_world = self._rot @ pos_mocap + self._trans
-        quat_world = normalize_quat(quat_multiply(self._quat, quat_mocap))
+        quat_world = normalize_quat(quat_mul(self._quat, quat_mocap))
         with self._lock:
             self._pose = (pos_world, quat_world, now_s)
             self._counts["poses"] += 1

@@ -13,7 +13,12 @@ import numpy as np
 
 from primpc_drake.hardware.allegro_limits import PWM_LIMIT
 from primpc_drake.hardware.allegro_protocol import (
-    JOINTS_PER_FINGER, NUM_FINGERS, NUM_JOINTS, TORQUE_TO_PWM_V4, encode_set_torque)
+    JOINTS_PER_FINGER,
+    NUM_FINGERS,
+    NUM_JOINTS,
+    TORQUE_TO_PWM_V4,
+    encode_set_torque,
+)
 
 
 def torque_to_pwm(torque_nm: np.ndarray, torque_limit_nm: np.ndarray,

@@ -19,8 +19,7 @@ import mujoco
 import numpy as np
 
 from primpc_drake.models.actuation import PdGains, apply_position_gains
-from primpc_drake.models.hand_scene import (FINGERS, HAND_PREFIX, _INTEGRATORS, _TIP_OFFSETS_M,
-                                            _set_options)
+from primpc_drake.models.hand_scene import _INTEGRATORS, _TIP_OFFSETS_M, FINGERS, HAND_PREFIX, _set_options
 from primpc_drake.models.hex_prism import add_prism_body, check_positive
 from primpc_drake.models.menagerie import ALLEGRO, PANDA, load_spec
 
@@ -90,7 +89,7 @@ def build_arm_hand_spec(config: ArmHandSceneConfig) -> mujoco.MjSpec:
     weld_data[10] = 1.0  # torquescale
     weld.data = weld_data
 
-    body, geom = mujoco.mjtObj.mjOBJ_BODY, mujoco.mjtObj.mjOBJ_GEOM
+    geom = mujoco.mjtObj.mjOBJ_GEOM
     xobject = mujoco.mjtObj.mjOBJ_XBODY  # the object's body frame = its free joint pose
     spec.add_sensor(name="object_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=xobject, objname="object")
     spec.add_sensor(name="object_quat", type=mujoco.mjtSensor.mjSENS_FRAMEQUAT, objtype=xobject, objname="object")

@@ -29,8 +29,8 @@ import functools
 import mujoco
 import numpy as np
 
-from primpc_drake.models.ik import site_position_ik
 from primpc_drake.models.hand_scene import FINGERS, HAND_PREFIX, HandSceneConfig, build_hand_spec
+from primpc_drake.models.ik import site_position_ik
 
 # Face normal directions (deg about the prism axis, mount frame) each fingertip presses on.
 CONTACT_FACES_DEG = {"ff": -60.0, "mf": 0.0, "rf": 60.0, "th": 180.0}

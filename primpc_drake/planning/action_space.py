@@ -51,7 +51,12 @@ import dataclasses
 import mujoco
 import numpy as np
 
-from primpc_drake.planning.rotations import quat_conj, quat_from_rotvec, quat_mul, rotvec_from_quat
+from primpc_drake.core.quaternions import (
+    quat_conj,
+    quat_from_rotvec,
+    quat_mul,
+    rotvec_from_quat,
+)
 from primpc_drake.planning.spline import Interpolation, interpolate, slerp_knots
 from primpc_drake.planning.validation import as_float_array, frozen_copy
 from primpc_drake.primitives.primitive import Primitive
@@ -129,19 +134,6 @@ class ActionSpace(abc.ABC):
         if values.ndim < 1 or values.shape[-1] != self.dim:
             raise ValueError(f"{name} must have shape (..., {self.dim}) for this action space, got {values.shape}")
         return values
-
-
-def actuator_ctrl_range(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
-    """(low, high) ctrl ranges of all actuators; every actuator must be ctrl-limited."""
-    low, high = model.actuator_ctrlrange.T.copy()
-    unlimited = [
-        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or str(i)
-        for i in range(model.nu)
-        if not model.actuator_ctrllimited[i] or not low[i] < high[i]
-    ]
-    if unlimited:
-        raise ValueError(f"actuators {unlimited} have no ctrl range; commands could not be clamped")
-    return low, high
 
 
 def absorbed_residual(base: np.ndarray, dq: np.ndarray, space: ActionSpace, start: int) -> np.ndarray:
@@ -239,7 +231,7 @@ class PrimitiveResidualSpace(ActionSpace):
     must span exactly the actuators, in actuator order (see ``Primitive.embedded``).
     ``absorb_clamp``: :meth:`project` lets the residual absorb the command clamp (module
     docstring); off, it only clips to the latent box, so the mean may rest past a limit
-    -- which latches a closed grasp (see ``tasks.space_options``).
+    -- which latches a closed grasp (see ``tasks.action_space_options``).
     """
 
     primitive: Primitive
@@ -442,3 +434,71 @@ class ArmHandSpace(ActionSpace):
             path = slerp_knots(quats, knot_times_s, query_times_s)
             rot = rotvec_from_quat(quat_mul(path, quat_conj(self.nominal_quat_wxyz)))
         return np.concatenate((hand, pos, rot), axis=-1)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ActuatorSubsetSpace(ActionSpace):
+    """An inner ctrl-only space driving actuators ``indices`` of ``nu``; the others hold ``fill``.
+
+    E.g. the hand space over the 16 Allegro actuators of the 23-actuator arm-hand model,
+    the Panda's actuators held at their home values (``tasks.arm_hand``).
+    """
+
+    inner: ActionSpace
+    indices: tuple[int, ...]
+    fill: np.ndarray
+    ctrl_low: np.ndarray
+    ctrl_high: np.ndarray
+    latent_low: np.ndarray = dataclasses.field(init=False)
+    latent_high: np.ndarray = dataclasses.field(init=False)
+
+    def __post_init__(self) -> None:
+        owner = "ActuatorSubsetSpace"
+        if not isinstance(self.inner, ActionSpace) or self.inner.control_spec != CTRL:
+            raise ValueError(f"{owner}.inner must be an ActionSpace over actuator ctrl only")
+        low, high = np.asarray(self.ctrl_low, dtype=float), np.asarray(self.ctrl_high, dtype=float)
+        fill = np.asarray(self.fill, dtype=float)
+        if low.ndim != 1 or low.shape != high.shape or fill.shape != low.shape:
+            raise ValueError(f"{owner}: ctrl_low, ctrl_high, fill must be (nu,) alike, got {low.shape}, {high.shape}, {fill.shape}")
+        indices = tuple(int(i) for i in self.indices)
+        if len(indices) != self.inner.ncontrol or len(set(indices)) != len(indices) or not all(0 <= i < low.size for i in indices):
+            raise ValueError(f"{owner}.indices must be {self.inner.ncontrol} distinct actuator indices < {low.size}, got {indices}")
+        if not np.all((low <= fill) & (fill <= high)):
+            raise ValueError(f"{owner}.fill must lie within ctrl_low..ctrl_high")
+        for name, value in (("indices", indices), ("fill", frozen_copy(fill)), ("ctrl_low", frozen_copy(low)),
+                            ("ctrl_high", frozen_copy(high)), ("latent_low", self.inner.latent_low),
+                            ("latent_high", self.inner.latent_high)):
+            object.__setattr__(self, name, value)
+
+    @property
+    def dim(self) -> int:
+        return self.inner.dim
+
+    @property
+    def ncontrol(self) -> int:
+        return self.fill.size
+
+    def decode(self, latent: np.ndarray) -> np.ndarray:
+        inner = self.inner.decode(latent)
+        out = np.broadcast_to(self.fill, inner.shape[:-1] + (self.fill.size,)).copy()
+        out[..., list(self.indices)] = inner
+        return out
+
+    def floors(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.inner.floors()
+
+    def project(self, latent: np.ndarray) -> np.ndarray:
+        return self.inner.project(latent)
+
+    def continue_latent(self, latent: np.ndarray, elapsed_s: np.ndarray) -> np.ndarray:
+        return self.inner.continue_latent(latent, elapsed_s)
+
+    def latent_from_control(self, control: np.ndarray) -> np.ndarray:
+        u = np.asarray(control, dtype=float)
+        if u.shape != (self.ncontrol,):
+            raise ValueError(f"control must have shape ({self.ncontrol},), got {u.shape}")
+        return self.inner.latent_from_control(u[list(self.indices)])
+
+    def interpolate(self, knots: np.ndarray, knot_times_s: np.ndarray, query_times_s: np.ndarray,
+                    kind: Interpolation | str) -> np.ndarray:
+        return self.inner.interpolate(knots, knot_times_s, query_times_s, kind)

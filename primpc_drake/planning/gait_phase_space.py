@@ -35,8 +35,13 @@ import dataclasses
 
 import numpy as np
 
-from primpc_drake.planning.action_space import (ActionSpace, _checked_floors, _checked_range, absorbed_residual,
-                                                checked_primitive_space)
+from primpc_drake.planning.action_space import (
+    ActionSpace,
+    _checked_floors,
+    _checked_range,
+    absorbed_residual,
+    checked_primitive_space,
+)
 from primpc_drake.planning.validation import as_float_array, frozen_copy
 from primpc_drake.primitives.primitive import Primitive
 

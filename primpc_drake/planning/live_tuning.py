@@ -133,14 +133,14 @@ class TunablePlanner:
             if pending.task_config is not None:
                 self._task.config = pending.task_config
         plan = self._planner.update(time_s, state)
-        record = UpdateRecord(float(time_s), int(self._planner.config.cem.num_samples),
-                              getattr(self._task, "config", None), plan.action_space,
-                              dict(pending.values) if pending is not None else None)
         prediction = self._best_prediction(float(time_s), np.asarray(state))
         with self._lock:
             if pending is not None:
                 self._values = dict(pending.values)
-            self._history.append(dataclasses.replace(record, values=dict(self._values)))
+            # Read back from the planner and the task: what this update ran with.
+            self._history.append(UpdateRecord(float(time_s), int(self._planner.config.num_samples),
+                                              getattr(self._task, "config", None), plan.action_space,
+                                              dict(self._values)))
             if prediction is not None:
                 self._prediction = prediction
         return plan

@@ -1,16 +1,17 @@
-"""Receding-horizon sampling planner: CEM over latent spline knots, rolled out in MuJoCo.
+"""Receding-horizon sampling planner: an optimiser over latent spline knots, rolled out in MuJoCo.
 
 One :meth:`SamplingPlanner.update` (paper Sec. II-A):
 
 1. ``task.update_reference(time, state)``.
 2. Shift the current plan to start at ``time`` (:func:`shift_plan`): the warm start.
-3. ``iterations`` times: sample N knot arrays around the CEM mean (row 0 = the mean,
-   two std floors), project them (``ActionSpace.project``: inside the latent box, and
-   with a residual in the actuator range), interpolate to the rollout steps,
-   decode to commands, roll out from the exact current state (with early termination
-   if the task has a constraint), score, and refit the mean/std to the feasible elites.
-   A violating or diverged rollout costs ``failure_cost`` and is never an elite.
-4. The new plan is the CEM mean (as in the paper: the optimised mean is executed).
+3. ``iterations`` times: the optimiser (``planning.optimizers``; CEM by default) samples
+   N knot arrays around its mean (row 0 = the mean, two std floors), they are projected
+   (``ActionSpace.project``: inside the latent box, and with a residual in the actuator
+   range), interpolated to the rollout steps, decoded to commands, rolled out from the
+   exact current state (with early termination if the task has a constraint) and
+   scored, and the optimiser refits its distribution. A violating or diverged rollout
+   costs ``failure_cost`` and never informs the fit.
+4. The new plan is the optimiser's mean (as in the paper: the optimised mean is executed).
 
 Rollouts run at the model's own timestep: ``H_steps = round(horizon_s / timestep)``; the
 command applied during step t is the plan at ``time + t * timestep``.
@@ -29,14 +30,13 @@ import time
 import mujoco
 import numpy as np
 
-from primpc_drake.planning import cem
 from primpc_drake.planning.action_space import ActionSpace
-from primpc_drake.planning.cem import CemConfig, CemState
+from primpc_drake.planning.optimizers import CemConfig, OptimizerConfig, SamplingState, make_optimizer
 from primpc_drake.planning.plan import Plan, shift_plan
 from primpc_drake.planning.rollout import FULLPHYSICS, RolloutEngine, RolloutResult
 from primpc_drake.planning.spline import Interpolation, knot_times
+from primpc_drake.planning.task import Task
 from primpc_drake.planning.validation import as_finite_scalar, as_float_array
-from primpc_drake.tasks.base import Task
 
 __all__ = ["Plan", "PlannerConfig", "PlannerStats", "SamplingPlanner", "shift_plan"]
 
@@ -47,16 +47,20 @@ def _all_cpus() -> int:
 
 @dataclasses.dataclass(frozen=True)
 class PlannerConfig:
-    """Planner settings; defaults are the paper's (H = 0.5 s, K = 6, N = 350, N_e = 10).
+    """Planner settings; defaults are the paper's (H = 0.5 s, K = 6, N = 350, CEM with N_e = 10).
 
-    ``chunk_steps`` None uses the measured ``rollout.DEFAULT_CHUNK_STEPS``;
-    ``failure_cost`` is the cost reported for violating/diverged rollouts.
+    ``num_samples`` rollouts per iteration, ``iterations`` refits per update;
+    ``optimizer``: the config of one of ``planning.optimizers``; ``chunk_steps`` None uses
+    the measured ``rollout.DEFAULT_CHUNK_STEPS``; ``failure_cost`` is the cost reported
+    for violating/diverged rollouts.
     """
 
     horizon_s: float = 0.5
     num_knots: int = 6
     interpolation: Interpolation = Interpolation.CUBIC
-    cem: CemConfig = dataclasses.field(default_factory=CemConfig)
+    num_samples: int = 350
+    iterations: int = 1
+    optimizer: OptimizerConfig = dataclasses.field(default_factory=CemConfig)
     failure_cost: float = 1e6
     nthread: int = dataclasses.field(default_factory=_all_cpus)
     chunk_steps: int | None = None
@@ -71,8 +75,9 @@ class PlannerConfig:
                 f"PlannerConfig.interpolation must be one of {[i.value for i in Interpolation]}, "
                 f"got {self.interpolation!r}"
             ) from exc
-        if not isinstance(self.cem, CemConfig):
-            raise ValueError(f"PlannerConfig.cem must be a CemConfig, got {type(self.cem).__name__}")
+        make_optimizer(self.optimizer, self.num_samples)  # validates both
+        if isinstance(self.iterations, bool) or int(self.iterations) != self.iterations or self.iterations < 1:
+            raise ValueError(f"PlannerConfig.iterations must be an integer >= 1, got {self.iterations!r}")
         if not np.isfinite(self.failure_cost) or self.failure_cost <= 0:
             raise ValueError(f"PlannerConfig.failure_cost must be finite and > 0, got {self.failure_cost!r}")
         if int(self.nthread) != self.nthread or self.nthread < 1:
@@ -85,14 +90,14 @@ class PlannerConfig:
 
 @dataclasses.dataclass(frozen=True)
 class PlannerStats:
-    """What one update did. Costs are those of the last CEM iteration."""
+    """What one update did. Costs are those of the last iteration."""
 
     update_time_s: float  # wall time of the whole update, s
     steps_simulated: int  # MuJoCo steps taken, all iterations
     steps_budget: int  # N * H_steps * iterations: the steps without early termination
     num_violated: int  # rollouts stopped by the constraint or divergence (last iteration)
     num_diverged: int
-    num_feasible: int  # candidates eligible as elites (last iteration); 0: mean kept, std widened
+    num_feasible: int  # candidates eligible for the fit (last iteration); 0: nothing to fit
     best_cost: float
     nominal_cost: float  # cost of row 0, the warm-started mean
 
@@ -135,13 +140,13 @@ class SamplingPlanner:
         self._step_offsets_s = np.arange(self._steps) * model.opt.timestep
         self._engine = RolloutEngine(model, config.nthread, config.chunk_steps, FULLPHYSICS)
         self._plan: Plan | None = None
-        self._cem: CemState | None = None
+        self._optimizer = make_optimizer(config.optimizer, config.num_samples)
+        self._dist: SamplingState | None = None
         self.last_stats: PlannerStats | None = None
-        # Diagnostics of the last CEM iteration (overwritten by every update).
+        # Diagnostics of the last iteration (overwritten by every update).
         self.last_result: RolloutResult | None = None
         self.last_controls: np.ndarray | None = None
         self.last_costs: np.ndarray | None = None  # (N,) feasible costs, failure_cost elsewhere
-        self._num_elites = config.cem.num_elites  # as configured; retune caps it at N
 
     @property
     def config(self) -> PlannerConfig:
@@ -161,13 +166,13 @@ class SamplingPlanner:
         self._engine.close()
 
     def retune(self, *, num_samples: int | None = None, action_space: ActionSpace | None = None) -> None:
-        """From the next :meth:`update` on, sample ``num_samples`` (N; the elites stay as
+        """From the next :meth:`update` on, sample ``num_samples`` (N; CEM's elites stay as
         configured, at most N) and/or use ``action_space`` (e.g. the same space with other
-        std floors: same latent size and control vector). The CEM mean and std carry over."""
+        std floors: same latent size and control vector). The sampling distribution
+        carries over."""
         if num_samples is not None:
-            cem_config = dataclasses.replace(self._config.cem, num_samples=int(num_samples),
-                                             num_elites=min(self._num_elites, int(num_samples)))
-            self._config = dataclasses.replace(self._config, cem=cem_config)
+            self._config = dataclasses.replace(self._config, num_samples=int(num_samples))
+            self._optimizer = make_optimizer(self._config.optimizer, self._config.num_samples)
         if action_space is not None:
             old = self._space
             if (not isinstance(action_space, ActionSpace) or action_space.dim != old.dim
@@ -189,14 +194,14 @@ class SamplingPlanner:
         latent = self._space.latent_from_control(as_float_array("control", control, (self._space.ncontrol,)))
         knots = self._space.continue_latent(latent, self._knot_offsets_s)
         self._plan = Plan(start, start + self._knot_offsets_s, knots, self._config.interpolation, self._space)
-        # Zero std: until elites exist, the sampling spread is exactly the two floors.
-        self._cem = CemState(mean=knots, std=np.zeros_like(knots), rng=np.random.default_rng(self._config.seed))
+        # Zero std: until a fit exists, the sampling spread is exactly the two floors.
+        self._dist = SamplingState(mean=knots, std=np.zeros_like(knots), rng=np.random.default_rng(self._config.seed))
         return self._plan
 
     def update(self, time_s: float, state: np.ndarray) -> Plan:
         """One receding-horizon update from the measured full-physics ``state`` at ``time_s``."""
         started = time.perf_counter()
-        if self._plan is None or self._cem is None:
+        if self._plan is None or self._dist is None:
             raise RuntimeError("SamplingPlanner.update called before reset()")
         now = as_finite_scalar("time_s", time_s)
         if now < self._plan.start_time_s:
@@ -206,32 +211,33 @@ class SamplingPlanner:
 
         task.update_reference(now, x0)
         warm = shift_plan(self._plan, now, cfg.horizon_s, cfg.num_knots)
-        dist = CemState(mean=warm.knots, std=self._cem.std, rng=self._cem.rng)
+        dist = SamplingState(mean=warm.knots, std=self._dist.std, rng=self._dist.rng)
         constraint = task.constraint if task.has_constraint else None
         explore, refine = space.floors()
         simulated = 0
-        for _ in range(cfg.cem.iterations):
-            samples = cem.sample(cfg.cem, dist, explore, refine)
+        optimizer = self._optimizer
+        for _ in range(cfg.iterations):
+            samples = optimizer.sample(dist, explore, refine)
             samples = space.project(samples)
             latent = space.interpolate(samples, self._knot_offsets_s, self._step_offsets_s, cfg.interpolation)
             controls = np.ascontiguousarray(space.decode(latent))
             result = self._engine.run(x0, controls, space.control_spec, constraint)
             simulated += result.steps_simulated
             costs = np.asarray(task.running_cost(result.state, result.sensordata, controls), dtype=np.float64)
-            if costs.shape != (cfg.cem.num_samples,):
+            if costs.shape != (cfg.num_samples,):
                 raise ValueError(
-                    f"{type(task).__name__}.running_cost must return shape ({cfg.cem.num_samples},), got {costs.shape}")
+                    f"{type(task).__name__}.running_cost must return shape ({cfg.num_samples},), got {costs.shape}")
             feasible = ~result.violated & np.isfinite(costs)
             costs = np.where(feasible, costs, cfg.failure_cost)
-            dist = cem.update(cfg.cem, dist, samples, costs, feasible)
+            dist = optimizer.update(dist, samples, costs, feasible)
 
-        self._cem = dist
+        self._dist = dist
         self._plan = Plan(now, now + self._knot_offsets_s, dist.mean, cfg.interpolation, space)
         self.last_result, self.last_controls, self.last_costs = result, controls, costs
         self.last_stats = PlannerStats(
             update_time_s=time.perf_counter() - started,
             steps_simulated=simulated,
-            steps_budget=cfg.cem.num_samples * self._steps * cfg.cem.iterations,
+            steps_budget=cfg.num_samples * self._steps * cfg.iterations,
             num_violated=int(result.violated.sum()),
             num_diverged=int(result.diverged.sum()),
             num_feasible=int(feasible.sum()),

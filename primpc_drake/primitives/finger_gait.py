@@ -34,7 +34,6 @@ from primpc_drake.models.ik import site_position_ik
 from primpc_drake.primitives.gait_cycle import GaitCycle
 
 
-
 @dataclasses.dataclass(frozen=True)
 class GaitConfig:
     """One gait. Angles in deg, speed in deg/s, lengths in m, time in s."""

@@ -19,11 +19,11 @@ import math
 import mujoco
 import numpy as np
 
+from primpc_drake.core.quaternions import quat_conj, quat_mul, twist_swing_z
 from primpc_drake.models.grasp import hand_scene_with_grasp
 from primpc_drake.models.hand_scene import HandSceneConfig
 from primpc_drake.primitives.finger_gait import GaitConfig, gait_trajectory
-from primpc_drake.tasks.orientation import quat_conj, quat_mul, twist_swing_z
-from primpc_drake.tasks.reorientation_metrics import unwrapped_heading
+from primpc_drake.tasks.reorientation import unwrapped_heading
 
 PHASE_ORDERS = (("th", "ff", "mf", "rf"), ("th", "mf", "ff", "rf"), ("th", "rf", "mf", "ff"), ("ff", "th", "mf", "rf"))
 

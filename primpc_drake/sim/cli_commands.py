@@ -23,10 +23,13 @@ def _config_from_args(args: argparse.Namespace):
     controller = config.controller
     planner, mpc = controller.planner, controller.mpc
     if getattr(args, "samples", None) is not None:
-        planner = dataclasses.replace(planner, num_samples=args.samples,
-                                      num_elites=min(planner.num_elites, args.samples))
+        planner = dataclasses.replace(planner, num_samples=args.samples)
     if getattr(args, "threads", None) is not None:
         planner = dataclasses.replace(planner, nthread=args.threads)
+    if getattr(args, "optimizer", None):
+        from primpc_drake.planning.optimizers import optimizer_config
+
+        planner = dataclasses.replace(planner, optimizer=optimizer_config(args.optimizer))
     if getattr(args, "timing", None):
         mpc = dataclasses.replace(mpc, timing=args.timing)
     controller = dataclasses.replace(controller, planner=planner, mpc=mpc)
@@ -118,6 +121,9 @@ def add_sim_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--samples", type=int, default=None, help="rollouts per planner update N (default 350)")
     parser.add_argument("--seed", type=int, default=None, help="seed of the planner and sensor noise (default 0)")
     parser.add_argument("--threads", type=int, default=None, help="planner threads (default: all cores)")
+    parser.add_argument("--optimizer", choices=["cem", "mppi", "predictive_sampling"], default=None,
+                        help="sampling optimiser with its default settings (default: config, cem); tune it in "
+                             "YAML: controller.planner.optimizer: !MppiConfig {temperature: 0.1}")
     parser.add_argument("--timing", choices=["simulated", "realtime", "off"], default=None,
                         help="MPC timing: simulated latency (deterministic), real-time worker, or no planning")
     parser.add_argument("--config", default=None,

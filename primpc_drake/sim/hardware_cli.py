@@ -47,7 +47,12 @@ import time
 
 import numpy as np
 
-from primpc_drake.sim.live_meshcat import add_live_tuning, add_meshcat_arguments, live_meshcat_from_args, stopped_by_view
+from primpc_drake.sim.live_meshcat import (
+    add_live_tuning,
+    add_meshcat_arguments,
+    live_meshcat_from_args,
+    stopped_by_view,
+)
 
 EMULATE_POSITION_TIMEOUT_MS = 50.0
 
@@ -68,10 +73,13 @@ def _config_from_args(args: argparse.Namespace):
     controller = config.controller
     planner, mpc = controller.planner, controller.mpc
     if args.samples is not None:
-        planner = dataclasses.replace(planner, num_samples=args.samples,
-                                      num_elites=min(planner.num_elites, args.samples))
+        planner = dataclasses.replace(planner, num_samples=args.samples)
     if args.threads is not None:
         planner = dataclasses.replace(planner, nthread=args.threads)
+    if args.optimizer:
+        from primpc_drake.planning.optimizers import optimizer_config
+
+        planner = dataclasses.replace(planner, optimizer=optimizer_config(args.optimizer))
     if args.timing:
         mpc = dataclasses.replace(mpc, timing=args.timing)
     replace = {"controller": dataclasses.replace(controller, planner=planner, mpc=mpc)}
@@ -338,6 +346,9 @@ def add_hardware_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--seconds", type=float, default=None, help="duration in s (default: config, 5)")
     parser.add_argument("--samples", type=int, default=None, help="rollouts per planner update N (default 350)")
     parser.add_argument("--threads", type=int, default=None, help="planner threads (default: all cores)")
+    parser.add_argument("--optimizer", choices=["cem", "mppi", "predictive_sampling"], default=None,
+                        help="sampling optimiser with its default settings (default: config, cem); tune it in "
+                             "YAML: controller.planner.optimizer: !MppiConfig {temperature: 0.1}")
     parser.add_argument("--timing", choices=["realtime", "off"], default=None,
                         help="MPC timing: real-time worker (default) or no planning (hold the keyframe)")
     parser.add_argument("--task", default=None, help="task (default: config, hold)")

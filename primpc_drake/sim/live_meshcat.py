@@ -74,7 +74,7 @@ def final_config(live_view, config):
     planner = config.controller.planner
     n = int(final.get("num_samples", planner.num_samples))
     if n != planner.num_samples:
-        planner = dataclasses.replace(planner, num_samples=n, num_elites=min(planner.num_elites, n))
+        planner = dataclasses.replace(planner, num_samples=n)
     controller = dataclasses.replace(config.controller, planner=planner)
     return dataclasses.replace(config, controller=controller, task_options=tuning.task_options(final))
 

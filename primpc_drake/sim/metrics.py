@@ -12,7 +12,7 @@ import math
 import mujoco
 import numpy as np
 
-from primpc_drake.tasks.orientation import quat_conj, quat_mul, twist_swing_z
+from primpc_drake.core.quaternions import quat_conj, quat_mul, twist_swing_z
 
 # signal name -> (time_s (T,), data (T, n))
 Signals = dict[str, tuple[np.ndarray, np.ndarray]]

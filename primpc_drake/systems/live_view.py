@@ -50,10 +50,12 @@ RTF_SLIDER = "real-time factor"
 
 @dataclasses.dataclass(frozen=True)
 class LiveViewConfig:
-    """Drawing period (s of simulated time), the ghost's opacity, the read-outs' range."""
+    """Drawing period (s of simulated time), the ghost's opacity, the read-outs' range, and
+    where the camera starts: ``camera_offset_m`` from the object (world frame, m)."""
 
     draw_period_s: float = 1.0 / 30.0
     ghost_alpha: float = 0.3
+    camera_offset_m: tuple[float, float, float] = (0.22, -0.30, 0.12)
     max_time_s: float = 3600.0
     max_real_time_factor: float = 10.0
 
@@ -141,7 +143,11 @@ class LiveMeshcatView(LeafSystem):
         self._meshcat.DeleteButton(STOP_BUTTON)  # a click from an earlier run must not count
         self._meshcat.AddButton(STOP_BUTTON)
         self._meshcat.SetSimulationTime(context.get_time())
-        return self._draw(context)
+        status = self._draw(context)
+        if self._object_body is not None:  # start looking at the object; the user may move away
+            target = np.array(self._data.xpos[self._object_body])
+            self._meshcat.SetCameraPose(target + np.asarray(self._config.camera_offset_m), target)
+        return status
 
     def _draw(self, context) -> EventStatus:
         x = self._state.Eval(context)

@@ -64,8 +64,9 @@ import mujoco
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from primpc_drake.core.mujoco_model import actuator_limits
+from primpc_drake.core.quaternions import quat_from_rotvec, quat_mul
 from primpc_drake.planning.rollout import FULLPHYSICS, state_slices
-from primpc_drake.planning.rotations import quat_from_rotvec, quat_mul
 from primpc_drake.systems import config_checks as checks
 from primpc_drake.systems.sampled_signal import SampleRing, ring_capacity
 
@@ -215,9 +216,7 @@ def ctrl_limits(model: mujoco.MjModel, control_spec: int = CTRL) -> tuple[np.nda
     """(low, high) of a ``control_spec`` command: actuator ranges (unlimited actuators
     get (-inf, inf)); mocap entries are unbounded here (-inf, inf): quaternions are
     normalised instead, and the workspace box belongs to the action space."""
-    low, high = model.actuator_ctrlrange.T.copy()
-    limited = model.actuator_ctrllimited.astype(bool)
-    low, high = np.where(limited, low, -np.inf), np.where(limited, high, np.inf)
+    low, high = actuator_limits(model)
     extra = command_layout(model, control_spec).size - model.nu
     if extra:
         low, high = np.concatenate((low, np.full(extra, -np.inf))), np.concatenate((high, np.full(extra, np.inf)))

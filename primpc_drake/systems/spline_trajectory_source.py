@@ -45,7 +45,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from primpc_drake.planning.rotations import quat_conj, quat_from_rotvec, quat_mul, rotvec_from_quat
+from primpc_drake.core.quaternions import quat_conj, quat_from_rotvec, quat_mul, rotvec_from_quat
 from primpc_drake.systems import config_checks as checks
 from primpc_drake.systems.plan_message import PlanMessage
 

@@ -1,4 +1,4 @@
-"""Arm + hand reach-grasp-transport (paper eq. l_arm-hand).
+"""``arm-hand``: reach, grasp and carry the prism with the Panda + Allegro (paper eq. l_arm-hand).
 
 Running cost per simulated step:
 
@@ -8,55 +8,52 @@ Running cost per simulated step:
 * World term: p the object position, p_tgt = p_0 + (target_dx_m, target_dy_m,
   target_dz_m) (default: 20 cm sideways, 10 cm up); e_W the rotation error to the start
   orientation (the prism should arrive upright).
-* Wrist term: the object pose in the palm (wrist) body frame -- sensors ``wrist_pos`` /
-  ``wrist_quat`` -- ``p_rel = R_palm^T (p - p_palm)``,
-  ``q_rel = q_palm^-1 q``, against a desired grasp configuration: the designed
-  fingertip grasp of the hand scene (``arm_hand_task_scene.designed_grasp_in_palm``).
+* Wrist term: the object pose in the palm frame (sensors ``wrist_pos`` / ``wrist_quat``)
+  against the designed fingertip grasp (``arm_hand_task_scene.designed_grasp_in_palm``).
   Far from the object it pulls the hand to it (reach); at the object it asks for that
   grasp; once held it is satisfied and the world term moves the hand (transport).
   Nothing in the cost or the action space sequences these stages.
-* Orientation errors are rotation angles (rad). With ``symmetric_orientation`` (default)
-  each is the smallest over the prism's 12 symmetries (6 turns of 60 deg about its
-  axis, each optionally flipped end over end): a hexagonal prism turned by 60 deg *is*
-  the same pose, and insisting on one of the 12 would make the hand twist for nothing.
-  Off, the error is to the one desired orientation -- the symmetric copy nearest the
-  start is picked once, so the default target is never a gratuitous half turn.
+* Orientation errors are rotation angles (rad); with ``symmetric_orientation`` each is
+  the smallest over the prism's 12 symmetries, since a hexagonal prism turned by 60 deg
+  *is* the same pose.
 
-The paper gives no weights; ours (10 / 0.5 for position / rotation, both terms) make
-one centimetre of position error cost as much as ~2.6 deg of rotation error, and give
-the two terms equal say.
+The paper gives no weights; ours (10 / 0.5 for position / rotation, both terms) make one
+centimetre cost as much as ~2.6 deg. Constraint (``floor_constraint``): the object
+touching the floor (it fell off the table) rejects the rollout. Action space:
+``ArmHandSpace`` -- the hand latent (grasp primitive + residual, as in the grasp task)
+plus a desired palm position (m) and orientation (rotation vector about the home palm
+orientation, rad); the twin moves the palm through the mocap weld, the 7 Panda ctrl
+entries are held at home by ``ActuatorSubsetSpace``. The paper uses N = 500 here
+(``NUM_SAMPLES``).
 
-Constraint (``floor_constraint``): the object touching the floor (it fell off the
-table) rejects the rollout.
-
-Action space: ``ArmHandSpace`` -- each knot is the hand latent (the grasp primitive +
-residual over the 16 hand actuators, as in the grasp task) plus a desired palm
-position (m) and orientation (rotation vector about the home palm orientation, rad;
-slerped between knots). The twin moves the palm through the mocap weld
-(``models.arm_hand_task_scene`` documents how plant and twin treat the arm); the 7
-Panda ctrl entries are held at the home posture by :class:`ActuatorSubsetSpace` (their
-actuators have no gain). The paper uses N = 500 samples here (``NUM_SAMPLES``).
+Metrics (paper Sec. III-E), over the samples before the object reaches the floor:
+*success* (the object centre within ``success_radius_m`` of the target), *lifted* (its
+lowest point ``lift_m`` above the table top), *dropped after lift* (lifted, never
+successful, and later back on the table or on the floor).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 
 import mujoco
 import numpy as np
 
+from primpc_drake.core.mujoco_model import actuator_ctrl_range
+from primpc_drake.core.mujoco_sensors import read, sensor_slice
+from primpc_drake.core.quaternions import quat_conj, quat_mul, rotate
 from primpc_drake.models.arm_hand_task_scene import designed_grasp_in_palm
 from primpc_drake.models.grasp_scene import OPEN_POSTURE
 from primpc_drake.models.hand_scene import HAND_PREFIX
-from primpc_drake.planning.action_space import CTRL, ActionSpace, ArmHandSpace, actuator_ctrl_range
-from primpc_drake.planning.spline import Interpolation
-from primpc_drake.planning.validation import frozen_copy
-from primpc_drake.tasks.base import Task
-from primpc_drake.tasks.grasp import GraspOptions, check_space_options, grasp_hand_space
-from primpc_drake.tasks.grasp_metrics import object_vertices_body, rotate, table_top_z
-from primpc_drake.tasks.orientation import quat_conj, quat_mul
-from primpc_drake.tasks.sensors import read, sensor_slice
+from primpc_drake.planning.action_space import ActuatorSubsetSpace, ArmHandSpace
+from primpc_drake.planning.task import Task
+from primpc_drake.tasks.action_space_options import check_space_options
+from primpc_drake.tasks.grasp import GraspOptions, grasp_hand_space
+from primpc_drake.tasks.prism_geometry import object_vertices_body, table_top_z
+from primpc_drake.tasks.scenes import arm_hand_scene
+from primpc_drake.tasks.task_entry import TaskEntry, options_into
 
 NUM_SAMPLES = 500  # paper Sec. III-E: more candidates for the larger latent
 
@@ -174,74 +171,6 @@ class ArmHandTask(Task):
         return self.stage_costs(sensordata).sum(axis=-1)
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
-class ActuatorSubsetSpace(ActionSpace):
-    """An inner ctrl-only space driving actuators ``indices`` of ``nu``; the others hold ``fill``.
-
-    Here: the hand space over the 16 Allegro actuators of the 23-actuator arm-hand
-    model, the Panda's (gainless) actuators held at their home values.
-    """
-
-    inner: ActionSpace
-    indices: tuple[int, ...]
-    fill: np.ndarray
-    ctrl_low: np.ndarray
-    ctrl_high: np.ndarray
-    latent_low: np.ndarray = dataclasses.field(init=False)
-    latent_high: np.ndarray = dataclasses.field(init=False)
-
-    def __post_init__(self) -> None:
-        owner = "ActuatorSubsetSpace"
-        if not isinstance(self.inner, ActionSpace) or self.inner.control_spec != CTRL:
-            raise ValueError(f"{owner}.inner must be an ActionSpace over actuator ctrl only")
-        low, high = np.asarray(self.ctrl_low, dtype=float), np.asarray(self.ctrl_high, dtype=float)
-        fill = np.asarray(self.fill, dtype=float)
-        if low.ndim != 1 or low.shape != high.shape or fill.shape != low.shape:
-            raise ValueError(f"{owner}: ctrl_low, ctrl_high, fill must be (nu,) alike, got {low.shape}, {high.shape}, {fill.shape}")
-        indices = tuple(int(i) for i in self.indices)
-        if len(indices) != self.inner.ncontrol or len(set(indices)) != len(indices) or not all(0 <= i < low.size for i in indices):
-            raise ValueError(f"{owner}.indices must be {self.inner.ncontrol} distinct actuator indices < {low.size}, got {indices}")
-        if not np.all((low <= fill) & (fill <= high)):
-            raise ValueError(f"{owner}.fill must lie within ctrl_low..ctrl_high")
-        for name, value in (("indices", indices), ("fill", frozen_copy(fill)), ("ctrl_low", frozen_copy(low)),
-                            ("ctrl_high", frozen_copy(high)), ("latent_low", self.inner.latent_low),
-                            ("latent_high", self.inner.latent_high)):
-            object.__setattr__(self, name, value)
-
-    @property
-    def dim(self) -> int:
-        return self.inner.dim
-
-    @property
-    def ncontrol(self) -> int:
-        return self.fill.size
-
-    def decode(self, latent: np.ndarray) -> np.ndarray:
-        inner = self.inner.decode(latent)
-        out = np.broadcast_to(self.fill, inner.shape[:-1] + (self.fill.size,)).copy()
-        out[..., list(self.indices)] = inner
-        return out
-
-    def floors(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.inner.floors()
-
-    def project(self, latent: np.ndarray) -> np.ndarray:
-        return self.inner.project(latent)
-
-    def continue_latent(self, latent: np.ndarray, elapsed_s: np.ndarray) -> np.ndarray:
-        return self.inner.continue_latent(latent, elapsed_s)
-
-    def latent_from_control(self, control: np.ndarray) -> np.ndarray:
-        u = np.asarray(control, dtype=float)
-        if u.shape != (self.ncontrol,):
-            raise ValueError(f"control must have shape ({self.ncontrol},), got {u.shape}")
-        return self.inner.latent_from_control(u[list(self.indices)])
-
-    def interpolate(self, knots: np.ndarray, knot_times_s: np.ndarray, query_times_s: np.ndarray,
-                    kind: Interpolation | str) -> np.ndarray:
-        return self.inner.interpolate(knots, knot_times_s, query_times_s, kind)
-
-
 @dataclasses.dataclass(frozen=True)
 class ArmHandOptions:
     """Everything ``primpc sim arm-hand`` can be told (``task_options``); units in the names.
@@ -269,7 +198,7 @@ class ArmHandOptions:
     residual_refine_rad: float = 0.1
     coef_explore_scale: float = 1.0
     coef_refine_scale: float = 0.3
-    absorb_clamp: bool = False  # as the grasp's (tasks.space_options)
+    absorb_clamp: bool = False  # as the grasp's (tasks.action_space_options)
     ee_pos_explore_m: float = 0.05
     ee_pos_refine_m: float = 0.005
     ee_rot_explore_rad: float = 0.3
@@ -347,3 +276,107 @@ def make_arm_hand(model: mujoco.MjModel, options: ArmHandOptions = ArmHandOption
         rot_floors_rad=(options.ee_rot_explore_rad, options.ee_rot_refine_rad),
     )
     return task, space
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmHandMetrics:
+    success: bool
+    success_time_s: float | None
+    min_distance_m: float
+    final_distance_m: float
+    lifted: bool
+    lift_time_s: float | None
+    dropped_after_lift: bool
+    floor_time_s: float | None
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def arm_hand_metrics(time_s: np.ndarray, object_pos: np.ndarray, target_pos: np.ndarray, clearance_m: np.ndarray,
+                     on_floor: np.ndarray, success_radius_m: float = 0.03, lift_m: float = 0.02,
+                     contact_m: float = 0.002) -> ArmHandMetrics:
+    """Metrics of one trial from samples of time (s), object position (T, 3), the target
+    (3,), clearance above the table (T,) and floor-contact flags (T,).
+
+    ``contact_m``: a clearance at or below it counts as resting on the table again.
+    """
+    t = np.asarray(time_s, dtype=float)
+    pos = np.asarray(object_pos, dtype=float)
+    clearance = np.asarray(clearance_m, dtype=float)
+    floor = np.asarray(on_floor, dtype=bool)
+    target = np.asarray(target_pos, dtype=float)
+    if not (t.ndim == clearance.ndim == floor.ndim == 1 and pos.shape == (t.size, 3) and t.size == clearance.size == floor.size):
+        raise ValueError(f"need time (T,), object_pos (T, 3), clearance (T,), on_floor (T,); got {t.shape}, {pos.shape}, "
+                         f"{clearance.shape}, {floor.shape}")
+    if target.shape != (3,):
+        raise ValueError(f"target_pos must be (3,), got {target.shape}")
+    if t.size == 0:
+        raise ValueError("time_s: empty log")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(pos)) and np.all(np.isfinite(clearance))):
+        raise ValueError("time_s / object_pos / clearance_m contain NaN or inf")
+    if np.any(np.diff(t) <= 0):
+        raise ValueError("time_s must be strictly increasing")
+    for name, value in (("success_radius_m", success_radius_m), ("lift_m", lift_m)):
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    # Samples before the first floor contact (at least one, so a log starting there still has numbers).
+    end = max(1, int(np.argmax(floor))) if floor.any() else t.size
+    distance = np.linalg.norm(pos[:end] - target, axis=1)
+    reached = np.flatnonzero(distance <= success_radius_m)
+    lifted = np.flatnonzero(clearance[:end] >= lift_m)
+    success = bool(reached.size)
+    dropped = False
+    if lifted.size and not success:
+        # Back on the table (or on the floor) after the first lift.
+        after = np.arange(end) > lifted[0]
+        dropped = bool(np.any(after & (clearance[:end] <= contact_m))) or bool(floor.any())
+    return ArmHandMetrics(
+        success=success,
+        success_time_s=float(t[reached[0]]) if success else None,
+        min_distance_m=float(distance.min()),
+        final_distance_m=float(distance[-1]),
+        lifted=bool(lifted.size),
+        lift_time_s=float(t[lifted[0]]) if lifted.size else None,
+        dropped_after_lift=dropped,
+        floor_time_s=float(t[int(np.argmax(floor))]) if floor.any() else None,
+    )
+
+
+def arm_hand_run_metrics(time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel,
+                         options: Mapping[str, object]) -> dict:
+    """Registry adapter: metrics of a run from the plant's logged qpos (object at qpos[0:7])."""
+    from primpc_drake.core.mujoco_sensors import contact_flags
+    from primpc_drake.core.time_series import unique_times
+    from primpc_drake.tasks.prism_geometry import (
+        object_vertices_body,
+        prism_clearance,
+        table_top_z,
+    )
+    from primpc_drake.tasks.task_entry import options_into
+
+    opts = options_into(ArmHandOptions, options, "task 'arm-hand'")
+    time_s, qpos = unique_times(time_s, qpos)
+    target = qpos[0, 0:3] + opts.task_config().target_offset_m
+    clearance = prism_clearance(qpos[:, 0:3], qpos[:, 3:7], object_vertices_body(model), table_top_z(model))
+    floor = contact_flags(model, qpos, "object_floor_contact")["object_floor_contact"]
+    metrics = arm_hand_metrics(time_s, qpos[:, 0:3], target, clearance, floor, opts.success_radius_m, opts.lift_m)
+    return {**metrics.as_dict(), "target_pos_m": target.tolist()}
+
+
+def _make(model: mujoco.MjModel, options: Mapping[str, object]):
+    return make_arm_hand(model, options_into(ArmHandOptions, options, "task 'arm-hand'"))
+
+
+def _initial_command(model: mujoco.MjModel, keyframe: str) -> np.ndarray:
+    from primpc_drake.models.arm_hand_task_scene import initial_command
+
+    return initial_command(model, keyframe)
+
+
+# Its control vector is [ctrl (23), mocap_pos (3), mocap_quat (4)] (ArmHandSpace.control_spec):
+# the simulation diagram carries all 30 and the plant applies the trailing 7 to its mocap
+# body; the first plan holds the home command, mocap pose included.
+TASK = TaskEntry("arm-hand", arm_hand_scene, "home", _make,
+                 "reach, grasp and carry the prism with the Panda + Allegro (palm pose + hand knots; Sec. III-E)",
+                 metrics=arm_hand_run_metrics, initial_command=_initial_command, options=ArmHandOptions)

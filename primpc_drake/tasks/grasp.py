@@ -1,38 +1,31 @@
-"""Grasp and lift the prism from the table (paper eq. l_grasp).
+"""``grasp``: grasp the prism standing on the table and lift it (paper eq. l_grasp).
 
 Running cost per simulated step:
 
     w_height (z - z_des)^2 + w_rot ||e_o||^2,   z_des = z_0 + lift_target_m
 
 with z the object's height (m), z_0 its resting height at the start, and e_o the
-rotation vector (rad) of q_0^-1 q, the orientation error relative to the start
-orientation (body frame). Paper weights 10 and 1; the issue puts z_des 10 cm above the
-start (the paper: "10 cm above the hand" -- with the hand fixed and the palm 11 cm above
-the resting prism's centre, both are unreachable targets that keep pulling upwards, and
-the first is independent of the hand mount). No rollout constraint: the object starts
-on the table, so table contact cannot mean a drop here.
+rotation vector (rad) of q_0^-1 q (body frame). z_des 10 cm above the start is, like the
+paper's "10 cm above the hand", an unreachable target that keeps pulling upwards. No
+rollout constraint: the object starts on the table, so table contact is no drop here.
+The defaults are the paper's weights (10 and 1); with them our twin's planner does not
+lift (a few degrees of tilt from touching the prism cost more than the first millimetres
+of lift), and the campaigns use ``w_height`` 100 (``docs/experiments.md``).
 
-The defaults are the paper's weights, but with them our twin's planner never lifts: a few
-degrees of tilt from touching the prism cost more than the first millimetres of lift
-gain, so the elites are the samples that leave it alone (4 s, N = 350: no motion).
-``w_height`` 100 lifts (``primpc sim grasp --seconds 4 --option w_height=100``: 6.8 cm at
-3.0 s, seed 0; 1000 lifted at 0.44 s with a 111 deg tumble); the campaigns use 100.
+Scene: ``tasks.scenes.grasp_scene`` (open hand above the standing prism), keyframe
+``open``. Action spaces (``GraspOptions.action_space``): ``primitive`` (the paper's
+method, ``u = q_bar + Phi z + dq`` with the grasp primitive embedded over all 16
+actuators: the glove-mapped flexion joints carry Phi, the abduction and thumb-base joints
+get zero rows and the open posture as their mean; default primitive: the shipped
+``data/grasp_primitive_sim.npz`` from scripted simulated closures, *not* the paper's
+human NinaPro one -- pass ``primitive_file`` for one made with ``primpc primitives
+extract --ninapro``); ``no_residual``; ``joint`` ("No primitive").
 
-Scene: ``models.grasp_scene`` (open hand above the standing prism), keyframe ``open``.
-
-Action spaces (``GraspOptions.action_space``):
-
-* ``primitive`` (the paper's method): ``u = q_bar + Phi z + dq`` with the grasp
-  primitive embedded over all 16 actuators -- the glove-mapped flexion joints carry
-  Phi, the abduction and thumb-base joints get zero rows (so they move only through
-  the residual) and the open posture as their mean. Default primitive: the shipped
-  ``data/grasp_primitive_sim.npz`` from scripted simulated closures
-  (``scripts/make_grasp_primitive.py``), *not* the paper's human NinaPro primitive;
-  pass ``primitive_file`` to use one made with ``primpc primitives extract --ninapro``.
-* ``no_residual``: the primitive alone (abduction/thumb base then stay at the open
-  posture).
-* ``joint``: the paper's "No primitive" baseline, joint-space knots with the residual
-  floors as std floors.
+Metrics (paper Sec. III-C): success is the prism lifted at least ``success_lift_m``
+(5 cm) off the table, measured as the *clearance* of its lowest vertex above the table
+top, so a prism tipped onto its side is judged by how far it really is off the table.
+``min_hold_s`` (default 0, the paper's criterion) can additionally require the lift to
+last, to tell a lift from a flick.
 """
 
 from __future__ import annotations
@@ -40,22 +33,31 @@ from __future__ import annotations
 import dataclasses
 import math
 import pathlib
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import mujoco
 import numpy as np
 
-from primpc_drake.planning.action_space import ActionSpace, JointSpace, PrimitiveResidualSpace, actuator_ctrl_range
+from primpc_drake.core.mujoco_model import actuator_ctrl_range
+from primpc_drake.core.mujoco_sensors import read, sensor_slice
+from primpc_drake.core.quaternions import quat_conj, quat_mul, quat_to_rotvec
+from primpc_drake.core.time_series import unique_times
+from primpc_drake.planning.action_space import ActionSpace, JointSpace, PrimitiveResidualSpace
+from primpc_drake.planning.task import Task
 from primpc_drake.primitives.io import load_primitive
 from primpc_drake.primitives.primitive import Primitive
-from primpc_drake.tasks.base import Task
-from primpc_drake.tasks.orientation import quat_conj, quat_mul, quat_to_rotvec
-from primpc_drake.tasks.sensors import read, sensor_slice
-from primpc_drake.tasks.space_options import (  # noqa: F401 (ACTION_SPACES re-exported)
+from primpc_drake.tasks.action_space_options import (  # noqa: F401 (ACTION_SPACES re-exported)
     ACTION_SPACES,
     check_primitive_file,
     check_space_options,
 )
+from primpc_drake.tasks.prism_geometry import (
+    object_vertices_body,
+    prism_clearance,
+    table_top_z,
+)
+from primpc_drake.tasks.scenes import grasp_scene
+from primpc_drake.tasks.task_entry import TaskEntry, options_into
 
 DEFAULT_GRASP_PRIMITIVE = pathlib.Path(__file__).resolve().parents[1] / "data" / "grasp_primitive_sim.npz"
 
@@ -120,7 +122,7 @@ class GraspOptions:
     residual_refine_rad: float = 0.1
     coef_explore_scale: float = 1.0
     coef_refine_scale: float = 0.3
-    absorb_clamp: bool = False  # off: a closed grasp latches (tasks.space_options)
+    absorb_clamp: bool = False  # off: a closed grasp latches (tasks.action_space_options)
 
     def __post_init__(self) -> None:
         check_space_options("GraspOptions", self)
@@ -170,3 +172,83 @@ def make_grasp(model: mujoco.MjModel, options: GraspOptions = GraspOptions(),
     low, high = actuator_ctrl_range(model)
     names = tuple(model.actuator(i).name for i in range(model.nu))
     return task, grasp_hand_space(names, low, high, np.clip(key.ctrl, low, high), options)
+
+
+@dataclasses.dataclass(frozen=True)
+class GraspMetrics:
+    success: bool
+    lift_time_s: float | None  # first time the success condition held (its start)
+    max_clearance_m: float
+    final_clearance_m: float
+    longest_lift_s: float  # longest stretch with clearance >= success_lift_m
+    max_tilt_deg: float  # largest orientation error from the start
+    final_tilt_deg: float
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def grasp_metrics(time_s: np.ndarray, clearance_m: np.ndarray, tilt_rad: np.ndarray | None = None,
+                  success_lift_m: float = 0.05, min_hold_s: float = 0.0) -> GraspMetrics:
+    """Metrics of one trial from samples of time (s), clearance (m) and tilt (rad).
+
+    A lift *stretch* runs from a sample with clearance >= ``success_lift_m`` to the
+    last consecutive such sample; its duration is last - first sample time. Success: a
+    stretch of at least ``min_hold_s``.
+    """
+    t = np.asarray(time_s, dtype=float)
+    c = np.asarray(clearance_m, dtype=float)
+    tilt = np.zeros_like(t) if tilt_rad is None else np.asarray(tilt_rad, dtype=float)
+    if not (t.ndim == c.ndim == tilt.ndim == 1 and t.size == c.size == tilt.size):
+        raise ValueError(f"time_s, clearance_m, tilt_rad must be 1-D of one length, got {t.shape}, {c.shape}, {tilt.shape}")
+    if t.size == 0:
+        raise ValueError("time_s: empty log")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(c)) and np.all(np.isfinite(tilt))):
+        raise ValueError("time_s / clearance_m / tilt_rad contain NaN or inf")
+    if np.any(np.diff(t) <= 0):
+        raise ValueError("time_s must be strictly increasing")
+    if not (math.isfinite(success_lift_m) and success_lift_m > 0 and math.isfinite(min_hold_s) and min_hold_s >= 0):
+        raise ValueError(f"need success_lift_m > 0 and min_hold_s >= 0, got {success_lift_m!r}, {min_hold_s!r}")
+    lifted = c >= success_lift_m
+    edges = np.diff(np.concatenate(([0], lifted.astype(int), [0])))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    durations = t[stops] - t[starts]
+    qualifying = np.flatnonzero(durations >= min_hold_s - 1e-12)
+    return GraspMetrics(
+        success=bool(qualifying.size),
+        lift_time_s=float(t[starts[qualifying[0]]]) if qualifying.size else None,
+        max_clearance_m=float(c.max()),
+        final_clearance_m=float(c[-1]),
+        longest_lift_s=float(durations.max()) if durations.size else 0.0,
+        max_tilt_deg=float(np.degrees(tilt.max())),
+        final_tilt_deg=float(np.degrees(tilt[-1])),
+    )
+
+
+def tilt_from_start(quat: np.ndarray) -> np.ndarray:
+    """(T,) rotation angle (rad) of each orientation relative to the first one."""
+    quat = np.asarray(quat, dtype=float)
+    quat = quat / np.linalg.norm(quat, axis=-1, keepdims=True)
+    return np.linalg.norm(quat_to_rotvec(quat_mul(quat_conj(quat[0]), quat)), axis=-1)
+
+
+def grasp_run_metrics(time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel,
+                      options: Mapping[str, object]) -> dict:
+    """Registry adapter: grasp metrics of a run from the plant's logged qpos (object at qpos[0:7])."""
+    from primpc_drake.tasks.task_entry import options_into
+
+    opts = options_into(GraspOptions, options, "task 'grasp'")
+    time_s, qpos = unique_times(time_s, qpos)
+    clearance = prism_clearance(qpos[:, 0:3], qpos[:, 3:7], object_vertices_body(model), table_top_z(model))
+    metrics = grasp_metrics(time_s, clearance, tilt_from_start(qpos[:, 3:7]), opts.success_lift_m).as_dict()
+    metrics["height_gain_m"] = float(qpos[-1, 2] - qpos[0, 2])
+    return metrics
+
+
+def _make(model: mujoco.MjModel, options: Mapping[str, object]):
+    return make_grasp(model, options_into(GraspOptions, options, "task 'grasp'"))
+
+
+TASK = TaskEntry("grasp", grasp_scene, "open", _make,
+                 "lift the prism off the table from an open hand (grasp primitive + residual; paper Sec. III-C)",
+                 metrics=grasp_run_metrics, options=GraspOptions)

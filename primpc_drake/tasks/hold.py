@@ -15,14 +15,18 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 
 import mujoco
 import numpy as np
 
-from primpc_drake.planning.action_space import JointSpace, actuator_ctrl_range
-from primpc_drake.tasks.base import Task
-from primpc_drake.tasks.orientation import quat_conj, quat_mul, quat_to_rotvec
-from primpc_drake.tasks.sensors import read, sensor_slice
+from primpc_drake.core.mujoco_model import actuator_ctrl_range
+from primpc_drake.core.mujoco_sensors import read, sensor_slice
+from primpc_drake.core.quaternions import quat_conj, quat_mul, quat_to_rotvec
+from primpc_drake.planning.action_space import JointSpace
+from primpc_drake.planning.task import Task
+from primpc_drake.tasks.scenes import hand_scene
+from primpc_drake.tasks.task_entry import TaskEntry, options_into
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,3 +79,11 @@ def make_hold_task(model: mujoco.MjModel, config: HoldConfig = HoldConfig(),
     low, high = actuator_ctrl_range(model)
     space = JointSpace(low, high, sigma_explore=config.sigma_explore_rad, sigma_refine=config.sigma_refine_rad)
     return HoldTask(model, config, start_qpos), space
+
+
+def _make(model: mujoco.MjModel, options: Mapping[str, object]) -> tuple[HoldTask, JointSpace]:
+    return make_hold_task(model, options_into(HoldConfig, options, "task 'hold'"))
+
+
+TASK = TaskEntry("hold", hand_scene, "grasp", _make,
+                 "keep the prism at its grasp pose (joint-space CEM, drop constraint)", options=HoldConfig)

@@ -1,4 +1,5 @@
-"""Repetitive heading tracking with the prism in the grasp (paper eq. l_reorient).
+"""``reorientation``: track a back-and-forth heading profile with the prism in the grasp
+(paper eq. l_reorient).
 
 Desired heading (``HeadingProfile``): rotation of the object about its own principal
 (body z) axis relative to its start orientation q_0. After ``delay_s`` at 0 it sweeps
@@ -15,31 +16,43 @@ Running cost per simulated step:
 p the object position (m), e_o the rotation vector (rad) of the error to the commanded
 pose; paper weights 5 and 1.5. psi_des is evaluated at every rollout step's own time
 (read from the rollout state), so the target moves along the horizon as it will.
-
 Constraint (``drop_constraint``, the paper's ablation switch): object-table contact is a
-drop and rejects the rollout. ``palm_constraint`` (off, as in the paper) rejects
-object-palm contact too, as the rotation task does.
-
+drop; ``palm_constraint`` (off, as in the paper) rejects object-palm contact too.
 Action space: joint-space knots around the grasp (the paper: "direct joint-space
-sampling is sufficient" here); std floors ``sigma_explore_rad``/``sigma_refine_rad``
-are our choice (the paper does not list them): 0.3 / 0.03 rad, between the hold task's
-small corrections and the rotation task's 1.0 rad residual, since a 60 deg turn takes
-more than hold corrections but no finger gaiting.
+sampling is sufficient"); std floors 0.3 / 0.03 rad are our choice (the paper lists
+none): a 60 deg turn takes more than hold corrections but no finger gaiting.
+
+Metrics (paper Sec. III-D), over the samples before the first drop: *completed* (no
+drop, and the log reaches the end of the sequence), *drop time*, the *heading RMSE during
+transitions* (sweep phases) and the *mean reaching error during holds* (also per hold).
+psi is the measured heading unwrapped from the first sample; NaN where a phase has no
+sample.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
+import pathlib
+from collections.abc import Mapping
 
 import mujoco
 import numpy as np
 
-from primpc_drake.planning.action_space import JointSpace, actuator_ctrl_range
+from primpc_drake.core.mujoco_model import actuator_ctrl_range
+from primpc_drake.core.mujoco_sensors import contact_flags, read, sensor_slice
+from primpc_drake.core.quaternions import (
+    quat_conj,
+    quat_mul,
+    quat_to_rotvec,
+    twist_swing_z,
+)
+from primpc_drake.planning.action_space import JointSpace
 from primpc_drake.planning.rollout import state_slices
-from primpc_drake.tasks.base import Task
-from primpc_drake.tasks.orientation import quat_conj, quat_mul, quat_to_rotvec, twist_swing_z
-from primpc_drake.tasks.sensors import read, sensor_slice
+from primpc_drake.planning.task import Task
+from primpc_drake.tasks.scenes import hand_scene
+from primpc_drake.tasks.task_entry import TaskEntry, options_into
 
 PHASE_DELAY, PHASE_SWEEP, PHASE_HOLD, PHASE_DONE = 0, 1, 2, 3
 
@@ -191,3 +204,144 @@ def make_reorientation(model: mujoco.MjModel, config: ReorientationConfig = Reor
     task = ReorientationTask(model, config, model.key(keyframe).qpos.copy())
     low, high = actuator_ctrl_range(model)
     return task, JointSpace(low, high, sigma_explore=config.sigma_explore_rad, sigma_refine=config.sigma_refine_rad)
+
+
+@dataclasses.dataclass(frozen=True)
+class ReorientationMetrics:
+    completed: bool
+    drop_time_s: float | None
+    active_duration_s: float
+    heading_rmse_transitions_deg: float
+    mean_hold_error_deg: float
+    hold_errors_deg: tuple[float, ...]
+    max_abs_error_deg: float
+    sequence_end_s: float
+
+    def as_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()}
+
+
+def reorientation_metrics(time_s: np.ndarray, heading_rad_: np.ndarray, dropped: np.ndarray,
+                          profile: HeadingProfile = HeadingProfile()) -> ReorientationMetrics:
+    """Metrics of one trial from samples of time (s), unwrapped heading (rad) and drop flags."""
+    t = np.asarray(time_s, dtype=float)
+    psi = np.asarray(heading_rad_, dtype=float)
+    dropped = np.asarray(dropped, dtype=bool)
+    if not (t.ndim == psi.ndim == dropped.ndim == 1 and t.size == psi.size == dropped.size):
+        raise ValueError(f"time_s, heading_rad, dropped must be 1-D of one length, got {t.shape}, {psi.shape}, {dropped.shape}")
+    if t.size == 0:
+        raise ValueError("time_s: empty log")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(psi))):
+        raise ValueError("time_s / heading_rad contain NaN or inf")
+    if np.any(np.diff(t) <= 0):
+        raise ValueError("time_s must be strictly increasing")
+    drop_index = int(np.argmax(dropped)) if dropped.any() else None
+    end = drop_index if drop_index is not None else t.size  # samples [0, end) count
+    t_in, error = t[:end], np.degrees(psi[:end] - profile.desired_rad(t[:end]))
+    phase = profile.phase(t_in)
+    sweep, hold = error[phase == PHASE_SWEEP], phase == PHASE_HOLD
+    # Hold periods: runs of consecutive hold samples.
+    edges = np.diff(np.concatenate(([0], hold.astype(int), [0])))
+    holds = [float(np.mean(np.abs(error[a:b]))) for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1))]
+    period = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    reached_end = t[-1] + period >= profile.end_s - 1e-9
+    return ReorientationMetrics(
+        completed=drop_index is None and bool(reached_end),
+        drop_time_s=float(t[drop_index]) if drop_index is not None else None,
+        active_duration_s=float((t[drop_index] if drop_index is not None else t[-1]) - t[0]),
+        heading_rmse_transitions_deg=float(np.sqrt(np.mean(sweep**2))) if sweep.size else math.nan,
+        mean_hold_error_deg=float(np.mean(np.abs(error[hold]))) if hold.any() else math.nan,
+        hold_errors_deg=tuple(holds),
+        max_abs_error_deg=float(np.abs(error).max()) if error.size else math.nan,
+        sequence_end_s=profile.end_s,
+    )
+
+
+def unwrapped_heading(quat: np.ndarray) -> np.ndarray:
+    """(T,) heading (rad) about body z relative to the first orientation, unwrapped."""
+    quat = np.asarray(quat, dtype=float)
+    quat = quat / np.linalg.norm(quat, axis=-1, keepdims=True)
+    return np.unwrap(heading_rad(quat[0], quat))
+
+
+def reorientation_run_metrics(time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel,
+                              options: Mapping[str, object]) -> dict:
+    """Registry adapter: metrics of a run from the plant's logged qpos (object at qpos[0:7])."""
+    from primpc_drake.core.time_series import unique_times
+    from primpc_drake.tasks.task_entry import options_into
+
+    config = options_into(ReorientationConfig, options, "task 'reorientation'")
+    time_s, qpos = unique_times(time_s, qpos)
+    metrics = reorientation_metrics(time_s, unwrapped_heading(qpos[:, 3:7]), contact_flags(model, qpos, "object_table_contact")["object_table_contact"],
+                                    config.profile)
+    return metrics.as_dict()
+
+
+def plot_heading(time_s: np.ndarray, heading_rad_: np.ndarray, profile: HeadingProfile,
+                 path: str | pathlib.Path, drop_time_s: float | None = None, title: str = "") -> pathlib.Path:
+    """Desired and measured heading (deg) against time, hold phases shaded, the drop marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = np.asarray(time_s, dtype=float)
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    span = np.linspace(0.0, max(float(t[-1]) if t.size else 0.0, profile.end_s), 2000)
+    hold = profile.phase(span) == PHASE_HOLD
+    ax.fill_between(span, 0, 1, where=hold, color="0.9", transform=ax.get_xaxis_transform(), label="hold")
+    ax.plot(span, np.degrees(profile.desired_rad(span)), "k--", lw=1.2, label="desired")
+    ax.plot(t, np.degrees(heading_rad_), color="tab:blue", lw=1.5, label="measured")
+    if drop_time_s is not None:
+        ax.axvline(drop_time_s, color="tab:red", lw=1.0)
+        ax.plot([drop_time_s], [np.degrees(np.interp(drop_time_s, t, heading_rad_))], "x", color="tab:red",
+                ms=10, mew=2, label="drop")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("object heading [deg]")
+    if title:
+        ax.set_title(title)
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_heading_from_run(run_dir: str | pathlib.Path, path: str | pathlib.Path | None = None) -> pathlib.Path:
+    """``plot_heading`` of a ``primpc sim reorientation`` run folder (default: plots/heading.png).
+
+    Reads ``signals.npz`` (``true_state``: time, qpos with the object at qpos[0:7]) and,
+    from ``metrics.json``, the task options (the profile) and the drop time.
+    """
+    from primpc_drake.core.time_series import unique_times
+    from primpc_drake.tasks.task_entry import options_into
+
+    run = pathlib.Path(run_dir)
+    signals = run / "signals.npz"
+    if not signals.is_file():
+        raise ValueError(f"run folder {run} has no signals.npz")
+    with np.load(signals) as npz:
+        if "true_state.time_s" not in npz.files:
+            raise ValueError(f"{signals} has no true_state signal")
+        t, state = npz["true_state.time_s"], npz["true_state.data"]
+    if t.size == 0:
+        raise ValueError(f"{signals}: true_state is empty")
+    metrics = json.loads((run / "metrics.json").read_text()) if (run / "metrics.json").is_file() else {}
+    options = metrics.get("config", {}).get("task_options", {}) or {}
+    profile = options_into(ReorientationConfig, options, "task 'reorientation'").profile
+    t, state = unique_times(t, state)
+    heading = unwrapped_heading(state[:, 4:8])  # columns: mujoco time, then qpos
+    drop = (metrics.get("task_metrics") or {}).get("drop_time_s")
+    return plot_heading(t, heading, profile, path or run / "plots" / "heading.png", drop,
+                        title=f"reorientation {run.name}")
+
+
+def _make(model: mujoco.MjModel, options: Mapping[str, object]):
+    return make_reorientation(model, options_into(ReorientationConfig, options, "task 'reorientation'"))
+
+
+TASK = TaskEntry("reorientation", hand_scene, "grasp", _make,
+                 "track a 60 deg back-and-forth heading profile (joint-space CEM, drop constraint; Sec. III-D)",
+                 metrics=reorientation_run_metrics, options=ReorientationConfig)

@@ -1,4 +1,4 @@
-"""Continuous in-hand rotation of the prism about its principal axis (paper eq. l_rot).
+"""``rotation``: turn the prism continuously about its principal axis, palm down (paper eq. l_rot).
 
 Running cost per simulated step:
 
@@ -10,36 +10,56 @@ with p the object position (m), psi its unwrapped rotation about its own princip
 re-set at every replanning to ``lead_rad`` (one revolution) ahead of the measured psi,
 in ``direction``, so the target never is reached.
 
-Constraints, checked after every simulated step: any object-table contact is a drop;
-and, unless ``palm_constraint`` is off, any object-palm contact is a violation too.
-Without the second one the planner learns to wedge the prism against the palm and spin
-it there (74 % of the time in palm contact, 66 deg of tilt, in a 10 s probe), which is
-exactly the palm support the task rules out.
+Constraints, checked after every simulated step: object-table contact is a drop; unless
+``palm_constraint`` is off, object-palm contact is a violation too (without it the
+planner wedges the prism against the palm and spins it there -- the palm support the
+task rules out). w_pos is large (1e5 /m^2) because a smaller one lets the planner trade
+position for angle: a flick that leaves no grasp to continue from
+(``docs/experiments.md`` has the probes behind each weight).
 
-Weights: w_pos = 1e5 /m^2 because at 1e4 the planner trades position for angle -- it
-spins the prism 220 deg in 0.5 s while it rolls 3-5 cm out along the finger row (10 s,
-N = 350: 372 deg, 49 mm drift), a flick that leaves no grasp to continue from; at 1e5
-the same run keeps the prism within 1 cm (0.5 mm at the end) and the turning comes from
-the fingers. w_par = 1 with the one-revolution lead, w_perp = 100 /rad^2 (with the
-older d = 7 primitive, 1000 kept the tilt under 8 deg instead of 14 and turned 143 deg
-instead of 79 in 10 s, most of it in the last 3 s; not retried with the shipped one).
-w_perp = 30 with the shipped primitive (60 s, N = 350, seeds 0-4): 1161 / 718 / 253 / 441 /
-705 deg (seed 0 three revolutions, median tilt 17 deg instead of 8; seed 2 a drop at
-40.6 s); the default: 786 / 695 / 850 / 566 / 386 (a drop at 29.8 s in seed 3). The same
-mean (656 vs 657 deg) with a wider spread -- not a better default.
+Options (:class:`RotationOptions`, ``--option key=value``): the weights and switches;
+``action_space`` ``primitive`` (the paper's "Ours": primitive + residual),
+``no_residual`` or ``joint`` ("No primitive"); ``primitive_file`` (default: the shipped
+gait primitive with its cycle, or with ``gait_phase`` off the hand-picked d = 4 one);
+``gait_phase``: decode about the primitive's gait cycle at a sampled phase
+(``planning.gait_phase_space``) with its phase floors, rate and correction decay;
+residual and coefficient std floors (paper 1.0 / 0.1 rad and 1.0 / 0.3 x range; the
+coefficient floors are 0.1 / 0.03 with ``gait_phase``, where the cycle carries the
+motion and z corrects it); ``absorb_clamp`` (``tasks.action_space_options``).
+
+Metrics (paper Sec. III-B): an *attempt* is one try at a full revolution. The first
+starts with the trial; each completed revolution (the unwrapped angle, measured in the
+commanded direction, gains another 360 deg since the attempt started) is a *success* and
+starts the next. A *drop* fails the attempt in progress and ends the trial (the closed
+loop does not reset the object). An attempt still in progress at the end without a drop
+is *incomplete* and counts neither way (its progress appears, last, in
+``max_rotation_per_attempt_deg``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import pathlib
+from collections.abc import Mapping
 
 import mujoco
 import numpy as np
 
-from primpc_drake.tasks.base import Task
-from primpc_drake.tasks.orientation import quat_conj, quat_mul, twist_swing_z
-from primpc_drake.tasks.sensors import read, sensor_slice
+from primpc_drake.core.mujoco_model import actuator_ctrl_range
+from primpc_drake.core.mujoco_sensors import contact_flags, read, sensor_slice
+from primpc_drake.core.quaternions import quat_conj, quat_mul, twist_swing_z
+from primpc_drake.core.time_series import unique_times
+from primpc_drake.planning.action_space import JointSpace, PrimitiveResidualSpace
+from primpc_drake.planning.gait_phase_space import GaitPhaseSpace
+from primpc_drake.planning.task import Task
+from primpc_drake.primitives.io import load_primitive
+from primpc_drake.tasks.action_space_options import (
+    check_primitive_file,
+    check_space_options,
+)
+from primpc_drake.tasks.scenes import hand_scene
+from primpc_drake.tasks.task_entry import TaskEntry, options_into
 
 
 @dataclasses.dataclass(frozen=True)
@@ -127,3 +147,188 @@ class RotationTask(Task):
     def running_cost(self, state: np.ndarray, sensordata: np.ndarray, control: np.ndarray) -> np.ndarray:
         """Cost of each rollout (N,): stage costs summed over the horizon."""
         return self.stage_costs(sensordata).sum(axis=-1)
+
+
+@dataclasses.dataclass(frozen=True)
+class RotationMetrics:
+    accumulated_rotation_deg: float  # signed progress at the end of the trial (or drop)
+    max_rotation_deg: float  # largest progress reached
+    revolutions: int
+    attempts: int
+    successes: int
+    success_ratio: float  # successes / attempts; nan when there was no attempt
+    turn_speeds_deg_s: tuple[float, ...]  # 360 / duration of each successful turn
+    median_turn_speed_deg_s: float  # nan without a successful turn
+    drops: int
+    drop_time_s: float | None
+    max_rotation_per_attempt_deg: tuple[float, ...]  # each attempt, the last one included
+
+    def as_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()}
+
+
+def rotation_metrics(time_s: np.ndarray, psi_rad: np.ndarray, dropped: np.ndarray, direction: int = 1) -> RotationMetrics:
+    """Metrics of one trial from samples of time (s), unwrapped angle (rad), drop flags."""
+    time_s = np.asarray(time_s, dtype=float)
+    psi = np.asarray(psi_rad, dtype=float)
+    dropped = np.asarray(dropped, dtype=bool)
+    if not (time_s.ndim == psi.ndim == dropped.ndim == 1 and time_s.size == psi.size == dropped.size):
+        raise ValueError(f"time_s, psi_rad, dropped must be 1-D of one length, got {time_s.shape}, {psi.shape}, {dropped.shape}")
+    if time_s.size == 0:
+        raise ValueError("time_s: empty log")
+    if not (np.all(np.isfinite(time_s)) and np.all(np.isfinite(psi))):
+        raise ValueError("time_s / psi_rad contain NaN or inf")
+    if np.any(np.diff(time_s) <= 0):
+        raise ValueError("time_s must be strictly increasing")
+    if direction not in (1, -1):
+        raise ValueError(f"direction must be +1 or -1, got {direction!r}")
+
+    drop_index = int(np.argmax(dropped)) if dropped.any() else None
+    end = drop_index if drop_index is not None else time_s.size - 1
+    progress = np.degrees(direction * (psi[: end + 1] - psi[0]))
+
+    speeds, per_attempt = [], []
+    attempt_start_deg, attempt_start_t = 0.0, time_s[0]
+    attempt_max = 0.0
+    for i in range(progress.size):
+        attempt_max = max(attempt_max, progress[i] - attempt_start_deg)
+        if progress[i] - attempt_start_deg >= 360.0:
+            speeds.append(360.0 / (time_s[i] - attempt_start_t))
+            per_attempt.append(360.0)
+            attempt_start_deg += 360.0
+            attempt_start_t = time_s[i]
+            attempt_max = progress[i] - attempt_start_deg
+    successes = len(speeds)
+    # The attempt in progress at the end (failed by a drop, or incomplete) is listed too:
+    # for a controller that never completes a turn it is the only informative number.
+    per_attempt.append(attempt_max)
+    attempts = successes + (1 if drop_index is not None else 0)
+    return RotationMetrics(
+        accumulated_rotation_deg=float(progress[-1]),
+        max_rotation_deg=float(progress.max()),
+        revolutions=successes,
+        attempts=attempts,
+        successes=successes,
+        success_ratio=successes / attempts if attempts else math.nan,
+        turn_speeds_deg_s=tuple(float(s) for s in speeds),
+        median_turn_speed_deg_s=float(np.median(speeds)) if speeds else math.nan,
+        drops=1 if drop_index is not None else 0,
+        drop_time_s=float(time_s[drop_index]) if drop_index is not None else None,
+        max_rotation_per_attempt_deg=tuple(float(a) for a in per_attempt),
+    )
+
+
+DATA = pathlib.Path(__file__).resolve().parents[1] / "data"
+# The defaults: with ``gait_phase`` the searched gaits' primitive and cycle, without it the
+# hand-picked gaits' d = 4 primitive (``scripts/make_rotation_primitive.py`` makes both).
+DEFAULT_GAIT_PRIMITIVE = DATA / "rotation_gait_40mm.npz"
+DEFAULT_PRIMITIVE = DATA / "rotation_primitive_40mm.npz"
+
+
+@dataclasses.dataclass(frozen=True)
+class RotationOptions:
+    """Everything ``primpc sim rotation`` can be told about the task (units in names)."""
+
+    w_pos: float = RotationConfig.w_pos
+    w_par: float = RotationConfig.w_par
+    w_perp: float = RotationConfig.w_perp
+    direction: int = 1
+    drop_constraint: bool = True
+    palm_constraint: bool = True
+    action_space: str = "primitive"
+    primitive_file: str = ""
+    residual_explore_rad: float = 1.0
+    residual_refine_rad: float = 0.1
+    coef_explore_scale: float | None = None  # None: 1.0, or 0.1 with gait_phase
+    coef_refine_scale: float | None = None  # None: 0.3, or 0.03 with gait_phase
+    absorb_clamp: bool = True  # on: no finger freezes past a limit (tasks.action_space_options)
+    gait_phase: bool = True
+    phase_explore_rad: float = 0.1
+    phase_refine_rad: float = 0.02
+    phase_rate_scale: float = 1.0
+    correction_decay_s: float = 0.2
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.gait_phase, bool):
+            raise ValueError(f"RotationOptions.gait_phase must be true or false, got {self.gait_phase!r}")
+        for name, paper, phase in (("coef_explore_scale", 1.0, 0.1), ("coef_refine_scale", 0.3, 0.03)):
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, phase if self.gait_phase else paper)
+        check_space_options("RotationOptions", self)
+        for name in ("phase_explore_rad", "phase_refine_rad", "phase_rate_scale", "correction_decay_s"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ValueError(f"RotationOptions.{name} must be a number, got {value!r}")
+        if not (0 < self.phase_refine_rad < self.phase_explore_rad < float("inf")):
+            raise ValueError("RotationOptions: need 0 < phase_refine_rad < phase_explore_rad, got "
+                             f"{self.phase_refine_rad!r} / {self.phase_explore_rad!r}")
+        if not (0 <= self.phase_rate_scale < float("inf")):
+            raise ValueError(f"RotationOptions.phase_rate_scale must be finite and >= 0, got {self.phase_rate_scale!r}")
+        if not (0 <= self.correction_decay_s < float("inf")):
+            raise ValueError(f"RotationOptions.correction_decay_s must be finite and >= 0, got {self.correction_decay_s!r}")
+        self.task_config()  # validates the cost fields, naming RotationConfig's
+
+    def check_files(self) -> None:
+        """The primitive file these options would load (``registry.check_task_options``)."""
+        check_primitive_file(self, DEFAULT_GAIT_PRIMITIVE if self.gait_phase else DEFAULT_PRIMITIVE,
+                             needs_cycle=self.gait_phase)
+
+    def task_config(self) -> RotationConfig:
+        return RotationConfig(w_pos=self.w_pos, w_par=self.w_par, w_perp=self.w_perp, direction=self.direction,
+                              drop_constraint=self.drop_constraint, palm_constraint=self.palm_constraint)
+
+
+def make_rotation(model: mujoco.MjModel, options: RotationOptions, keyframe: str = "grasp"):
+    """(RotationTask, action space) on the twin ``model``, starting from ``keyframe``."""
+    task = RotationTask(model, options.task_config(), model.key(keyframe).qpos.copy())
+    low, high = actuator_ctrl_range(model)
+    floors = (options.residual_explore_rad, options.residual_refine_rad)
+    if options.action_space == "joint":
+        return task, JointSpace(low, high, sigma_explore=floors[0], sigma_refine=floors[1])
+    path = options.primitive_file or (DEFAULT_GAIT_PRIMITIVE if options.gait_phase else DEFAULT_PRIMITIVE)
+    primitive = load_primitive(path)
+    names = tuple(model.actuator(i).name for i in range(model.nu))
+    if primitive.joint_names != names:
+        raise ValueError(f"primitive joints {primitive.joint_names} do not match the model's actuators {names}")
+    if options.gait_phase:
+        if primitive.cycle is None:
+            raise ValueError(f"primitive file {path} holds no gait cycle; "
+                             "set gait_phase=false or make one with scripts/make_rotation_primitive.py --cycle")
+        return task, GaitPhaseSpace(primitive, low, high, residual=options.action_space == "primitive",
+                                    phase_floors_rad=(options.phase_explore_rad, options.phase_refine_rad),
+                                    residual_floors=floors,
+                                    coef_floor_scale=(options.coef_explore_scale, options.coef_refine_scale),
+                                    absorb_clamp=options.absorb_clamp,
+                                    correction_decay_s=options.correction_decay_s or None,  # 0: persist
+                                    phase_rate_rad_s=options.phase_rate_scale * primitive.cycle.rate_rad_s)
+    space = PrimitiveResidualSpace(primitive, low, high, residual=options.action_space == "primitive",
+                                   residual_floors=floors,
+                                   coef_floor_scale=(options.coef_explore_scale, options.coef_refine_scale),
+                                   absorb_clamp=options.absorb_clamp)
+    return task, space
+
+
+def rotation_run_metrics(time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel,
+                         options: Mapping[str, object]) -> dict:
+    """Rotation metrics (``rotation_metrics``) of a run from the plant's logged qpos."""
+    direction = int(dict(options).get("direction", 1))
+    time_s, qpos = unique_times(time_s, qpos)
+    task = RotationTask(model, RotationConfig(direction=direction), qpos[0])
+    psi = np.empty(time_s.size)
+    for i, q in enumerate(qpos):
+        task.observe_quat(q[3:7])
+        psi[i] = task.psi_measured
+    contacts = contact_flags(model, qpos, "object_table_contact", "object_palm_contact")
+    dropped, palm_contact = contacts["object_table_contact"], contacts["object_palm_contact"]
+    metrics = rotation_metrics(time_s, psi, dropped, direction).as_dict()
+    metrics["palm_contact_fraction"] = float(palm_contact.mean())
+    return metrics
+
+
+def _make(model: mujoco.MjModel, options: Mapping[str, object]):
+    return make_rotation(model, options_into(RotationOptions, options, "task 'rotation'"))
+
+
+TASK = TaskEntry("rotation", hand_scene, "grasp", _make,
+                 "turn the prism about its axis, palm down (primitive + residual CEM, drop constraint)",
+                 metrics=rotation_run_metrics, options=RotationOptions)

@@ -102,7 +102,7 @@ class TaskTuning:
         cls = getattr(self._entry, "options", None)
         if cls is None:
             return None
-        from primpc_drake.tasks.registry import options_into
+        from primpc_drake.tasks.task_entry import options_into
 
         return options_into(cls, options, f"task {self._entry.name!r}")
 

@@ -13,7 +13,7 @@ import abc
 
 import numpy as np
 
-from primpc_drake.tasks.sensors import any_contact
+from primpc_drake.core.mujoco_sensors import any_contact
 
 
 class Task(abc.ABC):

@@ -1,0 +1,57 @@
+"""Cross-entropy method with two std floors (paper Sec. II-A, II-C): the default optimiser.
+
+Each update refits mean and std to the ``num_elites`` lowest-cost *feasible* candidates.
+With fewer feasible candidates than elites the fit uses those there are; with none, the
+mean is kept and the std widened to the spread of what was tried (every nearby candidate
+failed, so the next update must look at least as far). ``explore_fraction`` of the
+random samples use the explore floor (hydrax's name for the same knob).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from primpc_drake.planning.optimizers.base import (
+    Optimizer,
+    SamplingState,
+    check_explore_fraction,
+    checked_scores,
+    two_floor_samples,
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class CemConfig:
+    """Elites N_e (the paper's 10; at most N are used) and the explore share."""
+
+    num_elites: int = 10
+    explore_fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        if isinstance(self.num_elites, bool) or int(self.num_elites) != self.num_elites or self.num_elites < 1:
+            raise ValueError(f"CemConfig.num_elites must be an integer >= 1, got {self.num_elites!r}")
+        check_explore_fraction("CemConfig", self.explore_fraction)
+
+
+class Cem(Optimizer):
+    """CEM over the knots; ``min(num_elites, N)`` elites."""
+
+    config: CemConfig
+
+    def sample(self, state: SamplingState, floors_explore: np.ndarray, floors_refine: np.ndarray) -> np.ndarray:
+        return two_floor_samples(state, self.num_samples, self.config.explore_fraction, floors_explore,
+                                 floors_refine)
+
+    def update(self, state: SamplingState, samples: np.ndarray, costs: np.ndarray,
+               feasible: np.ndarray | None = None) -> SamplingState:
+        candidates, scores, ok = checked_scores(self.num_samples, state.mean.shape, samples, costs, feasible)
+        candidates_ok = np.flatnonzero(ok)
+        if candidates_ok.size == 0:
+            spread = np.sqrt(np.mean((candidates - state.mean) ** 2, axis=0))
+            return SamplingState(mean=state.mean.copy(), std=np.maximum(state.std, spread), rng=state.rng)
+        # Stable sort: ties (equal costs) resolve by sample index, never by luck.
+        order = np.argsort(scores[candidates_ok], kind="stable")
+        elites = candidates[candidates_ok[order[: min(self.config.num_elites, self.num_samples)]]]
+        return SamplingState(mean=elites.mean(axis=0), std=elites.std(axis=0), rng=state.rng)

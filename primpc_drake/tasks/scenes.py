@@ -1,0 +1,73 @@
+"""The scenes tasks run in, each built for plant and twin alike from one :class:`SceneConfig`
+and the model's timestep: the palm-down hand holding the prism, the open hand above the
+standing prism, and the Panda + Allegro with the prism on a table."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import mujoco
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneConfig:
+    """What the scene builders take besides the timestep: the prism (m, kg) and its
+    placement ``object_offset_m`` (centre in the palm mount frame, m; campaigns vary it
+    per trial) and the hand's joint stiffness. Defaults equal ``HandSceneConfig``'s."""
+
+    object_af_m: float = 0.040
+    object_length_m: float = 0.080
+    object_mass_kg: float = 0.050
+    object_offset_m: tuple[float, float, float] = (0.010, -0.010, 0.070)
+    finger_kp_nm_per_rad: float = 3.0  # hand position-actuator stiffness (models.actuation)
+
+    def __post_init__(self) -> None:
+        for name in ("object_af_m", "object_length_m", "object_mass_kg", "finger_kp_nm_per_rad"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value) and value > 0):
+                raise ValueError(f"SceneConfig.{name} must be a finite number > 0, got {value!r}")
+        offset = tuple(self.object_offset_m) if isinstance(self.object_offset_m, tuple | list) else ()
+        if len(offset) != 3 or not all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                                       for v in offset):
+            raise ValueError(f"SceneConfig.object_offset_m must be 3 finite numbers (m), got {self.object_offset_m!r}")
+        object.__setattr__(self, "object_offset_m", tuple(float(v) for v in offset))
+
+
+def hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
+    """The palm-down hand scene with the ``grasp`` keyframe."""
+    from primpc_drake.models.actuation import PdGains
+    from primpc_drake.models.grasp import hand_scene_with_grasp
+    from primpc_drake.models.hand_scene import HandSceneConfig
+
+    return hand_scene_with_grasp(HandSceneConfig(
+        object_af_m=scene.object_af_m, object_length_m=scene.object_length_m,
+        object_mass_kg=scene.object_mass_kg, object_offset_m=scene.object_offset_m, timestep_s=timestep_s,
+        gains=PdGains(kp_nm_per_rad=scene.finger_kp_nm_per_rad)))
+
+
+def _object_xy(scene: SceneConfig) -> tuple[float, float]:
+    offset = getattr(scene, "object_offset_m", (0.010, -0.010, 0.070))
+    return float(offset[0]), float(offset[1])
+
+
+def grasp_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
+    """The open hand above the standing prism, keyframe ``open``."""
+    from primpc_drake.models.grasp_scene import GraspSceneConfig, build_grasp_scene
+
+    return build_grasp_scene(GraspSceneConfig(
+        object_af_m=scene.object_af_m, object_length_m=scene.object_length_m, object_mass_kg=scene.object_mass_kg,
+        object_xy_in_mount_m=_object_xy(scene), timestep_s=timestep_s))
+
+
+def arm_hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
+    """The Panda + Allegro scene with the mocap weld active, keyframe ``home``."""
+    from primpc_drake.models.arm_hand_scene import ArmHandSceneConfig
+    from primpc_drake.models.arm_hand_task_scene import (
+        ArmHandTaskSceneConfig,
+        build_arm_hand_task_scene,
+    )
+
+    return build_arm_hand_task_scene(ArmHandTaskSceneConfig(ArmHandSceneConfig(
+        object_af_m=scene.object_af_m, object_length_m=scene.object_length_m, object_mass_kg=scene.object_mass_kg,
+        timestep_s=timestep_s)))

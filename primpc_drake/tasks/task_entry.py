@@ -1,0 +1,94 @@
+"""What a runnable task is (:class:`TaskEntry`: scene, factory, options class, metrics) and
+how its ``task_options`` mapping (YAML, ``--option``) becomes its typed options."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from collections.abc import Callable, Mapping
+
+import mujoco
+import numpy as np
+
+from primpc_drake.core.typed_values import convert_value
+from primpc_drake.planning.action_space import ActionSpace
+from primpc_drake.planning.task import Task
+from primpc_drake.tasks.scenes import SceneConfig
+
+SceneBuilder = Callable[[SceneConfig, float], mujoco.MjModel]
+TaskFactory = Callable[[mujoco.MjModel, Mapping[str, object]], tuple[Task, ActionSpace]]
+# (time_s (T,), plant qpos (T, nq), plant model, options) -> JSON-able dict
+TaskMetrics = Callable[[np.ndarray, np.ndarray, mujoco.MjModel, Mapping[str, object]], dict]
+# (twin model, keyframe) -> (ncontrol,) the command the first plan holds
+InitialCommand = Callable[[mujoco.MjModel, str], np.ndarray]
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskEntry:
+    """One runnable task.
+
+    Attributes:
+      name: the ``primpc sim <task>`` name.
+      build_scene: ``(scene, timestep_s) -> MjModel`` holding keyframe ``keyframe``.
+      keyframe: initial state of plant and twin (its ctrl = the initial command).
+      make: ``(twin_model, options) -> (task, action_space)``.
+      description: one line for ``--help``.
+      metrics: optional task metrics of a run from the logged plant trajectory, added
+        to ``metrics.json`` as ``task_metrics``.
+      initial_command: optional ``(twin_model, keyframe) -> (ncontrol,)``: the command
+        the first plan holds, in the action space's control layout. None: the
+        keyframe's ctrl (``diagrams.controller.initial_command``, which appends the
+        keyframe's mocap pose when the action space carries mocap controls).
+      options: the task's options dataclass, so ``task_options`` can be checked
+        (:func:`check_task_options`) before any model is built. None: the factory
+        alone validates them.
+    """
+
+    name: str
+    build_scene: SceneBuilder
+    keyframe: str
+    make: TaskFactory
+    description: str = ""
+    metrics: TaskMetrics | None = None
+    initial_command: InitialCommand | None = None
+    options: type | None = None
+
+
+def options_into(cls: type, options: Mapping[str, object], owner: str):
+    """``cls(**options)`` for an options dataclass, every value checked against its field's
+    annotation first (``core.typed_values``: bool, int, finite float, str, ``X | None``),
+    so ``w_pos=abc``, ``w_pos=nan`` or ``drop_constraint=maybe`` fail naming the option
+    and the value. YAML/CLI scalars are coerced where nothing is lost: a whole float for
+    an int field (``cycles: 2.0``), an int or a numeric string for a float field. Ranges
+    are the dataclass's own ``__post_init__``; its errors get ``owner`` in front."""
+    if not isinstance(options, Mapping):
+        raise ValueError(f"{owner}: task options must be a mapping of option: value, got {options!r}")
+    known = {f.name for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(str(k) for k in set(options) - known)
+    if unknown:
+        raise ValueError(f"{owner}: unknown task option(s) {unknown}; known: {sorted(known)}")
+    hints = typing.get_type_hints(cls)
+    coerced = {}
+    for key, value in dict(options).items():
+        hint = hints.get(key)
+        if hint is int and isinstance(value, float) and math.isfinite(value) and not value.is_integer():
+            raise ValueError(f"{owner}.{key} must be an integer, got {value!r}")
+        try:
+            coerced[key] = convert_value(value, hint, f"{owner}.{key}")
+        except ValueError:
+            raise ValueError(f"{owner}.{key} must be {_option_kind(hint, value)}, got {value!r}") from None
+    try:
+        return cls(**coerced)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{owner}: {exc}") from None
+
+
+def _option_kind(hint: object, value: object) -> str:
+    """What an option of annotation ``hint`` must be, in words, for the error message."""
+    kinds = {bool: "true or false", int: "an integer", float: "a number", str: "text"}
+    args = [a for a in typing.get_args(hint) if a is not type(None)] or [hint]
+    words = " or ".join(kinds.get(a, getattr(a, "__name__", str(a))) for a in args)
+    if float in args and isinstance(value, float) and not math.isfinite(value):
+        words = "finite"
+    return words + (" (or null)" if type(None) in typing.get_args(hint) else "")
