@@ -33,13 +33,13 @@ from primpc_drake.hardware.allegro_config import SafetyConfig
 from primpc_drake.hardware.allegro_protocol import StatusBit
 from primpc_drake.hardware.clock import ManualClock
 from primpc_drake.hardware.driver_status import AllegroHandFault, DriverState, DriverStatus
+from primpc_drake.hardware.pose_sources import ConstantPoseSource
 from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.sim.hardware_cli import add_hardware_parser, format_report, run_hardware
 from primpc_drake.systems.allegro_hardware import (
     HARDWARE_STATUS_FIELDS,
     AllegroHardwareConfig,
     AllegroHardwareInterface,
-    ConstantPoseSource,
 )
 from primpc_drake.systems.mujoco_plant import MujocoPlant
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig

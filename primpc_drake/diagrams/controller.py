@@ -137,7 +137,7 @@ def build_controller_diagram(
         "spline_trajectory_source",
         SplineTrajectorySource(action_space.ctrl_low, action_space.ctrl_high, command0, config.source,
                                quaternion_starts=layout.quaternion_starts(),
-                               position_starts=layout.position_starts()))
+                               position_starts=layout.position_starts(), plan_model=mpc.plan_model))
     builder.Connect(estimator.GetOutputPort("state"), mpc.GetInputPort("state"))
     builder.Connect(estimator.GetOutputPort("state_valid"), mpc.GetInputPort("state_valid"))
     builder.Connect(mpc.GetOutputPort("plan"), source.GetInputPort("plan"))

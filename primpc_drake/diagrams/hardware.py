@@ -65,14 +65,13 @@ from primpc_drake.diagrams.simulation import scene_model
 from primpc_drake.hardware.allegro_config import AllegroDriverConfig
 from primpc_drake.hardware.driver_status import AllegroHandFault
 from primpc_drake.hardware.mocap_source import MocapConfig
+from primpc_drake.hardware.pose_sources import ConstantPoseSource, StreamedPoseSource
 from primpc_drake.planning.action_space import ActionSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.systems import config_checks as checks
 from primpc_drake.systems.allegro_hardware import (
     AllegroHardwareConfig,
     AllegroHardwareInterface,
-    ConstantPoseSource,
-    StreamedPoseSource,
 )
 from primpc_drake.systems.mujoco_plant import free_joint_addresses
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig

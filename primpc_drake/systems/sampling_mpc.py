@@ -195,13 +195,15 @@ class SamplingMpc(LeafSystem):
 
         self._state = self.DeclareVectorInputPort("state", int(nstate))
         self._valid = self.DeclareVectorInputPort("state_valid", 1)
-        self._slots = self.DeclareAbstractState(AbstractValue.Make(_Slots(self._initial_message(0.0))))
+        # The hold (or reset) plan: the model value of the plan port, and the first state.
+        self.plan_model = self._initial_message(0.0)
+        self._slots = self.DeclareAbstractState(AbstractValue.Make(_Slots(self.plan_model)))
         # Only simulated timing has a pending plan, released by time; otherwise the outputs
         # change with the state alone and Drake's cache serves the 3 ms reads.
         depends = {self.abstract_state_ticket(self._slots)}
         if config.timing == "simulated":
             depends.add(self.time_ticket())
-        self.DeclareAbstractOutputPort("plan", lambda: AbstractValue.Make(None), self._calc_plan, depends)
+        self.DeclareAbstractOutputPort("plan", lambda: AbstractValue.Make(self.plan_model), self._calc_plan, depends)
         self.DeclareVectorOutputPort("plan_info", len(PLAN_INFO_FIELDS), self._calc_info, depends)
         self.DeclareInitializationUnrestrictedUpdateEvent(self._initialize)
         if config.timing == "simulated":

@@ -167,7 +167,8 @@ class SplineTrajectorySource(LeafSystem):
 
     def __init__(self, ctrl_low: np.ndarray, ctrl_high: np.ndarray, initial_command: np.ndarray,
                  config: SplineTrajectorySourceConfig = SplineTrajectorySourceConfig(),
-                 quaternion_starts: tuple[int, ...] = (), position_starts: tuple[int, ...] = ()) -> None:
+                 quaternion_starts: tuple[int, ...] = (), position_starts: tuple[int, ...] = (),
+                 plan_model: PlanMessage | None = None) -> None:
         super().__init__()
         self._low = np.asarray(ctrl_low, dtype=float).copy()
         self._high = np.asarray(ctrl_high, dtype=float).copy()
@@ -195,10 +196,11 @@ class SplineTrajectorySource(LeafSystem):
         self._rate = 1.0 / self._period
         self._table: _CommandTable | None = None
 
-        self._plan = self.DeclareAbstractInputPort("plan", AbstractValue.Make(None))
+        # plan_model: the value the plan port carries (SamplingMpc.plan_model); None only for a
+        # source whose plan arrives later, e.g. in tests.
+        self._plan = self.DeclareAbstractInputPort("plan", AbstractValue.Make(plan_model))
         self._command_group = self.DeclareDiscreteState(BasicVector(np.clip(initial, self._low, self._high)))
         self._status_group = self.DeclareDiscreteState(BasicVector([0.0, -1.0, math.nan]))
-        assert (self._command_group, self._status_group) == (0, 1)  # _tick relies on it
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._tick)
         self.DeclareStateOutputPort("joint_command", self._command_group)
         self.DeclareStateOutputPort("status", self._status_group)
@@ -213,11 +215,11 @@ class SplineTrajectorySource(LeafSystem):
         table = self._table
         if table is None or table.message is not message:
             if not isinstance(message, PlanMessage):
-                discrete_state.get_mutable_value(1)[0] = 1.0  # no plan yet: hold
+                discrete_state.get_mutable_value(self._status_group)[0] = 1.0  # no plan yet: hold
                 return
             table = self._table = _CommandTable(message, self._period, self._low, self._high, self._quat_starts)
         tick = int(context.get_time() * self._rate + 0.5)
-        status = discrete_state.get_mutable_value(1)
+        status = discrete_state.get_mutable_value(self._status_group)
         status[1] = message.index
         status[2] = message.state_time_s
         # A plan that starts after this tick (not produced by SamplingMpc) holds its start.
@@ -225,7 +227,7 @@ class SplineTrajectorySource(LeafSystem):
         if command is None:
             status[0] = 1.0  # stale or unusable: keep the last command sent
             return
-        out = discrete_state.get_mutable_value(0)
+        out = discrete_state.get_mutable_value(self._command_group)
         if self._quat_starts:  # q and -q are one rotation: stay in the last command's hemisphere
             for i in self._quat_starts:
                 if command[i:i + 4] @ out[i:i + 4] < 0.0:

@@ -148,7 +148,7 @@ class StateEstimator(LeafSystem):
 
     def _update(self, context, discrete_state) -> None:
         now = context.get_time()
-        x = discrete_state.get_mutable_value(0)
+        x = discrete_state.get_mutable_value(self._group)
         nq = self._nq
         qpos = x[3:3 + nq]
         qvel = x[3 + nq:]
@@ -187,11 +187,11 @@ class StateEstimator(LeafSystem):
         valid = now - x[1] <= cfg.max_encoder_age_s + 1e-9 and now - x[2] <= cfg.max_mocap_age_s + 1e-9
         x[0] = 1.0 if valid else 0.0
 
-        state = discrete_state.get_mutable_value(1)  # the rest keeps the twin's defaults
+        state = discrete_state.get_mutable_value(self._state_group)  # the rest keeps the twin's defaults
         state[self._time_i] = now
         state[self._qpos_s] = qpos
         state[self._qvel_s] = qvel
-        discrete_state.get_mutable_value(2)[0] = x[0]
+        discrete_state.get_mutable_value(self._valid_group)[0] = x[0]
 
     def _calc_estimate(self, context, output) -> None:
         x = context.get_discrete_state(self._group).get_value()
