@@ -23,11 +23,11 @@ import warnings
 import mujoco
 import numpy as np
 
+from primpc_drake.core.typed_values import parse_key_values as _parse_options
 from primpc_drake.diagrams.config import load_simulation_config
 from primpc_drake.diagrams.simulation import scene_model
 from primpc_drake.planning.optimizers.base import sample_groups
 from primpc_drake.planning.planner import SamplingPlanner
-from primpc_drake.sim.cli_commands import _parse_options
 from primpc_drake.sim.run_folder import read_signals
 from primpc_drake.tasks.registry import get_task
 

@@ -378,8 +378,8 @@ def _accepted_float(text: str) -> bool:
 def test_any_option_text_is_parsed_to_the_typed_option_or_refused_by_name(text):
     """Whatever text follows ``w_pos=``, the command line either configures a finite
     weight >= 0 or refuses naming ``w_pos``; never a traceback, never a non-number."""
+    from primpc_drake.cli.sim import _config_from_args, add_sim_parser
     from primpc_drake.core.arguments import OneLineArgumentParser
-    from primpc_drake.sim.cli_commands import _config_from_args, add_sim_parser
     from primpc_drake.tasks.registry import check_task_options
 
     parser = OneLineArgumentParser(prog="primpc")
@@ -410,8 +410,8 @@ def test_any_yaml_scalar_for_a_typed_option_is_taken_by_its_type_or_refused(valu
     for option, ok in ((BOOL_OPTION, isinstance(value, bool)),
                        (INT_OPTION, not isinstance(value, bool) and isinstance(value, int | float)
                         and value in (1, -1)),
-                       (FLOAT_OPTION, not isinstance(value, bool) and isinstance(value, int | float)
-                        and math.isfinite(value) and value >= 0)):
+                       # a float option also takes a numeric string: YAML 1.1 reads 1e-3 as one
+                       (FLOAT_OPTION, isinstance(value, int | float | str) and _accepted_float(yaml.safe_dump(value)))):
         document = {"name": "c", "conditions": [{"name": "a", "task_options": {option: value}}]}
         try:
             loaded = campaign_from_mapping(yaml.safe_load(yaml.safe_dump(document)))

@@ -149,7 +149,7 @@ def test_ray_path_without_ray_says_how_to_install_it(monkeypatch):
 
 
 def test_cli_dry_run_and_report(tiny_campaign, tmp_path, capsys):
-    from primpc_drake.experiments.cli_commands import add_campaign_parser
+    from primpc_drake.cli.campaign import add_campaign_parser
 
     _, out, _ = tiny_campaign
     parser = argparse.ArgumentParser()

@@ -79,7 +79,7 @@ def test_graphviz_svg_or_dot_fallback(sim, tmp_path, monkeypatch):
 
 def test_cli_diagram_command_writes_the_graph(tmp_path, capsys, monkeypatch):
     import primpc_drake.diagrams.graphviz as graphviz
-    from primpc_drake.sim.cli_commands import add_diagram_parser, add_sim_parser
+    from primpc_drake.cli.sim import add_diagram_parser, add_sim_parser
 
     monkeypatch.setattr(graphviz.shutil, "which", lambda name: None)
     parser = argparse.ArgumentParser()
@@ -146,7 +146,7 @@ def test_unknown_task_and_task_options_are_named():
 def test_cli_integer_options_reach_float_and_int_task_fields():
     """``--option w_pos=100000`` (a YAML int) must configure a float weight, and an integral
     value an int field; a fractional value for an int field is refused by name."""
-    from primpc_drake.sim.cli_commands import _parse_options
+    from primpc_drake.core.typed_values import parse_key_values as _parse_options
     from primpc_drake.tasks.reorientation import ReorientationConfig
     from primpc_drake.tasks.rotation import RotationOptions
     from primpc_drake.tasks.task_entry import options_into

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator, SimulatorStatus
 
+from primpc_drake.cli.hardware import add_hardware_parser
 from primpc_drake.diagrams import controller as controller_module
 from primpc_drake.diagrams import hardware as hardware_module
 from primpc_drake.diagrams import simulation as simulation_module
@@ -35,7 +36,7 @@ from primpc_drake.hardware.clock import ManualClock
 from primpc_drake.hardware.driver_status import AllegroHandFault, DriverState, DriverStatus
 from primpc_drake.hardware.pose_sources import ConstantPoseSource
 from primpc_drake.planning.optimizers import CemConfig
-from primpc_drake.sim.hardware_cli import add_hardware_parser, format_report, run_hardware
+from primpc_drake.sim.hardware_run import format_report, run_hardware
 from primpc_drake.systems.allegro_hardware import (
     HARDWARE_STATUS_FIELDS,
     AllegroHardwareConfig,

@@ -192,7 +192,7 @@ def test_timing_off_shows_the_plant_without_sliders(meshcat):
 def test_primpc_hardware_meshcat_shows_the_estimate_and_takes_sliders(meshcat):
     from primpc_drake.diagrams.hardware import HardwareConfig, ObjectPoseConfig, emulation_config
     from primpc_drake.hardware.allegro_config import SafetyConfig
-    from primpc_drake.sim.hardware_cli import run_hardware
+    from primpc_drake.sim.hardware_run import run_hardware
     from primpc_drake.systems.allegro_hardware import AllegroHardwareConfig
 
     # As tests/test_hardware_diagram.py: the emulated hand, watchdogs relaxed for a loaded machine.

@@ -146,8 +146,8 @@ def test_optimisers_are_chosen_by_yaml_tag_and_by_name():
 
 
 def test_the_command_line_selects_an_optimiser():
+    from primpc_drake.cli.sim import _config_from_args, add_sim_parser
     from primpc_drake.core.arguments import OneLineArgumentParser
-    from primpc_drake.sim.cli_commands import _config_from_args, add_sim_parser
 
     parser = OneLineArgumentParser(prog="primpc")
     add_sim_parser(parser.add_subparsers())

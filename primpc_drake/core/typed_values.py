@@ -119,3 +119,24 @@ def _scalar(value: object, tp: object, path: str) -> object:
         return value  # typing.Any and friends: taken as is
     name = getattr(tp, "__name__", str(tp))
     raise ValueError(f"{path}: expected {name}, got {value!r}")
+
+
+def parse_key_values(items: list[str], flag: str = "--option") -> dict[str, float | bool | str]:
+    """``KEY=VALUE`` strings (command-line ``flag``) -> a mapping; values typed as YAML
+    scalars (1.5, true, joint), text that is no YAML scalar kept as text, then typed by
+    the option it sets (``tasks.task_entry.options_into``)."""
+    import yaml
+
+    parsed = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"{flag} must look like KEY=VALUE, got {item!r}")
+        try:
+            value = yaml.safe_load(value)
+        except yaml.YAMLError:  # not a YAML scalar ("[x"): the text itself, typed by the option
+            pass
+        # Option maps hold float | bool | str (as in YAML files); an int field gets its
+        # integral float back in ``tasks.task_entry.options_into``.
+        parsed[key.strip()] = float(value) if isinstance(value, int) and not isinstance(value, bool) else value
+    return parsed

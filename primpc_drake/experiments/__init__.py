@@ -16,5 +16,4 @@ Modules (import from them directly; this package imports nothing, so that the pu
   ``fisher_test`` / ``binary_test`` (Fisher exact), both from scipy.
 * ``report``        -- ``write_report(folder)``: Markdown + HTML, tables and figures
   (``figures``).
-* ``cli_commands``  -- ``add_campaign_parser``: ``primpc campaign run|report``.
 """

@@ -1,10 +1,5 @@
-"""``primpc sim <task>`` and ``primpc diagram``: registered by the main CLI.
-
-    from primpc_drake.sim.cli_commands import add_diagram_parser, add_sim_parser
-    add_sim_parser(commands); add_diagram_parser(commands)
-
-Each handler is set as ``func`` on its parser and returns the exit status.
-"""
+"""``primpc sim <task>`` and ``primpc diagram``. Each handler is set as ``func`` on its
+parser and returns the exit status."""
 
 from __future__ import annotations
 
@@ -13,6 +8,8 @@ import dataclasses
 import datetime
 import pathlib
 import sys
+
+from primpc_drake.core.typed_values import parse_key_values
 
 
 def _config_from_args(args: argparse.Namespace):
@@ -40,7 +37,7 @@ def _config_from_args(args: argparse.Namespace):
         replace["seed"] = args.seed
     options = getattr(args, "option", None) or []
     if options:
-        replace["task_options"] = {**dict(config.task_options), **_parse_options(options)}
+        replace["task_options"] = {**dict(config.task_options), **parse_key_values(options, '--option')}
     config = dataclasses.replace(config, **replace)
     if getattr(args, "no_replay", False) or getattr(args, "no_plots", False):
         config = dataclasses.replace(config, logging=dataclasses.replace(
@@ -48,25 +45,6 @@ def _config_from_args(args: argparse.Namespace):
             plots=config.logging.plots and not args.no_plots))
     check_task_selection(config)
     return config
-
-
-def _parse_options(items: list[str]) -> dict[str, float | bool | str]:
-    """``KEY=VALUE`` strings -> a mapping; values typed as YAML scalars (1.5, true, joint)."""
-    import yaml
-
-    parsed = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise ValueError(f"--option must look like KEY=VALUE, got {item!r}")
-        try:
-            value = yaml.safe_load(value)
-        except yaml.YAMLError:  # not a YAML scalar ("[x"): the text itself, typed by the option
-            pass
-        # Option maps hold float | bool | str (as in YAML files); an int field gets its
-        # integral float back in ``tasks.registry.options_into``.
-        parsed[key.strip()] = float(value) if isinstance(value, int) and not isinstance(value, bool) else value
-    return parsed
 
 
 def _sim(args: argparse.Namespace) -> int:

@@ -1,10 +1,6 @@
-"""``primpc campaign run FILE`` / ``primpc campaign report DIR``: registered by the main CLI.
-
-    from primpc_drake.experiments.cli_commands import add_campaign_parser
-    add_campaign_parser(commands)
-
-Each handler is set as ``func`` on its parser and returns the exit status (130 when a
-run was interrupted, so scripts can tell a finished campaign from a stopped one).
+"""``primpc campaign run FILE`` / ``primpc campaign report DIR``. Each handler is set as
+``func`` on its parser and returns the exit status (130 when a run was interrupted, so
+scripts can tell a finished campaign from a stopped one; 1 when trials did not complete).
 """
 
 from __future__ import annotations

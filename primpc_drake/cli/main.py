@@ -62,14 +62,13 @@ def _primitives_extract(args: argparse.Namespace) -> int:
         print(f"wrote {out}")
         return 0
     if args.gait:
-        import runpy
+        from primpc_drake.primitives.rotation_primitive import build_rotation_primitive
 
-        script = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"
-        if not script.is_file():
-            raise RuntimeError(f"--gait needs the repository's {script}; run it from a source checkout")
-        module = runpy.run_path(str(script))
-        forced = [] if args.components is None else ["--num-components", str(args.components)]
-        return module["main"](["--out", str(args.out), "--gamma", str(args.gamma)] + forced)
+        primitive, _ = build_rotation_primitive("hand-picked", args.gamma, args.components)
+        path = save_primitive(primitive, out)
+        print(primitive_summary(primitive))
+        print(f"wrote {path}")
+        return 0
     if not args.files:
         raise ValueError("primitives extract: give trajectory files (.csv/.npy), --gait or --ninapro DIR")
     from primpc_drake.models.grasp import hand_scene_with_grasp
@@ -133,14 +132,14 @@ def build_parser() -> argparse.ArgumentParser:
     show_prim.add_argument("--png", default=None, help="where to write the plot (default: FILE with .png)")
     show_prim.set_defaults(func=_primitives_show)
 
-    from primpc_drake.sim.cli_commands import add_diagram_parser, add_sim_parser
+    from primpc_drake.cli.sim import add_diagram_parser, add_sim_parser
 
     add_sim_parser(commands)
     add_diagram_parser(commands)
-    from primpc_drake.sim.hardware_cli import add_hardware_parser
+    from primpc_drake.cli.hardware import add_hardware_parser
 
     add_hardware_parser(commands)
-    from primpc_drake.experiments.cli_commands import add_campaign_parser
+    from primpc_drake.cli.campaign import add_campaign_parser
 
     add_campaign_parser(commands)
 

@@ -1,7 +1,5 @@
-"""``primpc hardware``: the hardware diagram under Drake's Simulator at real-time rate 1.
-
-    from primpc_drake.sim.hardware_cli import add_hardware_parser
-    add_hardware_parser(commands)        # registers `primpc hardware`
+"""Running the hardware diagram under Drake's Simulator at real-time rate 1, and what the
+loop achieved (``primpc hardware``, ``cli/hardware.py``)::
 
     primpc hardware --emulate --seconds 3 --samples 32
 
@@ -36,25 +34,14 @@ interrupted.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import dataclasses
-import json
 import math
-import pathlib
-import sys
 import time
 
 import numpy as np
 
-from primpc_drake.sim.live_meshcat import (
-    add_live_tuning,
-    add_meshcat_arguments,
-    live_meshcat_from_args,
-    stopped_by_view,
-)
-
-EMULATE_POSITION_TIMEOUT_MS = 50.0
+from primpc_drake.sim.live_meshcat import add_live_tuning, stopped_by_view
 
 
 @dataclasses.dataclass
@@ -62,49 +49,6 @@ class HardwareRunResult:
     status: str  # "completed" | "faulted" | "interrupted"
     error: str | None
     metrics: dict
-
-
-def _config_from_args(args: argparse.Namespace):
-    from primpc_drake.diagrams.config import check_task_selection
-    from primpc_drake.diagrams.hardware import HardwareConfig, emulation_config, load_hardware_config
-    from primpc_drake.sim.cli_commands import _parse_options
-
-    config = load_hardware_config(args.config) if args.config else HardwareConfig()
-    controller = config.controller
-    planner, mpc = controller.planner, controller.mpc
-    if args.samples is not None:
-        planner = dataclasses.replace(planner, num_samples=args.samples)
-    if args.threads is not None:
-        planner = dataclasses.replace(planner, nthread=args.threads)
-    if args.optimizer:
-        from primpc_drake.planning.optimizers import optimizer_config
-
-        planner = dataclasses.replace(planner, optimizer=optimizer_config(args.optimizer))
-    if args.timing:
-        mpc = dataclasses.replace(mpc, timing=args.timing)
-    replace = {"controller": dataclasses.replace(controller, planner=planner, mpc=mpc)}
-    if args.task:
-        replace["task"] = args.task
-    if args.seconds is not None:
-        replace["duration_s"] = args.seconds
-    if args.seed is not None:
-        replace["seed"] = args.seed
-    if args.option:
-        replace["task_options"] = {**dict(config.task_options), **_parse_options(args.option)}
-    config = dataclasses.replace(config, **replace)
-    if args.emulate:
-        config = emulation_config(config)
-    timeout_ms = args.position_timeout_ms
-    if timeout_ms is None and args.emulate:
-        timeout_ms = EMULATE_POSITION_TIMEOUT_MS
-    if timeout_ms is not None:
-        safety = dataclasses.replace(config.driver.safety, position_timeout_s=timeout_ms / 1000.0)
-        config = dataclasses.replace(config, driver=dataclasses.replace(config.driver, safety=safety))
-    if args.object_pose:
-        config = dataclasses.replace(config, object_pose=dataclasses.replace(config.object_pose,
-                                                                             source=args.object_pose))
-    check_task_selection(config)
-    return config
 
 
 def _percentiles(values: np.ndarray) -> dict:
@@ -315,62 +259,3 @@ def format_report(metrics: dict, emulate: bool) -> str:
     return "\n".join(lines)
 
 
-def _hardware(args: argparse.Namespace) -> int:
-    from primpc_drake.core.paths import check_output_file
-
-    if args.json:  # before the hand is driven: a run's metrics must have somewhere to go
-        check_output_file(args.json, "--json")
-    config = _config_from_args(args)
-    if not args.emulate:
-        print(f"driving the hand on CAN {config.driver.bus.interface}:{config.driver.bus.channel} "
-              f"(no emulator; pass --emulate for the fake hand)", file=sys.stderr)
-    result = run_hardware(config, emulate=args.emulate, meshcat=live_meshcat_from_args(args))
-    print(format_report(result.metrics, args.emulate))
-    if args.json:
-        path = pathlib.Path(args.json)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(result.metrics, indent=2, default=str))
-        print(f"metrics: {path}")
-    return {"completed": 0, "stopped": 0, "faulted": 1, "interrupted": 130}[result.status]
-
-
-def add_hardware_parser(subparsers) -> argparse.ArgumentParser:
-    """Register ``primpc hardware [--emulate] [--seconds S] [--samples N] ...``."""
-    parser = subparsers.add_parser(
-        "hardware", help="run the controller on the Allegro hand (or its emulator) at real-time rate",
-        description="The hardware diagram (Allegro driver + pose source + the simulation's controller subdiagram, "
-                    "MPC in real-time mode) under Drake's Simulator at real-time rate 1; reports command rate, "
-                    "jitter, frames lost and tracking error.")
-    parser.add_argument("--emulate", action="store_true",
-                        help="run against the emulated hand (virtual CAN) with a fake mocap stream")
-    parser.add_argument("--seconds", type=float, default=None, help="duration in s (default: config, 5)")
-    parser.add_argument("--samples", type=int, default=None, help="rollouts per planner update N (default 350)")
-    parser.add_argument("--threads", type=int, default=None, help="planner threads (default: all cores)")
-    parser.add_argument("--optimizer", choices=["cem", "mppi", "predictive_sampling"], default=None,
-                        help="sampling optimiser with its default settings (default: config, cem); tune it in "
-                             "YAML: controller.planner.optimizer: !MppiConfig {temperature: 0.1}")
-    parser.add_argument("--timing", choices=["realtime", "off"], default=None,
-                        help="MPC timing: real-time worker (default) or no planning (hold the keyframe)")
-    parser.add_argument("--task", default=None, help="task (default: config, hold)")
-    parser.add_argument("--seed", type=int, default=None, help="planner seed (default 0)")
-    parser.add_argument("--config", default=None, help="HardwareConfig YAML (see primpc_drake/diagrams/hardware.py)")
-    parser.add_argument("--position-timeout-ms", type=float, default=None,
-                        help=f"driver position watchdog (default: {EMULATE_POSITION_TIMEOUT_MS:g} with --emulate, "
-                             "else the config's 10)")
-    parser.add_argument("--object-pose", choices=["mocap", "fake_udp", "constant"], default=None,
-                        help="object pose source (--emulate default: fake_udp)")
-    parser.add_argument("--option", action="append", default=[], metavar="KEY=VALUE", help="task option (repeatable)")
-    parser.add_argument("--json", default=None, help="also write the metrics as JSON to this file")
-    add_meshcat_arguments(parser)
-    parser.set_defaults(func=_hardware)
-    return parser
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m primpc_drake.sim.hardware_cli [--emulate ...]`` = ``primpc hardware ...``."""
-    from primpc_drake.cli import main as primpc_main
-
-    return primpc_main(["hardware", *(sys.argv[1:] if argv is None else argv)])
-
-if __name__ == "__main__":
-    raise SystemExit(main())
