@@ -19,7 +19,7 @@ import numpy as np
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, quat_to_rotvec
-from primpc_drake.planning.action_space import JointSpace
+from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.tasks.scenes import hand_scene
 from primpc_drake.tasks.task_entry import TaskEntry, options_into
@@ -59,8 +59,9 @@ class NudgeTask(Task):
     def running_cost(self, state: np.ndarray, sensordata: np.ndarray, control: np.ndarray) -> np.ndarray:
         pos, quat = read(sensordata, self._pos), read(sensordata, self._quat)
         error = quat_to_rotvec(quat_mul(quat_conj(self.q0), quat))
-        per_step = self.options.w_pos * np.sum((pos - self.goal) ** 2, axis=-1) + \
-            self.options.w_rot * np.sum(error**2, axis=-1)
+        per_step = self.options.w_pos * np.sum((pos - self.goal) ** 2, axis=-1) + self.options.w_rot * np.sum(
+            error**2, axis=-1
+        )
         return per_step.sum(axis=-1)
 
 
@@ -75,9 +76,15 @@ def metrics(time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel, options
     """How far the prism got along y (m), and its distance to the goal at the end (m)."""
     opts = options_into(NudgeOptions, options, "task 'nudge'")
     moved = float(qpos[-1, 1] - qpos[0, 1])
-    return {"moved_y_m": moved, "final_error_m": float(math.hypot(moved - opts.distance_m,
-                                                                  qpos[-1, 0] - qpos[0, 0]))}
+    return {"moved_y_m": moved, "final_error_m": float(math.hypot(moved - opts.distance_m, qpos[-1, 0] - qpos[0, 0]))}
 
 
-TASK = TaskEntry("nudge", hand_scene, "grasp", make, "slide the held prism along the palm (example task)",
-                 metrics=metrics, options=NudgeOptions)
+TASK = TaskEntry(
+    "nudge",
+    hand_scene,
+    "grasp",
+    make,
+    "slide the held prism along the palm (example task)",
+    metrics=metrics,
+    options=NudgeOptions,
+)

@@ -83,8 +83,12 @@ def normalize(notebook):
         # How printed text is split into stream outputs depends on when the kernel flushed.
         merged = []
         for output in cell.get("outputs", []):
-            if (output.get("output_type") == "stream" and merged and merged[-1].get("output_type") == "stream"
-                    and merged[-1].get("name") == output.get("name")):
+            if (
+                output.get("output_type") == "stream"
+                and merged
+                and merged[-1].get("output_type") == "stream"
+                and merged[-1].get("name") == output.get("name")
+            ):
                 merged[-1]["text"] = _text(merged[-1]["text"]) + _text(output["text"])
             else:
                 merged.append(output)
@@ -107,8 +111,13 @@ def execute(path: pathlib.Path, timeout_s: float = 180.0):
     from jupyter_client.kernelspec import NATIVE_KERNEL_NAME
 
     notebook = nbformat.read(path, as_version=4)
-    client = nbclient.NotebookClient(notebook, timeout=timeout_s, kernel_name=NATIVE_KERNEL_NAME,
-                                     record_timing=False, resources={"metadata": {"path": str(path.parent)}})
+    client = nbclient.NotebookClient(
+        notebook,
+        timeout=timeout_s,
+        kernel_name=NATIVE_KERNEL_NAME,
+        record_timing=False,
+        resources={"metadata": {"path": str(path.parent)}},
+    )
     with mock.patch.dict(os.environ):
         os.environ.pop("PRIMPC_CAMPAIGN_DIR", None)  # notebook 3 runs its own tiny campaign
         client.execute()
@@ -116,8 +125,13 @@ def execute(path: pathlib.Path, timeout_s: float = 180.0):
 
 
 def errors(notebook) -> list[str]:
-    return [f"{o.get('ename')}: {o.get('evalue')}" for cell in notebook.cells if cell.cell_type == "code"
-            for o in cell.get("outputs", []) if o.get("output_type") == "error"]
+    return [
+        f"{o.get('ename')}: {o.get('evalue')}"
+        for cell in notebook.cells
+        if cell.cell_type == "code"
+        for o in cell.get("outputs", [])
+        if o.get("output_type") == "error"
+    ]
 
 
 def _image_difference(stored: str, fresh: str) -> float:
@@ -146,8 +160,10 @@ def compare(stored, fresh, image_tolerance: float = 1e-3) -> list[str]:
             continue
         outputs_a, outputs_b = a.get("outputs", []), b.get("outputs", [])
         if [o.get("output_type") for o in outputs_a] != [o.get("output_type") for o in outputs_b]:
-            problems.append(f"code cell {k}: outputs {[o.get('output_type') for o in outputs_a]} stored, "
-                            f"{[o.get('output_type') for o in outputs_b]} now")
+            problems.append(
+                f"code cell {k}: outputs {[o.get('output_type') for o in outputs_a]} stored, "
+                f"{[o.get('output_type') for o in outputs_b]} now"
+            )
             continue
         for oa, ob in zip(outputs_a, outputs_b):
             if oa.get("text") != ob.get("text"):
@@ -162,8 +178,10 @@ def compare(stored, fresh, image_tolerance: float = 1e-3) -> list[str]:
                     if diff > image_tolerance:
                         problems.append(f"code cell {k}: the figure changed (mean pixel difference {diff:.4f})")
                 elif data_a[mime] != data_b[mime]:
-                    problems.append(f"code cell {k}: {mime} differs:\n{_text(data_b[mime])[:2000]}\nstored\n"
-                                    f"{_text(data_a[mime])[:2000]}")
+                    problems.append(
+                        f"code cell {k}: {mime} differs:\n{_text(data_b[mime])[:2000]}\nstored\n"
+                        f"{_text(data_a[mime])[:2000]}"
+                    )
     return problems
 
 

@@ -61,8 +61,9 @@ _TIP_RADIUS_M = 0.012
 DEFAULT_OUT = pathlib.Path(__file__).resolve().parents[1] / "primpc_drake" / "data" / "grasp_primitive_sim.npz"
 
 
-def contact_targets(scene: GraspSceneConfig, size_m: float, height_m: float, yaw_deg: float,
-                    standoff_m: float) -> np.ndarray:
+def contact_targets(
+    scene: GraspSceneConfig, size_m: float, height_m: float, yaw_deg: float, standoff_m: float
+) -> np.ndarray:
     """(4, 3) fingertip-centre targets (world, m), ``standoff_m`` outside the faces."""
     hand = scene.hand_config()
     centre, quat = hand.object_start_pose()
@@ -86,8 +87,8 @@ def solve_posture(model: mujoco.MjModel, start: np.ndarray, targets: np.ndarray)
     q = np.empty(model.nu)
     errors = np.empty(len(FINGERS))
     for i, finger in enumerate(FINGERS):
-        finger_joints = joints[4 * i: 4 * i + 4]
-        q[4 * i: 4 * i + 4] = site_position_ik(model, data, f"{finger}_tip", targets[i], finger_joints)
+        finger_joints = joints[4 * i : 4 * i + 4]
+        q[4 * i : 4 * i + 4] = site_position_ik(model, data, f"{finger}_tip", targets[i], finger_joints)
         errors[i] = np.linalg.norm(data.site(f"{finger}_tip").xpos - targets[i])
     return q, errors
 
@@ -139,28 +140,38 @@ def main(argv: list[str] | None = None) -> int:
         worst = max(worst, max(errors))
         for i, finger in enumerate(FINGERS):
             if finger not in fingers:  # this finger stays open
-                pre[4 * i: 4 * i + 4] = close[4 * i: 4 * i + 4] = open_q[4 * i: 4 * i + 4]
+                pre[4 * i : 4 * i + 4] = close[4 * i : 4 * i + 4] = open_q[4 * i : 4 * i + 4]
         trajectories.append(closure(open_q, pre, close, stagger)[:, columns])
         used.append(label)
-    primitive = extract_primitive(trajectories, FLEXION_ACTUATORS, ExtractionConfig(gamma=args.gamma), metadata={
-        "name": "grasp-sim",
-        "source": "scripted fingertip-IK grasp closures in simulation (scripts/make_grasp_primitive.py), "
-                  "NOT human NinaPro data",
-        "how": (f"{len(used)} closures ({'/'.join(GRASP_TYPES)}) of upright prisms (sizes {list(SIZES_M)} m, contact heights "
+    primitive = extract_primitive(
+        trajectories,
+        FLEXION_ACTUATORS,
+        ExtractionConfig(gamma=args.gamma),
+        metadata={
+            "name": "grasp-sim",
+            "source": "scripted fingertip-IK grasp closures in simulation (scripts/make_grasp_primitive.py), "
+            "NOT human NinaPro data",
+            "how": (
+                f"{len(used)} closures ({'/'.join(GRASP_TYPES)}) of upright prisms "
+                f"(sizes {list(SIZES_M)} m, contact heights "
                 f"{list(CONTACT_HEIGHTS_M)} m, face yaws {list(FACE_YAWS_DEG)} deg) under the grasp scene's "
                 f"open hand; open -> pre-shape -> close -> hold -> open, min-jerk with per-finger delays <= "
                 f"{MAX_STAGGER_S} s, {RATE_HZ:g} Hz; PCA over the "
-                "glove-mapped flexion joints only"),
-        "closures": used,
-        "rejected_closures": rejected,
-        "ik_worst_error_m": round(worst, 5),
-        "excluded_actuators": [n for n in names if n not in FLEXION_ACTUATORS],
-        "script": "scripts/make_grasp_primitive.py",
-    })
+                "glove-mapped flexion joints only"
+            ),
+            "closures": used,
+            "rejected_closures": rejected,
+            "ik_worst_error_m": round(worst, 5),
+            "excluded_actuators": [n for n in names if n not in FLEXION_ACTUATORS],
+            "script": "scripts/make_grasp_primitive.py",
+        },
+    )
     path = save_primitive(primitive, args.out)
-    print(f"wrote {path}: {len(used)} closures ({len(rejected)} rejected), d = {primitive.dim} components, "
-          f"explained variance {np.round(primitive.explained_variance, 3).tolist()} "
-          f"(sum {primitive.explained_variance.sum():.3f}), worst IK error {worst * 1e3:.2f} mm")
+    print(
+        f"wrote {path}: {len(used)} closures ({len(rejected)} rejected), d = {primitive.dim} components, "
+        f"explained variance {np.round(primitive.explained_variance, 3).tolist()} "
+        f"(sum {primitive.explained_variance.sum():.3f}), worst IK error {worst * 1e3:.2f} mm"
+    )
     return 0
 
 

@@ -59,8 +59,12 @@ def main(argv: list[str] | None = None) -> int:
     top = ax.get_ylim()[1]
     for rev in np.arange(360.0, max(top, 360.0) + 1.0, 360.0):
         ax.axhline(rev, color="0.8", lw=0.8, zorder=0)
-    ax.set(xlabel="time (s)", ylabel="rotation about the prism axis (deg)", xlim=(0.0, end),
-           title=args.title or "x: drop (the trial ends)")
+    ax.set(
+        xlabel="time (s)",
+        ylabel="rotation about the prism axis (deg)",
+        xlim=(0.0, end),
+        title=args.title or "x: drop (the trial ends)",
+    )
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     fig.savefig(args.out, dpi=110)

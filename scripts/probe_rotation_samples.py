@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     entry = get_task(config.task)
     plant, twin = scene_model(entry, config, config.plant), scene_model(entry, config, config.twin)
     task, space = entry.make(twin, {**dict(config.task_options), **_parse_options(args.option)})
-    for x in states[:i0 + 1]:
+    for x in states[: i0 + 1]:
         task.observe_quat(x[4:8])  # the unwrapped angle, as the run's estimator had it
     planner_config = dataclasses.replace(config.controller.planner, nthread=1).planner_config(config.seed)
     explore_rows, refine_rows = sample_groups(planner_config.num_samples, planner_config.optimizer.explore_fraction)
@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     latency_s, period_s = config.controller.mpc.latency_s, config.controller.mpc.update_period_s
     plant_data, twin_data = mujoco.MjData(plant), mujoco.MjData(twin)
     nq = plant.nq
-    plant_data.qpos[:], plant_data.qvel[:] = states[i0, 1:1 + nq], states[i0, 1 + nq:]
+    plant_data.qpos[:], plant_data.qvel[:] = states[i0, 1 : 1 + nq], states[i0, 1 + nq :]
     mujoco.mj_forward(plant, plant_data)
     planner.reset(0.0, command0)
     pending, active, next_update, rows = [], None, 0.0, []
@@ -80,8 +80,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"dropped at {plant_data.time:.2f} s")
             break
     table = np.array(rows)
-    print("means over updates: feasible explore / refine rollouts, elites from explore, turn of the mean / "
-          "best-cost / most-turning feasible rollout (deg):", np.round(np.nanmean(table, axis=0), 2).tolist())
+    print(
+        "means over updates: feasible explore / refine rollouts, elites from explore, turn of the mean / "
+        "best-cost / most-turning feasible rollout (deg):",
+        np.round(np.nanmean(table, axis=0), 2).tolist(),
+    )
     return 0
 
 
@@ -89,7 +92,7 @@ def _inspect(task, planner, explore_rows, refine_rows, now_s, show):
     result, controls = planner.last_result, planner.last_controls
     feasible = ~result.violated
     cost = np.where(feasible, task.running_cost(result.state, result.sensordata, controls), np.inf)
-    order = np.argsort(cost, kind="stable")[:planner.config.optimizer.num_elites]
+    order = np.argsort(cost, kind="stable")[: planner.config.optimizer.num_elites]
     pos, psi, e_perp = task.object_track(result.sensordata)
     turn = np.degrees(psi[:, -1] - task.psi_measured)
     turn[~feasible] = np.nan
@@ -100,11 +103,19 @@ def _inspect(task, planner, explore_rows, refine_rows, now_s, show):
         turning = np.argsort(np.where(feasible, -turn, np.inf))[:5]
         for group, picks in (("best", order[:3]), ("turning", turning)):
             for i in picks:
-                print(f"  {now_s:5.2f}  {group:7s} {i:3d} {turn[i]:7.1f} {cost[i]:7.0f} {terms[0][i]:7.0f} "
-                      f"{terms[1][i]:7.0f} {terms[2][i]:7.0f} {drift[i]:5.1f} {tilt[i]:5.1f}")
+                print(
+                    f"  {now_s:5.2f}  {group:7s} {i:3d} {turn[i]:7.1f} {cost[i]:7.0f} {terms[0][i]:7.0f} "
+                    f"{terms[1][i]:7.0f} {terms[2][i]:7.0f} {drift[i]:5.1f} {tilt[i]:5.1f}"
+                )
     from_explore = np.mean((order >= explore_rows.start) & (order < explore_rows.stop))
-    return [feasible[explore_rows].mean(), feasible[refine_rows].mean(), from_explore,
-            turn[0], turn[order[0]], np.nanmax(turn) if feasible.any() else np.nan]
+    return [
+        feasible[explore_rows].mean(),
+        feasible[refine_rows].mean(),
+        from_explore,
+        turn[0],
+        turn[order[0]],
+        np.nanmax(turn) if feasible.any() else np.nan,
+    ]
 
 
 if __name__ == "__main__":

@@ -35,12 +35,20 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for rank, r in enumerate(ranked):
         rates = [round(v.rate_deg_s, 1) for v in r.validation]
-        print(f"{rank:2d} robust {r.robust_rate_deg_s:6.1f} deg/s"
-              f"{'' if r.qualified else ' (disqualified)'}  (nominal, mu x0.7, mu x1.3, m x1.5: {rates})  "
-              f"{gait_literal(r.gait)}")
-        rows.append({"gait": dataclasses.asdict(r.gait), "literal": gait_literal(r.gait),
-                     "robust_rate_deg_s": r.robust_rate_deg_s if r.qualified else None,
-                     "screen": dataclasses.asdict(r.screen), "validation": [dataclasses.asdict(v) for v in r.validation]})
+        print(
+            f"{rank:2d} robust {r.robust_rate_deg_s:6.1f} deg/s"
+            f"{'' if r.qualified else ' (disqualified)'}  (nominal, mu x0.7, mu x1.3, m x1.5: {rates})  "
+            f"{gait_literal(r.gait)}"
+        )
+        rows.append(
+            {
+                "gait": dataclasses.asdict(r.gait),
+                "literal": gait_literal(r.gait),
+                "robust_rate_deg_s": r.robust_rate_deg_s if r.qualified else None,
+                "screen": dataclasses.asdict(r.screen),
+                "validation": [dataclasses.asdict(v) for v in r.validation],
+            }
+        )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"config": dataclasses.asdict(config), "ranked": rows}, indent=1))
     print(f"wrote {args.out}")

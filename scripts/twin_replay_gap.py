@@ -45,10 +45,10 @@ def main(argv: list[str] | None = None) -> int:
     actual, predicted = [], {dt: [] for dt in models}
     for start in np.arange(2.0, times[-1] - args.window, args.every):
         i0, i1 = int(np.searchsorted(times, start)), int(np.searchsorted(times, start + args.window))
-        actual.append(turn_deg(states[i0:i1 + 1, 4:8]))
+        actual.append(turn_deg(states[i0 : i1 + 1, 4:8]))
         for dt, model in models.items():
             data = mujoco.MjData(model)
-            data.qpos[:], data.qvel[:], data.time = states[i0, 1:1 + nq], states[i0, 1 + nq:], times[i0]
+            data.qpos[:], data.qvel[:], data.time = states[i0, 1 : 1 + nq], states[i0, 1 + nq :], times[i0]
             mujoco.mj_forward(model, data)
             quats = [data.qpos[3:7].copy()]
             for _ in range(round(args.window / dt)):
@@ -60,8 +60,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(actual)} windows of {args.window} s; the plant turned {actual.mean():.1f} deg per window on average")
     for dt, values in predicted.items():
         error = np.abs(np.array(values) - actual)
-        print(f"timestep {dt * 1e3:.0f} ms: median |error| {np.median(error):.1f} deg, 90th percentile "
-              f"{np.percentile(error, 90):.1f}, correlation {np.corrcoef(values, actual)[0, 1]:.2f}")
+        print(
+            f"timestep {dt * 1e3:.0f} ms: median |error| {np.median(error):.1f} deg, 90th percentile "
+            f"{np.percentile(error, 90):.1f}, correlation {np.corrcoef(values, actual)[0, 1]:.2f}"
+        )
     return 0
 
 

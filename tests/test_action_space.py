@@ -7,7 +7,7 @@ import pytest
 
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.quaternions import quat_from_rotvec, quat_mul, rotvec_from_quat
-from primpc_drake.planning.action_space import ArmHandSpace, JointSpace, PrimitiveResidualSpace
+from primpc_drake.planning.action_spaces import ArmHandSpace, JointSpace, PrimitiveResidualSpace
 from primpc_drake.planning.rollout import RolloutEngine
 from primpc_drake.primitives.primitive import Primitive
 
@@ -59,6 +59,7 @@ def arm_hand_space(**kwargs):
 
 # ----------------------------------------------------------------------------- joint space
 
+
 def test_joint_space_is_identity_clamped_to_range():
     space = JointSpace(LOW, HIGH, sigma_explore=1.0, sigma_refine=0.1)
     assert space.dim == space.ncontrol == 4
@@ -91,6 +92,7 @@ def test_actuator_ctrl_range_requires_limited_actuators():
 
 
 # ------------------------------------------------------------------- primitive + residual
+
 
 def test_primitive_residual_decodes_qbar_plus_phi_z_plus_dq():
     prim = make_primitive()
@@ -157,8 +159,14 @@ def test_primitive_must_match_the_actuators():
 
 def test_primitive_validation_errors():
     good = make_primitive()
-    fields = dict(joint_names=good.joint_names, q_bar=good.q_bar, basis=good.basis, coef_min=good.coef_min,
-                  coef_max=good.coef_max, explained_variance=good.explained_variance)
+    fields = dict(
+        joint_names=good.joint_names,
+        q_bar=good.q_bar,
+        basis=good.basis,
+        coef_min=good.coef_min,
+        coef_max=good.coef_max,
+        explained_variance=good.explained_variance,
+    )
     with pytest.raises(ValueError, match="orthonormal"):
         Primitive(**{**fields, "basis": 2 * good.basis})
     with pytest.raises(ValueError, match=r"Primitive.q_bar must have shape \(4,\)"):
@@ -186,6 +194,7 @@ def test_embedded_primitive_adds_zero_rows_for_uncovered_joints():
 
 
 # ------------------------------------------------------------------------------ arm + hand
+
 
 def test_arm_hand_control_vector_follows_mj_set_state_order():
     model = mujoco.MjModel.from_xml_string(MOCAP_XML)

@@ -17,6 +17,8 @@ from primpc_drake.sim.run import run_simulation
 from primpc_drake.sim.run_folder import read_signals
 from primpc_drake.tasks import registry
 
+pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
+
 EXAMPLE = pathlib.Path(__file__).resolve().parents[1] / "examples" / "nudge_task.py"
 
 
@@ -37,10 +39,15 @@ def test_a_task_file_registers_one_task_with_typed_options(nudge):
 
 
 def test_the_added_task_runs_closed_loop_and_reports_its_metrics(nudge, tmp_path):
-    config = SimulationConfig(task="nudge", duration_s=0.2, task_options={"distance_m": 0.01},
-                              controller=ControllerConfig(planner=PlannerSettings(num_samples=8, optimizer=CemConfig(num_elites=2),
-                                                                                  nthread=2)),
-                              logging=LoggingConfig(plots=False, replay=False))
+    config = SimulationConfig(
+        task="nudge",
+        duration_s=0.2,
+        task_options={"distance_m": 0.01},
+        controller=ControllerConfig(
+            planner=PlannerSettings(num_samples=8, optimizer=CemConfig(num_elites=2), nthread=2)
+        ),
+        logging=LoggingConfig(plots=False, replay=False),
+    )
     result = run_simulation(config, tmp_path / "run", progress=False)
     assert result.status == "completed" and result.metrics["planner_updates_run"] >= 4
     assert set(result.metrics["task_metrics"]) == {"moved_y_m", "final_error_m"}
@@ -53,10 +60,24 @@ def test_the_added_task_runs_closed_loop_and_reports_its_metrics(nudge, tmp_path
 
 def test_primpc_task_files_make_the_command_line_know_the_task(tmp_path):
     env = {**os.environ, "PRIMPC_TASK_FILES": str(EXAMPLE)}
-    out = subprocess.run([sys.executable, "-m", "primpc_drake.cli", "sim", "--help"], env=env, cwd=tmp_path,
-                         capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "primpc_drake.cli", "sim", "--help"],
+        env=env,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     assert "nudge" in out
     env["PRIMPC_TASK_FILES"] = str(tmp_path / "missing.py")
-    bad = subprocess.run([sys.executable, "-m", "primpc_drake.cli", "sim", "--help"], env=env, cwd=tmp_path,
-                         capture_output=True, text=True)
-    assert bad.returncode == 2 and bad.stderr.strip() == f"primpc: error: task file {tmp_path / 'missing.py'} does not exist"
+    bad = subprocess.run(
+        [sys.executable, "-m", "primpc_drake.cli", "sim", "--help"],
+        env=env,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+    )
+    assert (
+        bad.returncode == 2
+        and bad.stderr.strip() == f"primpc: error: task file {tmp_path / 'missing.py'} does not exist"
+    )

@@ -20,7 +20,7 @@ from primpc_drake.diagrams.config import ControllerConfig, PlannerSettings, Simu
 from primpc_drake.diagrams.controller import build_controller_diagram, initial_command
 from primpc_drake.diagrams.simulation import build_simulation_diagram
 from primpc_drake.models import arm_hand_task_scene
-from primpc_drake.planning.action_space import JointSpace
+from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.planning.plan import Plan
 from primpc_drake.systems.mujoco_plant import CTRL, MujocoPlant, MujocoPlantConfig, command_layout
@@ -31,6 +31,8 @@ from primpc_drake.tasks.arm_hand import make_arm_hand, orientation_error
 from primpc_drake.tasks.registry import get_task
 from primpc_drake.tasks.scenes import SceneConfig
 from primpc_drake.tasks.scenes import arm_hand_scene as build_scene
+
+pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
 
 PERIOD = 0.003
 SPEC = CTRL | int(mujoco.mjtState.mjSTATE_MOCAP_POS) | int(mujoco.mjtState.mjSTATE_MOCAP_QUAT)
@@ -57,7 +59,7 @@ def palm_pose(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray, np.n
 def moved_command(model: mujoco.MjModel) -> np.ndarray:
     """Home command with the palm target 4 cm sideways, 6 cm down and turned 0.2 rad."""
     u = arm_hand_task_scene.initial_command(model, "home")
-    u[model.nu:model.nu + 3] += [0.0, 0.04, -0.06]
+    u[model.nu : model.nu + 3] += [0.0, 0.04, -0.06]
     u[-4:] = quat_mul(quat_from_rotvec(np.array([0.0, 0.0, 0.2])), u[-4:])
     return u
 
@@ -71,13 +73,15 @@ def test_command_layout_and_the_default_initial_command_carry_the_mocap_pose():
     with pytest.raises(ValueError, match="mjSTATE_CTRL"):
         command_layout(model, int(mujoco.mjtState.mjSTATE_QPOS))
     # The controller's default for a mocap action space is the arm-hand scene's own.
-    np.testing.assert_allclose(initial_command(model, "home", SPEC),
-                               arm_hand_task_scene.initial_command(model, "home"), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        initial_command(model, "home", SPEC), arm_hand_task_scene.initial_command(model, "home"), rtol=0, atol=1e-15
+    )
     np.testing.assert_array_equal(initial_command(model, "home"), model.key("home").ctrl)  # ctrl only: as before
     entry = get_task("arm-hand")
     assert entry.initial_command is not None
-    np.testing.assert_array_equal(entry.initial_command(model, "home"),
-                                  arm_hand_task_scene.initial_command(model, "home"))
+    np.testing.assert_array_equal(
+        entry.initial_command(model, "home"), arm_hand_task_scene.initial_command(model, "home")
+    )
     assert get_task("rotation").initial_command is None
 
 
@@ -103,11 +107,11 @@ def test_plant_drives_the_mocap_body_bit_identical_to_bare_mujoco_and_the_palm_f
     for _ in range(round(true_state[0] / model.opt.timestep)):
         mujoco.mj_setState(model, data, held, SPEC)
         mujoco.mj_step(model, data)
-    np.testing.assert_array_equal(true_state[1:1 + model.nq], data.qpos)
-    np.testing.assert_array_equal(true_state[1 + model.nq:], data.qvel)
+    np.testing.assert_array_equal(true_state[1 : 1 + model.nq], data.qpos)
+    np.testing.assert_array_equal(true_state[1 + model.nq :], data.qvel)
 
     # The weld pulled the palm (and the arm's links) to the commanded pose.
-    pos, quat = palm_pose(model, true_state[1:1 + model.nq])
+    pos, quat = palm_pose(model, true_state[1 : 1 + model.nq])
     np.testing.assert_allclose(pos, u[23:26], atol=2e-3)
     assert orientation_error(u[-4:], quat, None) < math.radians(1.0)
 
@@ -160,8 +164,10 @@ def test_source_normalises_quaternions_clamps_the_box_and_keeps_the_sign_continu
         source.GetInputPort("plan").FixValue(context, plan)
         simulator = Simulator(source, context)
         simulator.AdvanceTo(PERIOD / 2)  # the tick at 0
-        return (source.GetOutputPort("joint_command").Eval(context).copy(),
-                source.GetOutputPort("status").Eval(context)[0])
+        return (
+            source.GetOutputPort("joint_command").Eval(context).copy(),
+            source.GetOutputPort("status").Eval(context)[0],
+        )
 
     command, holding = first_command(np.array([5.0, -0.5, 0.0, 2.0, 0.0, 0.0, 0.0]))
     np.testing.assert_allclose(command, [1.0, -0.5, 0.5, 1.0, 0.0, 0.0, 0.0])
@@ -228,8 +234,10 @@ def test_controller_uses_the_given_initial_command_and_checks_its_size():
 
 
 CLOSED_LOOP = SimulationConfig(
-    task="arm-hand", duration_s=0.3,
-    controller=ControllerConfig(planner=PlannerSettings(num_samples=8, optimizer=CemConfig(num_elites=3), nthread=2)))
+    task="arm-hand",
+    duration_s=0.3,
+    controller=ControllerConfig(planner=PlannerSettings(num_samples=8, optimizer=CemConfig(num_elites=3), nthread=2)),
+)
 
 
 def simulate(config: SimulationConfig):
@@ -239,11 +247,16 @@ def simulate(config: SimulationConfig):
         simulator.Initialize()
         simulator.AdvanceTo(config.duration_s)
         context = simulator.get_context()
-        logs = {name: (sink.FindLog(context).sample_times().copy(), sink.FindLog(context).data().T.copy())
-                for name, sink in sim.loggers.items()}
+        logs = {
+            name: (sink.FindLog(context).sample_times().copy(), sink.FindLog(context).data().T.copy())
+            for name, sink in sim.loggers.items()
+        }
         held = sim.plant.held_command(sim.plant.GetMyContextFromRoot(context))
-        last = sim.controller.source.GetOutputPort("joint_command").Eval(
-            sim.controller.source.GetMyContextFromRoot(context)).copy()
+        last = (
+            sim.controller.source.GetOutputPort("joint_command")
+            .Eval(sim.controller.source.GetMyContextFromRoot(context))
+            .copy()
+        )
         return sim, logs, held, last
     finally:
         sim.close()
@@ -265,7 +278,7 @@ def test_short_arm_hand_closed_loop_sends_safe_commands_and_the_plant_follows(cl
     low, high = model.actuator_ctrlrange.T
     assert np.all(command[:, :nu] >= low) and np.all(command[:, :nu] <= high)
     space = sim.action_space
-    assert np.all(command[:, nu:nu + 3] >= space.pos_low_m) and np.all(command[:, nu:nu + 3] <= space.pos_high_m)
+    assert np.all(command[:, nu : nu + 3] >= space.pos_low_m) and np.all(command[:, nu : nu + 3] <= space.pos_high_m)
     np.testing.assert_allclose(np.linalg.norm(command[:, -4:], axis=1), 1.0, atol=1e-12)
     # No sign flips (q and -q are one rotation; decode's w >= 0 differs from home's w < 0):
     # consecutive quaternions within 20 deg (plans switch without blending).
@@ -275,7 +288,7 @@ def test_short_arm_hand_closed_loop_sends_safe_commands_and_the_plant_follows(cl
     u0 = arm_hand_task_scene.initial_command(model, "home")
     np.testing.assert_allclose(command[0], u0, atol=1e-12)
     np.testing.assert_array_equal(command[:, :7], np.tile(u0[:7], (t.size, 1)))
-    assert np.ptp(command[:, nu:nu + 3], axis=0).max() > 1e-3  # the planner did move the palm target
+    assert np.ptp(command[:, nu : nu + 3], axis=0).max() > 1e-3  # the planner did move the palm target
     _, info = logs["plan_info"]
     assert info[:, 0].max() >= 5
     _, status = logs["source_status"]
@@ -297,21 +310,21 @@ def test_short_arm_hand_closed_loop_sends_safe_commands_and_the_plant_follows(cl
         if time_s < 0.05:
             continue
         target = command[min(np.searchsorted(t, time_s), t.size - 1)]
-        pos, quat = palm_pose(model, row[1:1 + nq])
-        errors.append(np.linalg.norm(pos - target[nu:nu + 3]))
+        pos, quat = palm_pose(model, row[1 : 1 + nq])
+        errors.append(np.linalg.norm(pos - target[nu : nu + 3]))
         angles.append(orientation_error(target[-4:], quat, None))
     # The target jumps at plan switches (N = 8: up to several m/s) and the weld answers in
     # ~20-40 ms -- the same weld in the twin, so the planner sees the lag; the tight check
     # is the plant-only test above. Here: bounded, and the palm goes where it is sent.
     assert max(errors) < 0.08 and np.median(errors) < 0.04
     assert max(angles) < math.radians(15.0)
-    home_pos = u0[nu:nu + 3]
-    final_pos, _ = palm_pose(model, state[-1, 1:1 + nq])
-    sent = command[-40:, nu:nu + 3].mean(axis=0) - home_pos  # the target over the last 0.12 s
+    home_pos = u0[nu : nu + 3]
+    final_pos, _ = palm_pose(model, state[-1, 1 : 1 + nq])
+    sent = command[-40:, nu : nu + 3].mean(axis=0) - home_pos  # the target over the last 0.12 s
     assert np.linalg.norm(sent) > 0.03 and (final_pos - home_pos) @ sent > 0.5 * (sent @ sent)
     # The twin's estimate puts the palm where the plant's is (arm joints from the encoders).
-    est_pos, _ = palm_pose(sim.twin_model, estimate[-1, 1:1 + sim.twin_model.nq])
-    plant_pos, _ = palm_pose(model, state[-1, 1:1 + nq])
+    est_pos, _ = palm_pose(sim.twin_model, estimate[-1, 1 : 1 + sim.twin_model.nq])
+    plant_pos, _ = palm_pose(model, state[-1, 1 : 1 + nq])
     assert np.linalg.norm(est_pos - plant_pos) < 0.01
     assert np.linalg.norm(state[-1, 1:4] - state[0, 1:4]) < 0.02  # the prism was not knocked away
 

@@ -20,15 +20,19 @@ from hypothesis import strategies as st
 
 from primpc_drake.cli import main
 
-ROTATION_PRIMITIVE_NO_CYCLE = str(pathlib.Path(__file__).resolve().parents[1] / "primpc_drake" / "data"
-                                  / "rotation_primitive_40mm.npz")
-TINY_BASE = {"controller": {"planner": {"num_samples": 8, "optimizer": {"num_elites": 2}}}, "logging": {"plots": False,
-                                                                                        "replay": False}}
+ROTATION_PRIMITIVE_NO_CYCLE = str(
+    pathlib.Path(__file__).resolve().parents[1] / "primpc_drake" / "data" / "rotation_primitive_40mm.npz"
+)
+TINY_BASE = {
+    "controller": {"planner": {"num_samples": 8, "optimizer": {"num_elites": 2}}},
+    "logging": {"plots": False, "replay": False},
+}
 
 
 def campaign(conditions, **extra) -> str:
-    return yaml.safe_dump({"name": "bad", "trials": 1, "duration_s": 0.1, "base": TINY_BASE,
-                           "conditions": conditions, **extra})
+    return yaml.safe_dump(
+        {"name": "bad", "trials": 1, "duration_s": 0.1, "base": TINY_BASE, "conditions": conditions, **extra}
+    )
 
 
 def _npy_bytes(array) -> bytes:
@@ -79,17 +83,22 @@ FILES = {
     "campaign_nan_option.yaml": campaign([{"name": "a", "task_options": {"w_pos": float("nan")}}]),
     "campaign_maybe.yaml": campaign([{"name": "a", "task_options": {"drop_constraint": "maybe"}}]),
     "campaign_missing_primitive.yaml": campaign([{"name": "a", "task_options": {"primitive_file": "nope.npz"}}]),
-    "campaign_no_cycle.yaml": campaign([{"name": "a", "task_options": {"primitive_file": ROTATION_PRIMITIVE_NO_CYCLE}}]),
-    "campaign_base_option.yaml": yaml.safe_dump({"name": "bad", "base": {"task_options": {"w_pos": -5.0}},
-                                                 "conditions": [{"name": "a"}]}),
+    "campaign_no_cycle.yaml": campaign(
+        [{"name": "a", "task_options": {"primitive_file": ROTATION_PRIMITIVE_NO_CYCLE}}]
+    ),
+    "campaign_base_option.yaml": yaml.safe_dump(
+        {"name": "bad", "base": {"task_options": {"w_pos": -5.0}}, "conditions": [{"name": "a"}]}
+    ),
     "campaign_bad_name.yaml": campaign([{"name": "a/b"}]),
     "campaign_no_conditions.yaml": campaign([]),
-    "campaign_unknown_condition.yaml": campaign([{"name": "a"}], experiments=[
-        {"name": "e", "kind": "rotation_ablation", "conditions": ["a", "zz"]}]),
-    "campaign_bad_kind.yaml": campaign([{"name": "a"}], experiments=[
-        {"name": "e", "kind": "rotation_tables", "conditions": ["a"]}]),
+    "campaign_unknown_condition.yaml": campaign(
+        [{"name": "a"}], experiments=[{"name": "e", "kind": "rotation_ablation", "conditions": ["a", "zz"]}]
+    ),
+    "campaign_bad_kind.yaml": campaign(
+        [{"name": "a"}], experiments=[{"name": "e", "kind": "rotation_tables", "conditions": ["a"]}]
+    ),
     "campaign_list.yaml": "- name: a\n",
-    "calibration.json": "{\"gain_deg\": [1, 2]}",
+    "calibration.json": '{"gain_deg": [1, 2]}',
     "a_file": "not a folder\n",
 }
 
@@ -138,11 +147,19 @@ CATALOGUE = [
     bad("option-action-space", "sim rotation --option action_space=pca", "action_space", "pca"),
     bad("option-floors-order", "sim rotation --option residual_explore_rad=0.01", "residual_explore_rad"),
     bad("option-missing-primitive", "sim rotation --option primitive_file={d}/nope.npz", "nope.npz", "does not exist"),
-    bad("option-text-primitive", "sim rotation --option primitive_file={d}/not_a_primitive.npz",
-        "not_a_primitive.npz", "not a .npz"),
+    bad(
+        "option-text-primitive",
+        "sim rotation --option primitive_file={d}/not_a_primitive.npz",
+        "not_a_primitive.npz",
+        "not a .npz",
+    ),
     bad("option-truncated-primitive", "sim grasp --option primitive_file={d}/truncated.npz", "truncated.npz"),
-    bad("option-primitive-without-cycle", f"sim rotation --option primitive_file={ROTATION_PRIMITIVE_NO_CYCLE}",
-        "rotation_primitive_40mm.npz", "no gait cycle"),
+    bad(
+        "option-primitive-without-cycle",
+        f"sim rotation --option primitive_file={ROTATION_PRIMITIVE_NO_CYCLE}",
+        "rotation_primitive_40mm.npz",
+        "no gait cycle",
+    ),
     bad("option-grasp-weight-text", "sim grasp --option w_height=high", "w_height", "high"),
     bad("option-reorientation-cycles", "sim reorientation --option cycles=0", "cycles"),
     bad("option-arm-hand-workspace", "sim arm-hand --option workspace_x_min_m=2", "workspace_x"),
@@ -214,12 +231,21 @@ CATALOGUE = [
     bad("extract-two-sources", "primitives extract {d}/random.npy --gait --out {d}/p.npz", "not several"),
     bad("ninapro-missing-dir", "primitives extract --ninapro {d}/nope --out {d}/p.npz", "nope"),
     bad("ninapro-empty-dir", "primitives extract --ninapro {d} --out {d}/p.npz", "no NinaPro files"),
-    bad("ninapro-bad-list", "primitives extract --ninapro {d} --ninapro-movements 1-x --out {d}/p.npz",
-        "--ninapro-movements"),
-    bad("ninapro-calibration-missing", "primitives extract --ninapro {d} --ninapro-calibration {d}/nope.json "
-        "--out {d}/p.npz", "--ninapro-calibration"),
-    bad("ninapro-calibration-short", "primitives extract --ninapro {d} --ninapro-calibration {d}/calibration.json "
-        "--out {d}/p.npz", "--ninapro-calibration"),
+    bad(
+        "ninapro-bad-list",
+        "primitives extract --ninapro {d} --ninapro-movements 1-x --out {d}/p.npz",
+        "--ninapro-movements",
+    ),
+    bad(
+        "ninapro-calibration-missing",
+        "primitives extract --ninapro {d} --ninapro-calibration {d}/nope.json --out {d}/p.npz",
+        "--ninapro-calibration",
+    ),
+    bad(
+        "ninapro-calibration-short",
+        "primitives extract --ninapro {d} --ninapro-calibration {d}/calibration.json --out {d}/p.npz",
+        "--ninapro-calibration",
+    ),
     # -- primpc primitives show -----------------------------------------------------------
     bad("show-missing", "primitives show {d}/nope.npz", "nope.npz", "does not exist"),
     bad("show-text", "primitives show {d}/not_a_primitive.npz", "not_a_primitive.npz"),
@@ -320,13 +346,15 @@ def test_a_campaign_with_failed_trials_exits_nonzero_and_says_how_many(bad_files
         raise RuntimeError("the diagram cannot drive this task yet")
 
     monkeypatch.setattr(sim_run, "run_simulation", broken)  # --workers 1 runs trials in this process
-    code, out, err = run_bad(["campaign", "run", "campaign.yaml", "--workers", "1", "--quiet", "--no-report",
-                              "--out", "c"], capsys)
+    code, out, err = run_bad(
+        ["campaign", "run", "campaign.yaml", "--workers", "1", "--quiet", "--no-report", "--out", "c"], capsys
+    )
     assert code == 1
     assert "primpc: error: 1 of 1 trials did not complete (0 failed, 1 error(s), 0 not run, 0 failed earlier)" in err
     # A rerun finds nothing left to run but the error trial, which reruns and fails again.
-    code, out, err = run_bad(["campaign", "run", "campaign.yaml", "--workers", "1", "--quiet", "--no-report",
-                              "--out", "c"], capsys)
+    code, out, err = run_bad(
+        ["campaign", "run", "campaign.yaml", "--workers", "1", "--quiet", "--no-report", "--out", "c"], capsys
+    )
     assert code == 1 and "1 of 1 trials did not complete" in err
 
 
@@ -343,8 +371,7 @@ def test_a_rejected_sim_leaves_no_run_folder_even_when_the_task_factory_rejects(
 
     registry.register_task(dataclasses.replace(hold, name="picky", make=refusing, options=None))
     try:
-        code, out, err = run_bad(["sim", "picky", "--seconds", "0.01", "--out", "run", "--option", "style=odd"],
-                                 capsys)
+        code, out, err = run_bad(["sim", "picky", "--seconds", "0.01", "--out", "run", "--option", "style=odd"], capsys)
     finally:
         registry.TASKS.pop("picky")
     assert_clean_failure(code, out, err, ["picky", "style"])
@@ -371,10 +398,31 @@ def _accepted_float(text: str) -> bool:
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(text=st.one_of(st.text(alphabet=st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"),
-                              max_size=12),
-                      st.sampled_from(["nan", ".nan", ".inf", "-.inf", "1e400", "-0", "1_0", "0x10", "true", "~",
-                                       "[1]", "{a: 1}", "'3'", "1e3", "3.", "-1"])))
+@given(
+    text=st.one_of(
+        st.text(alphabet=st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"), max_size=12),
+        st.sampled_from(
+            [
+                "nan",
+                ".nan",
+                ".inf",
+                "-.inf",
+                "1e400",
+                "-0",
+                "1_0",
+                "0x10",
+                "true",
+                "~",
+                "[1]",
+                "{a: 1}",
+                "'3'",
+                "1e3",
+                "3.",
+                "-1",
+            ]
+        ),
+    )
+)
 def test_any_option_text_is_parsed_to_the_typed_option_or_refused_by_name(text):
     """Whatever text follows ``w_pos=``, the command line either configures a finite
     weight >= 0 or refuses naming ``w_pos``; never a traceback, never a non-number."""
@@ -400,18 +448,27 @@ def test_any_option_text_is_parsed_to_the_typed_option_or_refused_by_name(text):
 
 
 @settings(max_examples=100, deadline=None)
-@given(value=st.one_of(st.none(), st.booleans(), st.integers(-10, 10), st.floats(allow_nan=True, allow_infinity=True),
-                       st.text(max_size=8), st.lists(st.integers(), max_size=2)))
+@given(
+    value=st.one_of(
+        st.none(),
+        st.booleans(),
+        st.integers(-10, 10),
+        st.floats(allow_nan=True, allow_infinity=True),
+        st.text(max_size=8),
+        st.lists(st.integers(), max_size=2),
+    )
+)
 def test_any_yaml_scalar_for_a_typed_option_is_taken_by_its_type_or_refused(value):
     """A campaign condition's option value of any YAML type: a bool option takes only a
     bool, an int option only an integer +-1, a float option only a finite number >= 0."""
     from primpc_drake.experiments.config import campaign_from_mapping
 
-    for option, ok in ((BOOL_OPTION, isinstance(value, bool)),
-                       (INT_OPTION, not isinstance(value, bool) and isinstance(value, int | float)
-                        and value in (1, -1)),
-                       # a float option also takes a numeric string: YAML 1.1 reads 1e-3 as one
-                       (FLOAT_OPTION, isinstance(value, int | float | str) and _accepted_float(yaml.safe_dump(value)))):
+    for option, ok in (
+        (BOOL_OPTION, isinstance(value, bool)),
+        (INT_OPTION, not isinstance(value, bool) and isinstance(value, int | float) and value in (1, -1)),
+        # a float option also takes a numeric string: YAML 1.1 reads 1e-3 as one
+        (FLOAT_OPTION, isinstance(value, int | float | str) and _accepted_float(yaml.safe_dump(value))),
+    ):
         document = {"name": "c", "conditions": [{"name": "a", "task_options": {option: value}}]}
         try:
             loaded = campaign_from_mapping(yaml.safe_load(yaml.safe_dump(document)))
@@ -420,4 +477,5 @@ def test_any_yaml_scalar_for_a_typed_option_is_taken_by_its_type_or_refused(valu
             assert option in str(exc) and "conditions[" in str(exc)
             continue
         assert ok, f"{option}={value!r} was accepted"
-        assert loaded.conditions[0].task_options[option] == value
+        stored = loaded.conditions[0].task_options[option]
+        assert stored == (float(value) if isinstance(value, str) else value)  # a numeric string is read as its number

@@ -10,16 +10,29 @@ from primpc_drake.experiments.statistics import fisher_test, rank_sum_test
 
 
 def rot(index, attempts, successes, speeds, drops=0, update=0.04, per_attempt=()):
-    return TrialRow(condition="c", index=index, status="completed", task="rotation", attempts=attempts,
-                    successes=successes, turn_speeds_deg_s=tuple(speeds), drops=drops, mean_update_s=update,
-                    max_rotation_per_attempt_deg=tuple(per_attempt), simulated_s=180.0)
+    return TrialRow(
+        condition="c",
+        index=index,
+        status="completed",
+        task="rotation",
+        attempts=attempts,
+        successes=successes,
+        turn_speeds_deg_s=tuple(speeds),
+        drops=drops,
+        mean_update_s=update,
+        max_rotation_per_attempt_deg=tuple(per_attempt),
+        simulated_s=180.0,
+    )
 
 
 def test_summary_pools_turns_and_keeps_trial_level_samples():
-    rows = [rot(0, 3, 3, [18.0, 20.0, 22.0]), rot(1, 3, 2, [10.0, 30.0], drops=1, update=0.06),
-            rot(2, 0, 0, []),  # no attempt: no ratio, no speed
-            TrialRow(condition="c", index=3, status="failed", failure="GraspNotFound: object touches the palm"),
-            TrialRow(condition="c", index=4, status="pending")]
+    rows = [
+        rot(0, 3, 3, [18.0, 20.0, 22.0]),
+        rot(1, 3, 2, [10.0, 30.0], drops=1, update=0.06),
+        rot(2, 0, 0, []),  # no attempt: no ratio, no speed
+        TrialRow(condition="c", index=3, status="failed", failure="GraspNotFound: object touches the palm"),
+        TrialRow(condition="c", index=4, status="pending"),
+    ]
     s = summarize("c", "C", rows)
     assert (s.trials, s.completed, s.failed, s.pending) == (5, 3, 1, 1)
     assert s.failures == (("GraspNotFound: object touches the palm", 1),)
@@ -42,26 +55,55 @@ def test_compare_uses_the_paper_tests_on_trial_level_samples():
     assert results["success_ratio"].p_value == rank_sum_test([1.0] * 4, [0.5] * 4).p_value
     assert results["speed"].p_value == rank_sum_test([18, 19, 20, 21], [20, 21, 22, 23]).p_value
     assert results["drops"].p_value == rank_sum_test([0] * 4, [1] * 4).p_value
-    grasp = compare("grasp", [TrialRow("g", k, "completed", success=k < 9) for k in range(10)],
-                    [TrialRow("g", k, "completed", success=False) for k in range(10)])
+    grasp = compare(
+        "grasp",
+        [TrialRow("g", k, "completed", success=k < 9) for k in range(10)],
+        [TrialRow("g", k, "completed", success=False) for k in range(10)],
+    )
     assert grasp["success"].p_value == pytest.approx(fisher_test(9, 10, 0, 10).p_value)
-    reorientation = compare("reorientation", [TrialRow("r", 0, "completed", completed=True, active_duration_s=52.0)],
-                            [TrialRow("r", 0, "completed", completed=False, active_duration_s=20.0)])
+    reorientation = compare(
+        "reorientation",
+        [TrialRow("r", 0, "completed", completed=True, active_duration_s=52.0)],
+        [TrialRow("r", 0, "completed", completed=False, active_duration_s=20.0)],
+    )
     assert set(reorientation) == {"completed", "duration", "heading_rmse", "hold_error"}
     assert reorientation["heading_rmse"].p_value is None  # the task logged none: n/a, not a crash
 
 
 def test_trial_rows_from_records_and_metrics_with_fallbacks():
-    record = {"condition": "c", "index": 2, "status": "completed", "task": "reorientation", "seed": 2,
-              "num_samples": 350, "wall_s": 12.5}
-    metrics = {"simulated_s": 30.0, "object": {"dropped": True, "drop_time_s": 21.5},
-               "planner": {"mean_compute_wall_s": 0.45}, "task_metrics": {"heading_rmse_deg": 7.9}}
+    record = {
+        "condition": "c",
+        "index": 2,
+        "status": "completed",
+        "task": "reorientation",
+        "seed": 2,
+        "num_samples": 350,
+        "wall_s": 12.5,
+    }
+    metrics = {
+        "simulated_s": 30.0,
+        "object": {"dropped": True, "drop_time_s": 21.5},
+        "planner": {"mean_compute_wall_s": 0.45},
+        "task_metrics": {"heading_rmse_deg": 7.9},
+    }
     row = trial_row(record, metrics)
     assert (row.drops, row.drop_time_s, row.active_duration_s, row.completed) == (1, 21.5, 21.5, False)
     assert row.mean_update_s == 0.45 and row.heading_rmse_deg == 7.9 and row.hold_error_deg is None
-    rotation = trial_row({**record, "task": "rotation"}, {"simulated_s": 10.0, "task_metrics": {
-        "attempts": 2, "successes": 1, "turn_speeds_deg_s": [19.5], "drops": 1, "drop_time_s": 9.0,
-        "max_rotation_per_attempt_deg": [360.0, 120.0], "success_ratio": None}})
+    rotation = trial_row(
+        {**record, "task": "rotation"},
+        {
+            "simulated_s": 10.0,
+            "task_metrics": {
+                "attempts": 2,
+                "successes": 1,
+                "turn_speeds_deg_s": [19.5],
+                "drops": 1,
+                "drop_time_s": 9.0,
+                "max_rotation_per_attempt_deg": [360.0, 120.0],
+                "success_ratio": None,
+            },
+        },
+    )
     assert rotation.success_ratio == 0.5 and rotation.median_turn_speed_deg_s == 19.5 and rotation.drops == 1
     failed = trial_row({**record, "status": "failed", "failure": {"kind": "error", "message": "boom"}}, None)
     assert failed.failure == "boom" and not failed.ok and failed.attempts is None
@@ -72,9 +114,13 @@ def test_grasp_and_arm_hand_objects_start_on_the_table_so_that_contact_is_no_dro
     on_table = {"simulated_s": 4.0, "object": {"dropped": True, "drop_time_s": 0.0}, "task_metrics": {"success": True}}
     grasp = trial_row(record, on_table)
     assert grasp.success is True and grasp.drops is None
-    arm = trial_row({**record, "task": "arm-hand"}, {**on_table, "task_metrics": {
-        "success": False, "lifted": True, "dropped_after_lift": True}})
+    arm = trial_row(
+        {**record, "task": "arm-hand"},
+        {**on_table, "task_metrics": {"success": False, "lifted": True, "dropped_after_lift": True}},
+    )
     assert (arm.success, arm.grasped, arm.drops) == (False, True, 1)
-    held = trial_row({**record, "task": "arm-hand"}, {**on_table, "task_metrics": {
-        "success": True, "lifted": True, "dropped_after_lift": False}})
+    held = trial_row(
+        {**record, "task": "arm-hand"},
+        {**on_table, "task_metrics": {"success": True, "lifted": True, "dropped_after_lift": False}},
+    )
     assert held.drops == 0

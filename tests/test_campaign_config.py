@@ -13,40 +13,76 @@ from primpc_drake.experiments.trials import estimate_campaign, placement_offset,
 
 CAMPAIGNS = pathlib.Path(__file__).resolve().parents[1] / "campaigns"
 PAPER_CONDITIONS = {
-    "ours_n100", "ours_n350", "ours_n600", "noprim_n100", "noprim_n350", "noprim_n600", "noprim_sigma0.5",
-    "noprim_sigma1.5", "no_residual", "no_constraint", "size_35mm", "size_45mm", "twin_friction_x0.5",
-    "twin_friction_x1.5", "twin_mass_x0.5", "twin_mass_x1.5", "grasp_ours", "grasp_noprim", "reorient_constraint",
-    "reorient_no_constraint", "arm_hand"}
+    "ours_n100",
+    "ours_n350",
+    "ours_n600",
+    "noprim_n100",
+    "noprim_n350",
+    "noprim_n600",
+    "noprim_sigma0.5",
+    "noprim_sigma1.5",
+    "no_residual",
+    "no_constraint",
+    "size_35mm",
+    "size_45mm",
+    "twin_friction_x0.5",
+    "twin_friction_x1.5",
+    "twin_mass_x0.5",
+    "twin_mass_x1.5",
+    "grasp_ours",
+    "grasp_noprim",
+    "reorient_constraint",
+    "reorient_no_constraint",
+    "arm_hand",
+}
 
 
 def small(**overrides) -> dict:
-    document = {"name": "t", "trials": 3, "duration_s": 0.5, "conditions": [
-        {"name": "ours", "num_samples": 8},
-        {"name": "mismatch", "num_samples": 4, "twin_friction_scale": 0.5, "object_af_m": 0.035,
-         "task_options": {"action_space": "joint", "residual_explore_rad": 0.5}},
-    ], "base": {"controller": {"planner": {"num_samples": 16, "optimizer": {"num_elites": 6}}}}}
+    document = {
+        "name": "t",
+        "trials": 3,
+        "duration_s": 0.5,
+        "conditions": [
+            {"name": "ours", "num_samples": 8},
+            {
+                "name": "mismatch",
+                "num_samples": 4,
+                "twin_friction_scale": 0.5,
+                "object_af_m": 0.035,
+                "task_options": {"action_space": "joint", "residual_explore_rad": 0.5},
+            },
+        ],
+        "base": {"controller": {"planner": {"num_samples": 16, "optimizer": {"num_elites": 6}}}},
+    }
     document.update(overrides)
     return document
 
 
-@pytest.mark.parametrize("document, message", [
-    (small(trails=3), r"unknown field\(s\) \['trails'\]"),
-    (small(duration_s="long"), "duration_s: expected float"),
-    (small(conditions=[{"name": "a", "num_sampels": 3}]), r"conditions\[0\]: unknown field\(s\) \['num_sampels'\]"),
-    (small(conditions=[{"name": "a", "num_samples": 1}]), "ConditionConfig.num_samples must be an integer >= 2"),
-    (small(conditions=[{"name": "a b"}]), "folder-safe"),
-    (small(conditions=[{"label": "x"}]), r"conditions\[0\].name: required"),
-    (small(conditions=[{"name": "a"}, {"name": "a"}]), "duplicate names"),
-    (small(conditions=[{"name": "a", "twin_mass_scale": 0}]), "twin_mass_scale must be a number > 0"),
-    (small(base={"controller": {"mpc": {"latency_s": "x"}}}), "base: controller.mpc.latency_s: expected float"),
-    (small(base={"plant": {"friction_scle": 1}}), r"base: plant: unknown field\(s\) \['friction_scle'\]"),
-    (small(experiments=[{"name": "e", "kind": "rotation_budget", "conditions": ["nope"]}]),
-     r"names unknown condition\(s\) \['nope'\]"),
-    (small(experiments=[{"name": "e", "kind": "budget", "conditions": ["ours"]}]), "kind must be one of"),
-    (small(experiments=[{"name": "e", "kind": "grasp", "conditions": ["ours"], "reference": "mismatch"}]),
-     "reference 'mismatch'"),
-    (small(placement_radius_m=0.1), "placement_radius_m must be in"),
-])
+@pytest.mark.parametrize(
+    "document, message",
+    [
+        (small(trails=3), r"unknown field\(s\) \['trails'\]"),
+        (small(duration_s="long"), "duration_s: expected float"),
+        (small(conditions=[{"name": "a", "num_sampels": 3}]), r"conditions\[0\]: unknown field\(s\) \['num_sampels'\]"),
+        (small(conditions=[{"name": "a", "num_samples": 1}]), "ConditionConfig.num_samples must be an integer >= 2"),
+        (small(conditions=[{"name": "a b"}]), "folder-safe"),
+        (small(conditions=[{"label": "x"}]), r"conditions\[0\].name: required"),
+        (small(conditions=[{"name": "a"}, {"name": "a"}]), "duplicate names"),
+        (small(conditions=[{"name": "a", "twin_mass_scale": 0}]), "twin_mass_scale must be a number > 0"),
+        (small(base={"controller": {"mpc": {"latency_s": "x"}}}), "base: controller.mpc.latency_s: expected float"),
+        (small(base={"plant": {"friction_scle": 1}}), r"base: plant: unknown field\(s\) \['friction_scle'\]"),
+        (
+            small(experiments=[{"name": "e", "kind": "rotation_budget", "conditions": ["nope"]}]),
+            r"names unknown condition\(s\) \['nope'\]",
+        ),
+        (small(experiments=[{"name": "e", "kind": "budget", "conditions": ["ours"]}]), "kind must be one of"),
+        (
+            small(experiments=[{"name": "e", "kind": "grasp", "conditions": ["ours"], "reference": "mismatch"}]),
+            "reference 'mismatch'",
+        ),
+        (small(placement_radius_m=0.1), "placement_radius_m must be in"),
+    ],
+)
 def test_bad_campaigns_fail_naming_the_field(document, message):
     with pytest.raises(ValueError, match=message):
         campaign_from_mapping(document, "c.yaml")
@@ -98,11 +134,21 @@ def test_shipped_campaigns_declare_every_paper_condition(name):
     # quick.yaml adds one row beyond the paper's conditions: grasping with the paper's weights.
     extra = {"grasp_ours_paper_w"} if name == "quick" else set()
     assert {c.name for c in campaign.conditions} == PAPER_CONDITIONS | extra
-    assert {e.kind for e in campaign.experiments} == {"rotation_budget", "rotation_ablation", "object_size",
-                                                       "model_mismatch", "grasp", "reorientation", "arm_hand"}
+    assert {e.kind for e in campaign.experiments} == {
+        "rotation_budget",
+        "rotation_ablation",
+        "object_size",
+        "model_mismatch",
+        "grasp",
+        "reorientation",
+        "arm_hand",
+    }
     c = campaign.condition
-    assert c("noprim_sigma0.5").task_options == {"action_space": "joint", "residual_explore_rad": 0.5,
-                                                 "residual_refine_rad": 0.05}
+    assert c("noprim_sigma0.5").task_options == {
+        "action_space": "joint",
+        "residual_explore_rad": 0.5,
+        "residual_refine_rad": 0.05,
+    }
     for sigma in ("0.5", "1.5"):
         options = c(f"noprim_sigma{sigma}").task_options
         assert math.isclose(options["residual_refine_rad"], 0.1 * options["residual_explore_rad"])
@@ -112,8 +158,11 @@ def test_shipped_campaigns_declare_every_paper_condition(name):
     assert c("twin_mass_x0.5").twin_mass_scale == 0.5 and c("twin_friction_x1.5").twin_friction_scale == 1.5
     assert [c(f"ours_n{n}").num_samples for n in (100, 350, 600)] == [100, 350, 600]
     assert c("arm_hand").num_samples == 500
-    assert {c(n).task for n in ("grasp_ours", "reorient_constraint", "arm_hand")} == {"grasp", "reorientation",
-                                                                                      "arm-hand"}
+    assert {c(n).task for n in ("grasp_ours", "reorient_constraint", "arm_hand")} == {
+        "grasp",
+        "reorientation",
+        "arm-hand",
+    }
 
 
 def test_quick_campaign_fits_in_90_minutes_on_two_cores_and_paper_follows_the_protocol():
@@ -133,10 +182,12 @@ def test_campaign_dataclasses_are_frozen():
         campaign.trials = 3  # type: ignore[misc]
 
 
-TASK_OPTIONS = {"rotation": ("primpc_drake.tasks.rotation", "RotationOptions"),
-                "grasp": ("primpc_drake.tasks.grasp", "GraspOptions"),
-                "reorientation": ("primpc_drake.tasks.reorientation", "ReorientationConfig"),
-                "arm-hand": ("primpc_drake.tasks.arm_hand", "ArmHandOptions")}
+TASK_OPTIONS = {
+    "rotation": ("primpc_drake.tasks.rotation", "RotationOptions"),
+    "grasp": ("primpc_drake.tasks.grasp", "GraspOptions"),
+    "reorientation": ("primpc_drake.tasks.reorientation", "ReorientationConfig"),
+    "arm-hand": ("primpc_drake.tasks.arm_hand", "ArmHandOptions"),
+}
 
 
 @pytest.mark.parametrize("name", ["quick", "paper"])
@@ -154,8 +205,10 @@ def test_shipped_task_options_are_accepted_by_the_tasks(name):
             cls = getattr(importlib.import_module(module_name), cls_name)
         except (ImportError, AttributeError):
             continue
-        options = {k: int(v) if isinstance(v, float) and v.is_integer() and k == "cycles" else v
-                   for k, v in condition.task_options.items()}
+        options = {
+            k: int(v) if isinstance(v, float) and v.is_integer() and k == "cycles" else v
+            for k, v in condition.task_options.items()
+        }
         options_into(cls, options, f"{name}.yaml {condition.name}")
         checked += 1
     assert checked >= 16  # every rotation condition at least

@@ -13,16 +13,23 @@ from primpc_drake.experiments.config import campaign_from_mapping
 from primpc_drake.experiments.runner import run_campaign
 from primpc_drake.experiments.trials import plan_trials
 
+pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
+
 TINY = {
-    "name": "tiny", "trials": 2, "duration_s": 0.3,
-    "base": {"controller": {"planner": {"num_samples": 8, "optimizer": {"num_elites": 2}}},
-             "logging": {"plots": False, "replay": False}},
+    "name": "tiny",
+    "trials": 2,
+    "duration_s": 0.3,
+    "base": {
+        "controller": {"planner": {"num_samples": 8, "optimizer": {"num_elites": 2}}},
+        "logging": {"plots": False, "replay": False},
+    },
     "conditions": [
         {"name": "ours", "label": "Ours"},
         {"name": "no_constraint", "label": "No constraint", "task_options": {"drop_constraint": False}},
     ],
-    "experiments": [{"name": "ablation", "kind": "rotation_ablation", "reference": "ours",
-                     "conditions": ["ours", "no_constraint"]}],
+    "experiments": [
+        {"name": "ablation", "kind": "rotation_ablation", "reference": "ours", "conditions": ["ours", "no_constraint"]}
+    ],
 }
 
 
@@ -79,16 +86,22 @@ def test_a_changed_condition_reruns_only_its_trials(tiny_campaign, tmp_path):
     changed["conditions"][1]["duration_s"] = 0.2
     summary = run_campaign(campaign_from_mapping(changed), out, workers=1, progress=False, log=lambda _: None)
     assert (summary.ran, summary.already_finished) == (2, 2)
-    assert json.loads((out / "no_constraint" / "trial_000" / "metrics.json").read_text())["simulated_s"] == \
-        pytest.approx(0.2)
+    assert json.loads((out / "no_constraint" / "trial_000" / "metrics.json").read_text())[
+        "simulated_s"
+    ] == pytest.approx(0.2)
     run_campaign(campaign_from_mapping(TINY), out, workers=1, progress=False, log=lambda _: None)  # restore
 
 
 def test_a_placement_without_a_grasp_is_a_recorded_failure_not_a_crash(tmp_path):
     # The prism 3 cm under the palm: the grasp search finds it touching the palm.
     base = {"scene": {"object_offset_m": [0.01, -0.01, 0.03]}, "logging": {"plots": False, "replay": False}}
-    document = {"name": "bad", "trials": 1, "duration_s": 0.1, "base": base,
-                "conditions": [{"name": "ours", "num_samples": 4, "vary_placement": False}]}
+    document = {
+        "name": "bad",
+        "trials": 1,
+        "duration_s": 0.1,
+        "base": base,
+        "conditions": [{"name": "ours", "num_samples": 4, "vary_placement": False}],
+    }
     campaign = campaign_from_mapping(document)
     summary = run_campaign(campaign, tmp_path, workers=1, progress=False, log=lambda _: None)
     assert (summary.status, summary.failed) == ("completed", 1)

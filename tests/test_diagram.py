@@ -20,7 +20,9 @@ from primpc_drake.diagrams.graphviz import write_diagram_graphviz
 from primpc_drake.diagrams.simulation import build_simulation_diagram
 from primpc_drake.planning.optimizers import CemConfig
 
-SMALL = SimulationConfig(controller=ControllerConfig(planner=PlannerSettings(num_samples=16, optimizer=CemConfig(num_elites=3), nthread=1)))
+SMALL = SimulationConfig(
+    controller=ControllerConfig(planner=PlannerSettings(num_samples=16, optimizer=CemConfig(num_elites=3), nthread=1))
+)
 
 
 @pytest.fixture(scope="module")
@@ -36,8 +38,10 @@ def test_the_simulation_diagram_builds_and_every_port_is_connected(sim):
     names = {system.get_name() for system in diagram.GetSystems()}
     assert {"mujoco_plant", "controller"} <= names
     controller = sim.controller.diagram
-    inputs = {controller.get_input_port(i).get_name(): controller.get_input_port(i).size()
-              for i in range(controller.num_input_ports())}
+    inputs = {
+        controller.get_input_port(i).get_name(): controller.get_input_port(i).size()
+        for i in range(controller.num_input_ports())
+    }
     assert inputs == {"joint_positions": 17, "object_pose": 8}
     outputs = {controller.get_output_port(i).get_name() for i in range(controller.num_output_ports())}
     assert outputs == {"joint_command", "source_status", "plan", "plan_info", "state", "state_valid", "estimate"}
@@ -46,7 +50,7 @@ def test_the_simulation_diagram_builds_and_every_port_is_connected(sim):
     context = diagram.CreateDefaultContext()
     plant_context = sim.plant.GetMyContextFromRoot(context)
     state = sim.plant.GetOutputPort("true_state").Eval(plant_context)
-    np.testing.assert_array_equal(state[1:1 + sim.plant_model.nq], sim.plant_model.key("grasp").qpos)
+    np.testing.assert_array_equal(state[1 : 1 + sim.plant_model.nq], sim.plant_model.key("grasp").qpos)
     assert sim.plant_model.opt.timestep == 0.002 and sim.twin_model.opt.timestep == 0.01
     assert set(sim.loggers) == {"true_state", "command", "source_status", "plan_info", "estimate", "mocap"}
     assert sim.log_columns()["command"][0].startswith("hand/")
@@ -118,19 +122,22 @@ task_options: {w_pos: 50, drop_constraint: false}
     assert config_from_yaml(data=config_to_yaml(config)) == config
 
 
-@pytest.mark.parametrize("text, message", [
-    ("plant: {timestep: 0.001}", r"plant: unknown field\(s\) \['timestep'\]"),
-    ("controller: {mpc: {latnecy_s: 0.01}}", r"controller.mpc: unknown field\(s\) \['latnecy_s'\]"),
-    ("bogus: 1", r"unknown field\(s\) \['bogus'\]"),
-    ("plant: {timestep_s: fast}", r"plant.timestep_s: expected float"),
-    ("seed: 1.5", r"seed: expected int"),
-    ("logging: {plots: 3}", r"logging.plots: expected bool"),
-    ("plant: {timestep_s: -0.002}", r"PlantConfig.timestep_s must be > 0"),
-    ("controller: {mpc: {timing: fast}}", r"SamplingMpcConfig.timing must be one of"),
-    ("controller: {mpc: {latency_s: 0.05}}", r"SamplingMpcConfig.latency_s=0.05 must be <= update_period_s"),
-    ("controller: {planner: {num_elites: 400}}", r"num_elites is now controller.planner.optimizer: !CemConfig"),
-    ("plant: {sensors: {mocap_dropout_probability: 1.0}}", r"PlantSensorsConfig.mocap_dropout_probability"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("plant: {timestep: 0.001}", r"plant: unknown field\(s\) \['timestep'\]"),
+        ("controller: {mpc: {latnecy_s: 0.01}}", r"controller.mpc: unknown field\(s\) \['latnecy_s'\]"),
+        ("bogus: 1", r"unknown field\(s\) \['bogus'\]"),
+        ("plant: {timestep_s: fast}", r"plant.timestep_s: expected float"),
+        ("seed: 1.5", r"seed: expected int"),
+        ("logging: {plots: 3}", r"logging.plots: expected bool"),
+        ("plant: {timestep_s: -0.002}", r"PlantConfig.timestep_s must be > 0"),
+        ("controller: {mpc: {timing: fast}}", r"SamplingMpcConfig.timing must be one of"),
+        ("controller: {mpc: {latency_s: 0.05}}", r"SamplingMpcConfig.latency_s=0.05 must be <= update_period_s"),
+        ("controller: {planner: {num_elites: 400}}", r"num_elites is now controller.planner.optimizer: !CemConfig"),
+        ("plant: {sensors: {mocap_dropout_probability: 1.0}}", r"PlantSensorsConfig.mocap_dropout_probability"),
+    ],
+)
 def test_yaml_errors_name_the_field(text, message):
     with pytest.raises(ValueError, match=message):
         config_from_yaml(data=text)
@@ -157,7 +164,10 @@ def test_cli_integer_options_reach_float_and_int_task_fields():
     config = dataclasses.replace(SimulationConfig(), task_options=parsed)
     options = options_into(RotationOptions, config.task_options, "rotation")
     assert options.w_pos == 100000.0 and options.direction == -1 and type(options.direction) is int
-    assert options.absorb_clamp is True and options_into(RotationOptions, {"absorb_clamp": False}, "rotation").absorb_clamp is False
+    assert (
+        options.absorb_clamp is True
+        and options_into(RotationOptions, {"absorb_clamp": False}, "rotation").absorb_clamp is False
+    )
     assert options_into(ReorientationConfig, {"cycles": 3.0}, "reorientation").cycles == 3
     with pytest.raises(ValueError, match=r"reorientation\.cycles must be an integer"):
         options_into(ReorientationConfig, {"cycles": 2.5}, "reorientation")

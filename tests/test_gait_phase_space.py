@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from primpc_drake.planning.gait_phase_space import GaitPhaseSpace
+from primpc_drake.planning.action_spaces import GaitPhaseSpace
 from primpc_drake.primitives.finger_gait import GaitConfig, cycle_period_deg
 from primpc_drake.primitives.gait_cycle import GaitCycle
 from primpc_drake.primitives.io import load_primitive, save_primitive
@@ -27,8 +27,15 @@ def circle_cycle(rows=40):
 
 def primitive(cycle=None):
     basis, _ = np.linalg.qr(np.random.default_rng(0).normal(size=(4, 2)))
-    return Primitive(("j0", "j1", "j2", "j3"), np.array([0.0, 0.7, 0.8, 0.0]), basis, np.array([-0.4, -0.1]),
-                     np.array([0.6, 0.3]), np.array([0.7, 0.2]), cycle=circle_cycle() if cycle is None else cycle)
+    return Primitive(
+        ("j0", "j1", "j2", "j3"),
+        np.array([0.0, 0.7, 0.8, 0.0]),
+        basis,
+        np.array([-0.4, -0.1]),
+        np.array([0.6, 0.3]),
+        np.array([0.7, 0.2]),
+        cycle=circle_cycle() if cycle is None else cycle,
+    )
 
 
 def test_cycle_reads_rows_exactly_linearly_between_and_wraps():
@@ -99,8 +106,9 @@ def test_project_lets_the_residual_absorb_the_clamp_without_changing_the_command
     rng = np.random.default_rng(1)
     eta = np.concatenate([rng.uniform(-3, 3, (200, 1)), rng.normal(0, 0.5, (200, 2)), rng.normal(0, 1.0, (200, 4))], 1)
     projected = space.project(eta)
-    np.testing.assert_allclose(space.decode(projected), space.decode(np.clip(eta, space.latent_low, space.latent_high)),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        space.decode(projected), space.decode(np.clip(eta, space.latent_low, space.latent_high)), atol=1e-12
+    )
     unclamped = space._base(projected) + projected[:, 3:]
     assert np.all(unclamped >= LOW - 1e-12) and np.all(unclamped <= HIGH + 1e-12)
 
@@ -127,8 +135,15 @@ def test_the_cycle_survives_a_file_round_trip_and_a_half_cycle_file_is_rejected(
 
 
 def test_embedding_carries_the_cycle_and_fills_the_other_joints():
-    prim = Primitive(("b", "a"), np.zeros(2), np.eye(2)[:, :1], np.array([-1.0]), np.array([1.0]), np.array([0.5]),
-                     cycle=GaitCycle(circle_cycle().q[:, :2], PERIOD))
+    prim = Primitive(
+        ("b", "a"),
+        np.zeros(2),
+        np.eye(2)[:, :1],
+        np.array([-1.0]),
+        np.array([1.0]),
+        np.array([0.5]),
+        cycle=GaitCycle(circle_cycle().q[:, :2], PERIOD),
+    )
     wide = prim.embedded(("a", "x", "b"), {"x": 0.25})
     np.testing.assert_array_equal(wide.cycle.q[:, 0], prim.cycle.q[:, 1])
     np.testing.assert_array_equal(wide.cycle.q[:, 2], prim.cycle.q[:, 0])
@@ -138,6 +153,7 @@ def test_embedding_carries_the_cycle_and_fills_the_other_joints():
 
 def test_a_plan_goes_on_with_the_gait_beyond_its_last_knot_where_others_hold():
     from primpc_drake.planning.plan import Plan, shift_plan
+
     space = GaitPhaseSpace(primitive(GaitCycle(circle_cycle().q, PERIOD, rate_rad_s=0.8)), LOW, HIGH)
     assert space.phase_rate_rad_s == 0.8
     end = space.latent_from_control(space.primitive.cycle.q[5])  # on the cycle: z = dq = 0
@@ -159,6 +175,7 @@ def test_a_plan_goes_on_with_the_gait_beyond_its_last_knot_where_others_hold():
 
 # ----------------------------------------------------------------------------- rotation defaults
 
+
 @pytest.fixture(scope="module")
 def hand_model():
     from primpc_drake.models.grasp import hand_scene_with_grasp
@@ -177,7 +194,7 @@ def test_rotation_defaults_to_the_gait_phase_about_the_shipped_cycle(hand_model)
     assert space.phase_rate_rad_s == pytest.approx(math.radians(66.1031))  # the cycle gait's speed
     assert space.correction_decay_s == 0.2
     explore, refine = space.floors()
-    np.testing.assert_allclose(explore[:1 + 7], np.concatenate(([0.1], 0.1 * space.primitive.coef_range)))
+    np.testing.assert_allclose(explore[: 1 + 7], np.concatenate(([0.1], 0.1 * space.primitive.coef_range)))
     np.testing.assert_allclose(refine[8:], 0.1)  # the paper's residual floors
     # The grasp's command starts the plan on the cycle's nearest point, exactly reproduced.
     u = hand_model.key("grasp").ctrl
@@ -187,7 +204,7 @@ def test_rotation_defaults_to_the_gait_phase_about_the_shipped_cycle(hand_model)
 
 
 def test_without_gait_phase_rotation_is_the_papers_space_with_the_hand_picked_primitive(hand_model):
-    from primpc_drake.planning.action_space import PrimitiveResidualSpace
+    from primpc_drake.planning.action_spaces import PrimitiveResidualSpace
     from primpc_drake.tasks.registry import get_task
 
     entry = get_task("rotation")
@@ -212,11 +229,11 @@ def test_gait_phase_with_a_primitive_without_cycle_names_the_file(hand_model, tm
 
 
 def test_an_arm_hand_space_goes_on_with_its_hands_gait_and_holds_the_pose():
-    from primpc_drake.planning.action_space import ArmHandSpace
+    from primpc_drake.planning.action_spaces import ArmHandSpace
 
     hand = GaitPhaseSpace(primitive(GaitCycle(circle_cycle().q, PERIOD, rate_rad_s=0.8)), LOW, HIGH)
     space = ArmHandSpace(hand, pos_low_m=[-1, -1, 0], pos_high_m=[1, 1, 1])
     end = np.concatenate((hand.latent_from_control(hand.primitive.cycle.q[5]), [0.1, 0.2, 0.3, 0.0, 0.1, 0.0]))
     went_on = space.continue_latent(end, np.array([0.0, 0.5]))
     np.testing.assert_allclose(went_on[:, 0], end[0] + 0.8 * np.array([0.0, 0.5]))
-    np.testing.assert_array_equal(went_on[:, hand.dim:], np.tile(end[hand.dim:], (2, 1)))
+    np.testing.assert_array_equal(went_on[:, hand.dim :], np.tile(end[hand.dim :], (2, 1)))

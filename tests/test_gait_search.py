@@ -19,6 +19,8 @@ from primpc_drake.primitives.gait_search import (
     search_gaits,
 )
 
+pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
+
 SCENE = HandSceneConfig(object_af_m=0.040)
 SCRIPT = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"
 # The search's best gait (scripts/search_rotation_gaits.py), 4 s instead of 12.
@@ -51,8 +53,9 @@ def test_search_is_deterministic_ranks_best_first_and_disqualifies_drops(model):
     assert rates == sorted(rates, reverse=True)
     for r in a:
         assert len(r.validation) == 1 + len(config.variations)
-        assert r.qualified == all(v.drop_time_s is None and v.median_drift_m <= config.max_median_drift_m
-                                  for v in r.validation)
+        assert r.qualified == all(
+            v.drop_time_s is None and v.median_drift_m <= config.max_median_drift_m for v in r.validation
+        )
         assert (r.robust_rate_deg_s == -np.inf) == (not r.qualified)
 
 

@@ -60,8 +60,9 @@ def _drop_fraction(timestep_s, sigma_rad, samples=48, seed=0):
     knots = data.ctrl + sigma_rad * np.random.default_rng(seed).standard_normal((samples, 6, model.nu))
     knots[:, 0] = data.ctrl
     steps = round(0.5 / timestep_s)
-    ctrl = np.clip(interpolate(knots, knot_times(0.5, 6), np.arange(steps) * timestep_s, "cubic"),
-                   *model.actuator_ctrlrange.T)
+    ctrl = np.clip(
+        interpolate(knots, knot_times(0.5, 6), np.arange(steps) * timestep_s, "cubic"), *model.actuator_ctrlrange.T
+    )
     _, sensordata = rollout.rollout(model, mujoco.MjData(model), np.tile(state, (samples, 1)), ctrl)
     table = sensordata[:, :, model.sensor("object_table_contact").adr[0]]
     return float(np.mean(table.max(axis=1) > 0))

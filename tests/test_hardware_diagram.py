@@ -45,17 +45,21 @@ from primpc_drake.systems.allegro_hardware import (
 from primpc_drake.systems.mujoco_plant import MujocoPlant
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
 
+pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
+
 TINY = PlannerSettings(num_samples=8, optimizer=CemConfig(num_elites=2), nthread=1)
 RELAXED = SafetyConfig(position_timeout_s=0.2, command_timeout_periods=50.0, startup_timeout_s=3.0)
 
 
-def tiny_config(timing: str = "realtime", pose: str = "fake_udp", safety: SafetyConfig = RELAXED,
-                seconds: float = 1.0) -> HardwareConfig:
+def tiny_config(
+    timing: str = "realtime", pose: str = "fake_udp", safety: SafetyConfig = RELAXED, seconds: float = 1.0
+) -> HardwareConfig:
     config = HardwareConfig(
         duration_s=seconds,
         controller=ControllerConfig(mpc=SamplingMpcConfig(timing=timing), planner=TINY),
         interface=AllegroHardwareConfig(startup_wait_s=3.0, command_ramp_s=0.3),
-        object_pose=ObjectPoseConfig(source=pose))
+        object_pose=ObjectPoseConfig(source=pose),
+    )
     config = emulation_config(config)
     return dataclasses.replace(config, driver=dataclasses.replace(config.driver, safety=safety))
 
@@ -74,6 +78,7 @@ def status_of(hw, root_context) -> dict[str, float]:
 
 
 # -- structure (no hardware started) -------------------------------------------------------
+
 
 def test_the_controller_subdiagram_is_the_one_the_simulation_builds(monkeypatch):
     # One function builds both: the hardware module uses the controller module's builder.
@@ -103,9 +108,13 @@ def test_the_controller_subdiagram_is_the_one_the_simulation_builds(monkeypatch)
         assert sim_args[1].opt.timestep == hw_args[1].opt.timestep
 
         def ports(diagram):
-            return ({diagram.get_input_port(i).get_name(): diagram.get_input_port(i).size()
-                     for i in range(diagram.num_input_ports())},
-                    {diagram.get_output_port(i).get_name() for i in range(diagram.num_output_ports())})
+            return (
+                {
+                    diagram.get_input_port(i).get_name(): diagram.get_input_port(i).size()
+                    for i in range(diagram.num_input_ports())
+                },
+                {diagram.get_output_port(i).get_name() for i in range(diagram.num_output_ports())},
+            )
 
         assert ports(sim_parts.diagram) == ports(hw_parts.diagram)
         inner = {s.get_name() for s in hw_parts.diagram.GetSystems()}
@@ -143,6 +152,7 @@ controller: {planner: {num_samples: 64}}
 
 
 # -- the interface alone, with a scripted driver (no threads, no real time) -----------------
+
 
 class ScriptedDriver:
     """The driver API with positions and faults set by the test."""
@@ -182,8 +192,13 @@ def test_interface_maps_host_stamps_to_drake_time_ramps_and_latches_a_fault():
     clock = ManualClock(100.0)
     driver = ScriptedDriver(clock)
     pose = np.array([0.01, 0.02, 0.1, 1.0, 0.0, 0.0, 0.0])
-    system = AllegroHardwareInterface(driver, ConstantPoseSource(pose, clock=clock),
-                                      AllegroHardwareConfig(command_ramp_s=0.03), initial_pose=pose, clock=clock)
+    system = AllegroHardwareInterface(
+        driver,
+        ConstantPoseSource(pose, clock=clock),
+        AllegroHardwareConfig(command_ramp_s=0.03),
+        initial_pose=pose,
+        clock=clock,
+    )
     context = system.CreateDefaultContext()
     system.get_input_port(0).FixValue(context, np.full(16, 1.2))
     simulator = Simulator(system, context)
@@ -223,6 +238,7 @@ def test_interface_maps_host_stamps_to_drake_time_ramps_and_latches_a_fault():
 
 
 # -- real time against the emulator ----------------------------------------------------------
+
 
 @pytest.mark.timeout(60)
 def test_one_second_against_the_emulator_commands_flow_and_positions_return():
@@ -303,8 +319,9 @@ def test_a_fault_injected_in_the_hand_stops_the_simulation_with_the_drivers_mess
 def test_the_cli_runner_reports_a_silenced_hand_as_a_fault():
     safety = dataclasses.replace(RELAXED, position_timeout_s=0.05)
     config = tiny_config(timing="off", pose="constant", safety=safety, seconds=3.0)
-    result = run_hardware(config, emulate=True,
-                          on_started=lambda hw, emulator: emulator.silence())  # no frames at all from now on
+    result = run_hardware(
+        config, emulate=True, on_started=lambda hw, emulator: emulator.silence()
+    )  # no frames at all from now on
     assert result.status == "faulted"
     assert "no position frames from the" in result.error
     metrics = result.metrics
@@ -317,10 +334,27 @@ def test_the_cli_runner_reports_a_silenced_hand_as_a_fault():
 def test_primpc_hardware_emulate_reports_rate_jitter_frames_and_tracking(capsys):
     parser = argparse.ArgumentParser(prog="primpc")
     add_hardware_parser(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(["hardware", "--emulate", "--seconds", "1.0", "--samples", "8", "--threads", "1",
-                              "--position-timeout-ms", "200"])
+    args = parser.parse_args(
+        [
+            "hardware",
+            "--emulate",
+            "--seconds",
+            "1.0",
+            "--samples",
+            "8",
+            "--threads",
+            "1",
+            "--position-timeout-ms",
+            "200",
+        ]
+    )
     assert args.func(args) == 0
     out = capsys.readouterr().out
-    for text in ("command rate:", "jitter of the 333 Hz command period", "frames lost:", "tracking error",
-                 "fake mocap: fixed pose streamed over loopback UDP"):
+    for text in (
+        "command rate:",
+        "jitter of the 333 Hz command period",
+        "frames lost:",
+        "tracking error",
+        "fake mocap: fixed pose streamed over loopback UDP",
+    ):
         assert text in out, out

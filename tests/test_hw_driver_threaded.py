@@ -20,6 +20,8 @@ from primpc_drake.hardware.allegro_limits import JOINT_LOWER_RAD, JOINT_UPPER_RA
 from primpc_drake.hardware.allegro_protocol import Cmd
 from primpc_drake.hardware.driver_status import DriverState
 
+pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
+
 MID = np.clip(np.full(16, 0.4), JOINT_LOWER_RAD, JOINT_UPPER_RAD)
 RELAXED = SafetyConfig(position_timeout_s=0.5, command_timeout_periods=100.0, startup_timeout_s=3.0)
 
@@ -121,8 +123,11 @@ def test_api_is_thread_safe_under_concurrent_use(live):
         except BaseException as exc:  # noqa: BLE001
             errors.append(exc)
 
-    threads = [threading.Thread(target=writer, args=(0.0,)), threading.Thread(target=writer, args=(0.05,)),
-               threading.Thread(target=reader)]
+    threads = [
+        threading.Thread(target=writer, args=(0.0,)),
+        threading.Thread(target=writer, args=(0.05,)),
+        threading.Thread(target=reader),
+    ]
     for thread in threads:
         thread.start()
     time.sleep(0.6)

@@ -31,8 +31,13 @@ def _drain(bus: can.BusABC) -> list[can.Message]:
 
 def test_answers_info_serial_and_requests(pair):
     host, emulator = pair
-    for request, index in ((p.Req.HAND_INFO, 0), (p.Req.SERIAL, 0), (p.Req.FINGER_POSE, 2), (p.Req.IMU, 0),
-                           (p.Req.TEMPERATURE, 1)):
+    for request, index in (
+        (p.Req.HAND_INFO, 0),
+        (p.Req.SERIAL, 0),
+        (p.Req.FINGER_POSE, 2),
+        (p.Req.IMU, 0),
+        (p.Req.TEMPERATURE, 1),
+    ):
         host.send(p.encode_request(request, index))
     emulator.process_incoming()
     answers = _drain(host)
@@ -112,8 +117,11 @@ def test_fault_injection(pair):
 
 
 def test_model_is_menagerie_hand_with_motors():
-    emulator = AllegroHandEmulator(EmulatorConfig(
-        bus=CanBusConfig("virtual", f"emu-{uuid.uuid4().hex[:8]}"), model=EmulatorModelConfig(gravity_on=False)))
+    emulator = AllegroHandEmulator(
+        EmulatorConfig(
+            bus=CanBusConfig("virtual", f"emu-{uuid.uuid4().hex[:8]}"), model=EmulatorModelConfig(gravity_on=False)
+        )
+    )
     try:
         model = emulator.model
         assert model.nu == 16

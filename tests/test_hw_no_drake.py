@@ -18,8 +18,11 @@ def test_no_drake_import_in_hardware_sources():
 
 def test_importing_every_hardware_module_loads_no_drake():
     modules = sorted(f"primpc_drake.hardware.{p.stem}" for p in HARDWARE_DIR.glob("*.py") if p.stem != "__init__")
-    code = ("import sys\n" + "".join(f"import {m}\n" for m in modules)
-            + "bad = [m for m in sys.modules if m.split('.')[0] in ('pydrake', 'franky')]\n"
-              "assert not bad, bad\n")
+    code = (
+        "import sys\n"
+        + "".join(f"import {m}\n" for m in modules)
+        + "bad = [m for m in sys.modules if m.split('.')[0] in ('pydrake', 'franky')]\n"
+        "assert not bad, bad\n"
+    )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr

@@ -24,7 +24,7 @@ def _assert_frames_in_limits(frames: list[can.Message]) -> int:
         if Cmd.SET_TORQUE <= message_id < Cmd.SET_TORQUE + 4:
             assert frame.dlc == 8 and not frame.is_extended_id
             finger, pwm = decode_set_torque(frame)
-            limit = PWM_LIMIT[4 * finger:4 * finger + 4]
+            limit = PWM_LIMIT[4 * finger : 4 * finger + 4]
             assert np.all(np.abs(pwm.astype(int)) <= limit), (finger, pwm, limit)
             count += 1
     return count
@@ -65,12 +65,18 @@ def _run_ops(ops) -> int:
             core.handle_frame(can.Message(arbitration_id=wire_id(0x20 + op[1]), is_extended_id=False, data=data), now)
         elif kind == "pose_set":  # a complete cycle: the PD runs and a torque batch is due
             for finger in range(4):
-                data = np.asarray(op[1][4 * finger:4 * finger + 4], dtype="<i2").tobytes()
-                core.handle_frame(can.Message(arbitration_id=wire_id(0x20 + finger), is_extended_id=False,
-                                              data=data), now)
+                data = np.asarray(op[1][4 * finger : 4 * finger + 4], dtype="<i2").tobytes()
+                core.handle_frame(
+                    can.Message(arbitration_id=wire_id(0x20 + finger), is_extended_id=False, data=data), now
+                )
         elif kind == "frame":
-            msg = can.Message(arbitration_id=op[1], is_extended_id=False, data=op[2],
-                              is_remote_frame=op[3], dlc=len(op[2]) if not op[3] else 0)
+            msg = can.Message(
+                arbitration_id=op[1],
+                is_extended_id=False,
+                data=op[2],
+                is_remote_frame=op[3],
+                dlc=len(op[2]) if not op[3] else 0,
+            )
             core.handle_frame(msg, now)
         else:
             now += op[1]
@@ -94,8 +100,14 @@ def test_the_fuzz_ops_reach_the_torque_path():
     # The ops above do produce torque frames (the property is not vacuous), including
     # for extreme targets and encoder counts.
     extreme = [32767, -32768] * 8
-    ops = [("pose_set", extreme), ("target", np.full(16, 1e300), 0.0), ("pose_set", extreme[::-1]),
-           ("advance", 0.003), ("target", np.full(16, -1e300), 0.003), ("pose_set", extreme)]
+    ops = [
+        ("pose_set", extreme),
+        ("target", np.full(16, 1e300), 0.0),
+        ("pose_set", extreme[::-1]),
+        ("advance", 0.003),
+        ("target", np.full(16, -1e300), 0.003),
+        ("pose_set", extreme),
+    ]
     assert _run_ops(ops) == 12
 
 
@@ -107,6 +119,7 @@ def _shared_rig():
     global _RIG
     if _RIG is None:
         from primpc_drake.hardware.lockstep_rig import LockstepRig
+
         _RIG = LockstepRig()
         _RIG.step(2)
     return _RIG

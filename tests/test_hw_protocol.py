@@ -76,8 +76,9 @@ def test_requests_are_rtr_with_dlc_zero():
 
 
 def test_decode_finger_pose_scale():
-    msg = can.Message(arbitration_id=0x84, is_extended_id=False,
-                      data=bytes([0x00, 0x10, 0x00, 0xF0, 0x01, 0x00, 0xFF, 0x7F]))
+    msg = can.Message(
+        arbitration_id=0x84, is_extended_id=False, data=bytes([0x00, 0x10, 0x00, 0xF0, 0x01, 0x00, 0xFF, 0x7F])
+    )
     finger, q = p.decode_finger_pose(msg)
     assert finger == 1  # middle
     # 4096 counts * 333.3 / 65536 = 20.83125 deg
@@ -95,8 +96,9 @@ def test_finger_pose_round_trip_within_one_count():
 
 
 def test_decode_hand_info_status_bits():
-    msg = can.Message(arbitration_id=0x200, is_extended_id=False,
-                      data=bytes([0x00, 0x04, 0x23, 0x01, 0x00, 0x1E, 0x03, 0x00]))
+    msg = can.Message(
+        arbitration_id=0x200, is_extended_id=False, data=bytes([0x00, 0x04, 0x23, 0x01, 0x00, 0x1E, 0x03, 0x00])
+    )
     info = p.decode_hand_info(msg)
     assert info.hardware_version == 0x0400 and info.hand_version == 4
     assert info.firmware_version == 0x0123
@@ -120,10 +122,16 @@ def test_decode_serial_temperature_imu():
     assert p.decode_imu(imu) == (1, 2, 3)
 
 
-@pytest.mark.parametrize("decoder, arbitration_id, length", [
-    (p.decode_finger_pose, 0x80, 7), (p.decode_finger_pose, 0x80, 0),
-    (p.decode_hand_info, 0x200, 6), (p.decode_serial, 0x220, 7), (p.decode_set_period, 0x204, 5),
-])
+@pytest.mark.parametrize(
+    "decoder, arbitration_id, length",
+    [
+        (p.decode_finger_pose, 0x80, 7),
+        (p.decode_finger_pose, 0x80, 0),
+        (p.decode_hand_info, 0x200, 6),
+        (p.decode_serial, 0x220, 7),
+        (p.decode_set_period, 0x204, 5),
+    ],
+)
 def test_wrong_dlc_is_a_frame_error(decoder, arbitration_id, length):
     with pytest.raises(p.FrameError):
         decoder(can.Message(arbitration_id=arbitration_id, is_extended_id=False, data=bytes(length)))

@@ -42,11 +42,11 @@ def _assert_fault_shutdown(rig: LockstepRig, start: int) -> None:
     frames = _frames_since(rig, start)
     off = [i for i, f in enumerate(frames) if f.message_id == Cmd.SYSTEM_OFF]
     assert off, "SYSTEM_OFF was not sent"
-    torque_before = [f for f in frames[:off[0]] if Cmd.SET_TORQUE <= f.message_id < Cmd.SET_TORQUE + 4]
+    torque_before = [f for f in frames[: off[0]] if Cmd.SET_TORQUE <= f.message_id < Cmd.SET_TORQUE + 4]
     last_four = torque_before[-4:]
     assert sorted(f.message_id for f in last_four) == [0x60, 0x61, 0x62, 0x63]
     assert all(f.data == bytes(8) for f in last_four)
-    assert not any(Cmd.SET_TORQUE <= f.message_id < Cmd.SET_TORQUE + 4 for f in frames[off[0]:])
+    assert not any(Cmd.SET_TORQUE <= f.message_id < Cmd.SET_TORQUE + 4 for f in frames[off[0] :])
     assert not rig.emulator.servo_on
 
 
@@ -56,8 +56,12 @@ def test_startup_sequence_order():
         assert first_five == []
         rig.emulator.process_incoming()
         assert rig.emulator.commands_received()[:5] == [
-            (Cmd.SYSTEM_OFF, False), (Req.HAND_INFO, True), (Req.SERIAL, True),
-            (Cmd.SET_PERIOD, False), (Cmd.SYSTEM_ON, False)]
+            (Cmd.SYSTEM_OFF, False),
+            (Req.HAND_INFO, True),
+            (Req.SERIAL, True),
+            (Cmd.SET_PERIOD, False),
+            (Cmd.SYSTEM_ON, False),
+        ]
         assert rig.emulator.received[3].data == bytes([3, 0, 0, 0, 0, 0])  # {3 ms, 0, 0}
         assert rig.emulator.streaming and rig.emulator.servo_on
         rig.step(2)
@@ -218,10 +222,13 @@ def test_bus_error_frame_faults(rig):
     _assert_fault_shutdown(rig, mark)
 
 
-@pytest.mark.parametrize("bits, text", [
-    (StatusBit.HIGH_TEMPERATURE_FAULT, "high temperature"),
-    (StatusBit.INTERNAL_COMMUNICATION_FAULT, "internal communication"),
-])
+@pytest.mark.parametrize(
+    "bits, text",
+    [
+        (StatusBit.HIGH_TEMPERATURE_FAULT, "high temperature"),
+        (StatusBit.INTERNAL_COMMUNICATION_FAULT, "internal communication"),
+    ],
+)
 def test_fault_bit_in_info_frame_faults(rig, bits, text):
     rig.step(2)
     _track(rig, MID, 10)
@@ -319,10 +326,14 @@ def test_adapter_exceptions_fault(where):
     try:
         driver.start(threaded=False)
         for _ in range(5):
-            emulator.tick(); driver.poll(); clock.advance(0.003)
+            emulator.tick()
+            driver.poll()
+            clock.advance(0.003)
         driver.set_position_targets(MID, clock())
         setattr(flaky, f"fail_{where}", True)
-        emulator.tick(); driver.poll(); clock.advance(0.003)
+        emulator.tick()
+        driver.poll()
+        clock.advance(0.003)
         status = driver.status()
         assert status.state is DriverState.FAULTED and "CAN bus error" in status.message
         if where == "recv":  # the send path still works: the shutdown frames went out

@@ -33,8 +33,10 @@ def test_a_run_that_ends_early_gets_a_last_line_where_it_stopped():
     for t in (0.1, 0.3, 0.4):  # Stop clicked at 0.4 s
         progress.advance(t, t)
     progress.close()
-    assert log.getvalue().splitlines() == ["sim 0.30/1.00 s (30%), wall 0.3 s, rtf 1.00",
-                                           "sim 0.40/1.00 s (40%), wall 0.4 s, rtf 1.00"]
+    assert log.getvalue().splitlines() == [
+        "sim 0.30/1.00 s (30%), wall 0.3 s, rtf 1.00",
+        "sim 0.40/1.00 s (40%), wall 0.4 s, rtf 1.00",
+    ]
 
 
 def test_a_chunk_bigger_than_the_step_prints_once_not_once_per_step_it_crossed():
@@ -43,8 +45,10 @@ def test_a_chunk_bigger_than_the_step_prints_once_not_once_per_step_it_crossed()
     progress.advance(0.12, 1.0)  # crosses 5 % and 10 %
     progress.advance(0.14, 1.2)  # still below 15 %
     progress.advance(0.15, 1.5)
-    assert log.getvalue().splitlines() == ["sim 0.12/1.00 s (12%), wall 1.0 s, rtf 0.12",
-                                           "sim 0.15/1.00 s (15%), wall 1.5 s, rtf 0.10"]
+    assert log.getvalue().splitlines() == [
+        "sim 0.12/1.00 s (12%), wall 1.0 s, rtf 0.12",
+        "sim 0.15/1.00 s (15%), wall 1.5 s, rtf 0.10",
+    ]
 
 
 def test_on_a_terminal_it_is_a_tqdm_bar_with_the_real_time_factor():
@@ -65,8 +69,12 @@ def test_bad_totals_and_steps_are_refused():
 
 
 def test_primpc_sim_on_a_log_prints_each_line_once(tmp_path, capsys):
-    config = SimulationConfig(task="hold", duration_s=0.5, logging=LoggingConfig(plots=False, replay=False),
-                              controller=ControllerConfig(mpc=SamplingMpcConfig(timing="off")))
+    config = SimulationConfig(
+        task="hold",
+        duration_s=0.5,
+        logging=LoggingConfig(plots=False, replay=False),
+        controller=ControllerConfig(mpc=SamplingMpcConfig(timing="off")),
+    )
     run_simulation(config, tmp_path / "run", progress=True)  # stderr is captured: not a terminal
     lines = [line.split(", wall")[0] for line in capsys.readouterr().err.splitlines() if line.startswith("sim ")]
     # 0.05 s chunks of a 0.5 s run: every chunk is another 10 %, past the 5 % step.

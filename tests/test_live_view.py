@@ -28,9 +28,15 @@ from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
 from primpc_drake.tasks.registry import get_task
 from primpc_drake.tasks.tunable import TaskTuning
 
+pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
+
 TINY = PlannerSettings(num_samples=8, optimizer=CemConfig(num_elites=2), nthread=1)
-ROTATION = SimulationConfig(task="rotation", duration_s=0.3, controller=ControllerConfig(planner=TINY),
-                            logging=LoggingConfig(plots=False, replay=False))
+ROTATION = SimulationConfig(
+    task="rotation",
+    duration_s=0.3,
+    controller=ControllerConfig(planner=TINY),
+    logging=LoggingConfig(plots=False, replay=False),
+)
 # Simulated timing: an update every 38 ms from 2 ms.
 UPDATES_S = [0.002 + 0.038 * k for k in range(6)]
 
@@ -52,11 +58,26 @@ def test_the_knobs_are_n_and_the_weights_and_floors_the_running_task_uses():
         return [k.name for k in TaskTuning(entry, model, options, 8, made_task, space).knobs]
 
     assert names("rotation", {}) == [
-        "num_samples", "w_pos", "w_par", "w_perp", "residual_explore_rad", "residual_refine_rad",
-        "coef_explore_scale", "coef_refine_scale", "phase_explore_rad", "phase_refine_rad"]
+        "num_samples",
+        "w_pos",
+        "w_par",
+        "w_perp",
+        "residual_explore_rad",
+        "residual_refine_rad",
+        "coef_explore_scale",
+        "coef_refine_scale",
+        "phase_explore_rad",
+        "phase_refine_rad",
+    ]
     # Joint space has no coefficients and no phase.
     assert names("rotation", {"action_space": "joint"}) == [
-        "num_samples", "w_pos", "w_par", "w_perp", "residual_explore_rad", "residual_refine_rad"]
+        "num_samples",
+        "w_pos",
+        "w_par",
+        "w_perp",
+        "residual_explore_rad",
+        "residual_refine_rad",
+    ]
     assert names("hold", {}) == ["num_samples", "w_pos", "w_rot", "sigma_explore_rad", "sigma_refine_rad"]
 
 
@@ -85,8 +106,9 @@ def test_a_slider_set_from_the_test_is_used_by_the_next_planner_update(meshcat):
     # The planner itself ran 12 rollouts, and the task it scores with has the new weight.
     assert inner.last_costs.shape == (12,) and inner.last_stats.steps_budget == 12 * inner.horizon_steps
     assert sim.task.config.w_pos == 5e4 and sim.task.config.w_perp == 100.0
-    assert sim.live_view.changes() == [{"time_s": pytest.approx(0.116), "num_samples": 12.0, "w_pos": 5e4,
-                                        "residual_explore_rad": 0.7}]
+    assert sim.live_view.changes() == [
+        {"time_s": pytest.approx(0.116), "num_samples": 12.0, "w_pos": 5e4, "residual_explore_rad": 0.7}
+    ]
     # What the view shows: the scene, the best rollout's object path, the time read-out.
     assert meshcat.GetSliderValue(SIM_TIME_SLIDER) == pytest.approx(0.2)
     assert meshcat.GetSliderValue(RTF_SLIDER) > 0
@@ -141,21 +163,23 @@ def test_stop_ends_the_run_and_config_yaml_repeats_it_with_the_final_values(mesh
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert metrics["status"] == "stopped" and metrics["live_tuning"]["stopped"] is True
     # Moved during the update at 0.040 s, read before the one at 0.078 s, which used them.
-    assert metrics["live_tuning"]["changes"] == [{"time_s": pytest.approx(0.078), "num_samples": 10.0,
-                                                  "w_perp": 50.0}]
+    assert metrics["live_tuning"]["changes"] == [{"time_s": pytest.approx(0.078), "num_samples": 10.0, "w_perp": 50.0}]
     final = load_simulation_config(tmp_path / "run" / "config.yaml")
     assert final.controller.planner.num_samples == 10 and final.controller.planner.optimizer.num_elites == 2
     assert dict(final.task_options) == {"w_perp": 50.0}
     assert load_simulation_config(tmp_path / "run" / "config_initial.yaml") == ROTATION
     assert final == dataclasses.replace(
-        ROTATION, task_options={"w_perp": 50.0},
-        controller=dataclasses.replace(ROTATION.controller, planner=dataclasses.replace(TINY, num_samples=10)))
+        ROTATION,
+        task_options={"w_perp": 50.0},
+        controller=dataclasses.replace(ROTATION.controller, planner=dataclasses.replace(TINY, num_samples=10)),
+    )
     assert metrics["config"]["controller"]["planner"]["num_samples"] == 10
 
 
 def test_realtime_timing_takes_a_slider_at_the_first_update_planned_after_it(meshcat):
-    config = dataclasses.replace(ROTATION, controller=dataclasses.replace(
-        ROTATION.controller, mpc=SamplingMpcConfig(timing="realtime")))
+    config = dataclasses.replace(
+        ROTATION, controller=dataclasses.replace(ROTATION.controller, mpc=SamplingMpcConfig(timing="realtime"))
+    )
     sim = build_simulation_diagram(config, meshcat=meshcat)
     try:
         simulator = Simulator(sim.diagram)
@@ -174,8 +198,9 @@ def test_realtime_timing_takes_a_slider_at_the_first_update_planned_after_it(mes
 
 
 def test_timing_off_shows_the_plant_without_sliders(meshcat):
-    config = dataclasses.replace(ROTATION, task="hold", controller=dataclasses.replace(
-        ROTATION.controller, mpc=SamplingMpcConfig(timing="off")))
+    config = dataclasses.replace(
+        ROTATION, task="hold", controller=dataclasses.replace(ROTATION.controller, mpc=SamplingMpcConfig(timing="off"))
+    )
     sim = build_simulation_diagram(config, meshcat=meshcat)
     try:
         simulator = Simulator(sim.diagram)
@@ -196,10 +221,14 @@ def test_primpc_hardware_meshcat_shows_the_estimate_and_takes_sliders(meshcat):
     from primpc_drake.systems.allegro_hardware import AllegroHardwareConfig
 
     # As tests/test_hardware_diagram.py: the emulated hand, watchdogs relaxed for a loaded machine.
-    config = emulation_config(HardwareConfig(
-        duration_s=0.5, controller=ControllerConfig(mpc=SamplingMpcConfig(timing="realtime"), planner=TINY),
-        interface=AllegroHardwareConfig(startup_wait_s=3.0, command_ramp_s=0.3),
-        object_pose=ObjectPoseConfig(source="fake_udp")))
+    config = emulation_config(
+        HardwareConfig(
+            duration_s=0.5,
+            controller=ControllerConfig(mpc=SamplingMpcConfig(timing="realtime"), planner=TINY),
+            interface=AllegroHardwareConfig(startup_wait_s=3.0, command_ramp_s=0.3),
+            object_pose=ObjectPoseConfig(source="fake_udp"),
+        )
+    )
     safety = SafetyConfig(position_timeout_s=0.2, command_timeout_periods=50.0, startup_timeout_s=3.0)
     config = dataclasses.replace(config, driver=dataclasses.replace(config.driver, safety=safety))
 
@@ -220,8 +249,20 @@ def test_primpc_hardware_meshcat_shows_the_estimate_and_takes_sliders(meshcat):
 def test_primpc_sim_meshcat_runs_and_bad_ports_get_one_line_errors(tmp_path, capsys):
     from primpc_drake.cli import main
 
-    args = ["sim", "hold", "--seconds", "0.1", "--samples", "8", "--threads", "1", "--quiet", "--no-replay",
-            "--no-plots", "--meshcat"]
+    args = [
+        "sim",
+        "hold",
+        "--seconds",
+        "0.1",
+        "--samples",
+        "8",
+        "--threads",
+        "1",
+        "--quiet",
+        "--no-replay",
+        "--no-plots",
+        "--meshcat",
+    ]
     assert main(args + ["--out", str(tmp_path / "run")]) == 0
     err = capsys.readouterr().err
     assert "live view: http://localhost:" in err
@@ -231,11 +272,13 @@ def test_primpc_sim_meshcat_runs_and_bad_ports_get_one_line_errors(tmp_path, cap
     assert not (tmp_path / "run" / "config_initial.yaml").exists()  # nothing moved: config.yaml is the start's
 
     assert main(args + ["--meshcat-port", "70000", "--out", str(tmp_path / "bad")]) == 2
-    assert capsys.readouterr().err.strip() == \
-        "primpc: error: --meshcat-port must be a TCP port 1-65535, got 70000"
+    assert capsys.readouterr().err.strip() == "primpc: error: --meshcat-port must be a TCP port 1-65535, got 70000"
     taken = Meshcat()
     port = taken.port()
     assert main(args + ["--meshcat-port", str(port), "--out", str(tmp_path / "taken")]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
-    assert lines[-1] == f"primpc: error: Meshcat could not start on localhost:{port}: Meshcat failed to open a " \
-                        "websocket port." and not (tmp_path / "taken").exists()
+    assert (
+        lines[-1]
+        == f"primpc: error: Meshcat could not start on localhost:{port}: Meshcat failed to open a websocket port."
+        and not (tmp_path / "taken").exists()
+    )

@@ -48,9 +48,16 @@ def blocks(labels, samples_per_block):
 def write_mat(path, glove, labels, subject, exercise, samples_per_block=None, **extra):
     samples_per_block = samples_per_block or glove.shape[0] // len(labels)
     restim, rerep = blocks(labels, samples_per_block)
-    contents = {"glove": glove, "restimulus": restim, "rerepetition": rerep, "stimulus": restim,
-                "repetition": rerep, "subject": np.array([[subject]]), "exercise": np.array([[exercise]]),
-                "emg": np.zeros((glove.shape[0], 10))}
+    contents = {
+        "glove": glove,
+        "restimulus": restim,
+        "rerepetition": rerep,
+        "stimulus": restim,
+        "repetition": rerep,
+        "subject": np.array([[subject]]),
+        "exercise": np.array([[exercise]]),
+        "emg": np.zeros((glove.shape[0], 10)),
+    }
     contents.update(extra)
     scipy.io.savemat(path, contents)
     return path
@@ -128,15 +135,20 @@ def test_units_and_calibration():
     np.testing.assert_allclose(joints[:, 0], expected)
     assert joints[0, 0] == 0.0 and joints[-1, 0] == pytest.approx(np.deg2rad(90.0))
     # A reversed sensor (sign -1): large readings are the extended end.
-    reversed_map = tuple(GloveJoint(j.actuator, j.channel, -1.0 if j.channel == 4 else 1.0, j.rom_deg)
-                         for j in DEFAULT_MAPPING)
+    reversed_map = tuple(
+        GloveJoint(j.actuator, j.channel, -1.0 if j.channel == 4 else 1.0, j.rom_deg) for j in DEFAULT_MAPPING
+    )
     flipped = glove_to_joints(glove, NinaproConfig(units="raw", mapping=reversed_map))
     np.testing.assert_allclose(flipped[:, 0], np.deg2rad(90.0) - expected, atol=1e-12)
     # Linear calibration: deg = gain * raw + offset, per sensor.
     gain, offset = [0.5] * NUM_SENSORS, [-60.0] * NUM_SENSORS
-    linear = glove_to_joints(glove, NinaproConfig(units="raw", raw_calibration="linear",
-                                                  raw_gain_deg=tuple(gain), raw_offset_deg=tuple(offset)))
-    np.testing.assert_allclose(linear[:, 0], np.clip(np.deg2rad(0.5 * glove[:, 4] - 60.0), *ALLEGRO_LIMITS_RAD["hand/ffa1"]))
+    linear = glove_to_joints(
+        glove,
+        NinaproConfig(units="raw", raw_calibration="linear", raw_gain_deg=tuple(gain), raw_offset_deg=tuple(offset)),
+    )
+    np.testing.assert_allclose(
+        linear[:, 0], np.clip(np.deg2rad(0.5 * glove[:, 4] - 60.0), *ALLEGRO_LIMITS_RAD["hand/ffa1"])
+    )
 
 
 def test_joint_limits_match_the_allegro_model():
@@ -180,8 +192,13 @@ def test_db2_style_file_at_2khz_is_resampled_to_100hz(tmp_path):
 def _bad(tmp_path, name="S1_A1_E3.mat", drop=(), **override):
     glove = smooth_glove(200)
     restim, rerep = blocks([0, 1], 100)
-    contents = {"glove": glove, "restimulus": restim, "rerepetition": rerep,
-                "subject": np.array([[1]]), "exercise": np.array([[3]])}
+    contents = {
+        "glove": glove,
+        "restimulus": restim,
+        "rerepetition": rerep,
+        "subject": np.array([[1]]),
+        "exercise": np.array([[3]]),
+    }
     contents.update(override)
     for key in drop:
         contents.pop(key)
@@ -189,17 +206,20 @@ def _bad(tmp_path, name="S1_A1_E3.mat", drop=(), **override):
     return tmp_path / name
 
 
-@pytest.mark.parametrize("make, match", [
-    (lambda p: (p / "S1_A1_E3.mat").write_bytes(b"not a mat file") and p / "S1_A1_E3.mat", "not a readable .mat"),
-    (lambda p: _bad(p, drop=("glove",)), r"lacks variable\(s\) \['glove'\]"),
-    (lambda p: _bad(p, drop=("restimulus", "subject")), r"lacks variable\(s\) \['restimulus', 'subject'\]"),
-    (lambda p: _bad(p, glove=np.zeros((200, 18))), r"'glove' must be \(T, 22\)"),
-    (lambda p: _bad(p, glove=np.full((200, 22), np.nan)), "'glove' contains NaN"),
-    (lambda p: _bad(p, restimulus=np.zeros((150, 1))), "'restimulus' must be a \\(200, 1\\) column"),
-    (lambda p: _bad(p, rerepetition=np.full((200, 1), 0.5)), "'rerepetition' must hold non-negative integers"),
-    (lambda p: _bad(p, subject=np.array([[2]])), "variables say subject 2.*name says subject 1"),
-    (lambda p: _bad(p, exercise=np.array([[1, 2]])), "'exercise' must be one number"),
-])
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda p: (p / "S1_A1_E3.mat").write_bytes(b"not a mat file") and p / "S1_A1_E3.mat", "not a readable .mat"),
+        (lambda p: _bad(p, drop=("glove",)), r"lacks variable\(s\) \['glove'\]"),
+        (lambda p: _bad(p, drop=("restimulus", "subject")), r"lacks variable\(s\) \['restimulus', 'subject'\]"),
+        (lambda p: _bad(p, glove=np.zeros((200, 18))), r"'glove' must be \(T, 22\)"),
+        (lambda p: _bad(p, glove=np.full((200, 22), np.nan)), "'glove' contains NaN"),
+        (lambda p: _bad(p, restimulus=np.zeros((150, 1))), "'restimulus' must be a \\(200, 1\\) column"),
+        (lambda p: _bad(p, rerepetition=np.full((200, 1), 0.5)), "'rerepetition' must hold non-negative integers"),
+        (lambda p: _bad(p, subject=np.array([[2]])), "variables say subject 2.*name says subject 1"),
+        (lambda p: _bad(p, exercise=np.array([[1, 2]])), "'exercise' must be one number"),
+    ],
+)
 def test_malformed_files_are_refused_naming_file_and_variable(tmp_path, make, match):
     path = make(tmp_path)
     with pytest.raises(ValueError, match=match) as info:
@@ -217,15 +237,18 @@ def test_directory_errors(tmp_path):
         ninapro_trajectories(tmp_path)
 
 
-@pytest.mark.parametrize("kwargs, field", [
-    ({"database": "db9"}, "database"),
-    ({"units": "grad"}, "units"),
-    ({"raw_calibration": "linear"}, "raw_gain_deg"),
-    ({"range_percentiles": (50.0, 10.0)}, "range_percentiles"),
-    ({"movements": ()}, "movements"),
-    ({"rate_hz": 0.0}, "rate_hz"),
-    ({"mapping": (DEFAULT_MAPPING[0], DEFAULT_MAPPING[0])}, "mapping"),
-])
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"database": "db9"}, "database"),
+        ({"units": "grad"}, "units"),
+        ({"raw_calibration": "linear"}, "raw_gain_deg"),
+        ({"range_percentiles": (50.0, 10.0)}, "range_percentiles"),
+        ({"movements": ()}, "movements"),
+        ({"rate_hz": 0.0}, "rate_hz"),
+        ({"mapping": (DEFAULT_MAPPING[0], DEFAULT_MAPPING[0])}, "mapping"),
+    ],
+)
 def test_bad_config_names_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
         NinaproConfig(**kwargs)
@@ -264,9 +287,22 @@ def test_argparse_options_build_the_config(tmp_path):
     add_ninapro_arguments(parser)
     calibration = tmp_path / "cal.json"
     calibration.write_text(json.dumps({"gain_deg": [1.0] * 22, "offset_deg": [0.0] * 22}))
-    args = parser.parse_args(["--ninapro", str(tmp_path), "--out", "x.npz", "--ninapro-left-handed", "3,7",
-                              "--ninapro-movements", "1-3,5", "--ninapro-db", "db2",
-                              "--ninapro-calibration", str(calibration)])
+    args = parser.parse_args(
+        [
+            "--ninapro",
+            str(tmp_path),
+            "--out",
+            "x.npz",
+            "--ninapro-left-handed",
+            "3,7",
+            "--ninapro-movements",
+            "1-3,5",
+            "--ninapro-db",
+            "db2",
+            "--ninapro-calibration",
+            str(calibration),
+        ]
+    )
     config = ninapro_config_from_args(args)
     assert args.ninapro == str(tmp_path)
     assert config.left_handed_subjects == (3, 7) and config.movements == (1, 2, 3, 5)
@@ -283,13 +319,20 @@ def test_extract_from_cli_style_args(tmp_path):
 
     write_mat(tmp_path / "S1_A1_E3.mat", smooth_glove(800), [0, 1, 0, 2], 1, 3)
     parser = argparse.ArgumentParser()
-    for flag, kind, default in (("--out", str, None), ("--gamma", float, 0.9), ("--components", int, None),
-                                ("--name", str, "custom")):
+    for flag, kind, default in (
+        ("--out", str, None),
+        ("--gamma", float, 0.9),
+        ("--components", int, None),
+        ("--name", str, "custom"),
+    ):
         parser.add_argument(flag, type=kind, default=default)
     add_ninapro_arguments(parser)
     out = tmp_path / "p.npz"
-    primitive = extract_from_args(parser.parse_args(["--ninapro", str(tmp_path), "--out", str(out),
-                                                     "--components", "2", "--ninapro-units", "deg"]))
+    primitive = extract_from_args(
+        parser.parse_args(
+            ["--ninapro", str(tmp_path), "--out", str(out), "--components", "2", "--ninapro-units", "deg"]
+        )
+    )
     assert primitive.dim == 2 and primitive.metadata["name"] == "grasp-ninapro"
     assert load_primitive(out).dim == 2
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
-from primpc_drake.planning.action_space import JointSpace
+from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.optimizers import (
     OPTIMIZERS,
     CemConfig,
@@ -136,8 +136,9 @@ def test_optimisers_are_chosen_by_yaml_tag_and_by_name():
     config = config_from_yaml(data="controller: {planner: {optimizer: !MppiConfig {temperature: 0.3}}}")
     assert config.controller.planner.optimizer == MppiConfig(temperature=0.3)
     assert config_from_yaml(data=config_to_yaml(config)) == config
-    assert config_from_yaml(data="controller: {planner: {optimizer: {num_elites: 4}}}").controller.planner.optimizer \
-        == CemConfig(num_elites=4)  # untagged: CEM, the default
+    assert config_from_yaml(
+        data="controller: {planner: {optimizer: {num_elites: 4}}}"
+    ).controller.planner.optimizer == CemConfig(num_elites=4)  # untagged: CEM, the default
     assert optimizer_config("predictive_sampling") == PredictiveSamplingConfig()
     with pytest.raises(ValueError, match=r"unknown optimizer 'adam'"):
         optimizer_config("adam")

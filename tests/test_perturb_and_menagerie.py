@@ -8,9 +8,21 @@ from primpc_drake.models.menagerie import MenagerieModelNotFound
 from primpc_drake.models.perturb import perturb_object, with_solver
 
 # Constants MuJoCo derives from masses; mj_setConst recomputes them after a mass change.
-DERIVED = {"body_subtreemass", "body_invweight0", "dof_invweight0", "tendon_invweight0",
-           "actuator_acc0", "stat_meanmass", "stat_meaninertia", "cam_pos0", "cam_poscom0",
-           "light_pos0", "light_poscom0", "actuator_length0", "dof_M0"}
+DERIVED = {
+    "body_subtreemass",
+    "body_invweight0",
+    "dof_invweight0",
+    "tendon_invweight0",
+    "actuator_acc0",
+    "stat_meanmass",
+    "stat_meaninertia",
+    "cam_pos0",
+    "cam_poscom0",
+    "light_pos0",
+    "light_poscom0",
+    "actuator_length0",
+    "dof_M0",
+}
 
 
 def _array_fields(model):
@@ -85,9 +97,12 @@ def test_a_relative_menagerie_root_means_relative_to_where_it_was_given(tmp_path
     (tmp_path / "models").mkdir()
     (tmp_path / "elsewhere").mkdir()
     env = {**os.environ, "MENAGERIE_ROOT": "models"}
-    child = ("import os, subprocess, sys, primpc_drake; "
-             "print(subprocess.run([sys.executable, '-c', 'import os; print(os.environ[\"MENAGERIE_ROOT\"])'], "
-             "cwd='elsewhere', capture_output=True, text=True, check=True).stdout.strip())")
-    printed = subprocess.run([sys.executable, "-c", child], cwd=tmp_path, env=env, capture_output=True, text=True,
-                             check=True).stdout.strip()
+    child = (
+        "import os, subprocess, sys, primpc_drake; "
+        "print(subprocess.run([sys.executable, '-c', 'import os; print(os.environ[\"MENAGERIE_ROOT\"])'], "
+        "cwd='elsewhere', capture_output=True, text=True, check=True).stdout.strip())"
+    )
+    printed = subprocess.run(
+        [sys.executable, "-c", child], cwd=tmp_path, env=env, capture_output=True, text=True, check=True
+    ).stdout.strip()
     assert printed == str(tmp_path / "models")

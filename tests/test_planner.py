@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
-from primpc_drake.planning.action_space import JointSpace, PrimitiveResidualSpace
+from primpc_drake.planning.action_spaces import JointSpace, PrimitiveResidualSpace
 from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.planning.plan import Plan, shift_plan
 from primpc_drake.planning.planner import PlannerConfig, SamplingPlanner
@@ -90,6 +90,7 @@ def run_updates(planner, model, count, start_time=0.0):
 
 # --------------------------------------------------------------------------- plans, shift
 
+
 def test_reset_plan_holds_the_current_command(model):
     with SamplingPlanner(model, Reach(model, [0.5, 0.0]), space_of(model), CONFIG) as planner:
         plan = planner.reset(2.0, np.array([0.3, -0.4]))
@@ -135,6 +136,7 @@ def test_plan_rejects_bad_values(model):
 
 
 # ------------------------------------------------------------------------------ planning
+
 
 def test_closed_loop_reaches_the_target(model):
     target = np.array([0.5, -0.3])
@@ -191,9 +193,15 @@ def test_commands_stay_in_range_even_for_an_unreachable_target(model):
 def test_primitive_residual_mean_stays_in_range_for_an_unreachable_target(model):
     # The target pulls x past its limit: without the residual absorbing the clamp, the
     # mean's q_bar + Phi z + dq walks past the limit (every sample there decodes the same).
-    prim = Primitive(joint_names=("x", "y"), q_bar=np.zeros(2), basis=np.array([[1.0], [0.0]]),
-                     coef_min=np.array([-0.5]), coef_max=np.array([0.5]), explained_variance=np.array([1.0]),
-                     metadata={"source": "test"})
+    prim = Primitive(
+        joint_names=("x", "y"),
+        q_bar=np.zeros(2),
+        basis=np.array([[1.0], [0.0]]),
+        coef_min=np.array([-0.5]),
+        coef_max=np.array([0.5]),
+        explained_variance=np.array([1.0]),
+        metadata={"source": "test"},
+    )
     space = PrimitiveResidualSpace(prim, *actuator_ctrl_range(model), residual_floors=(0.5, 0.05))
     with SamplingPlanner(model, Reach(model, [5.0, 0.0]), space, CONFIG) as planner:
         plans = run_updates(planner, model, 10)
@@ -223,6 +231,7 @@ def test_iterations_refit_several_times_per_update(model):
 
 
 # ----------------------------------------------------------------------------------- errors
+
 
 class WrongShapeCost(Reach):
     def running_cost(self, state, sensordata, control):

@@ -34,8 +34,8 @@ def test_pca_recovers_the_planted_basis_and_mean():
 
 def test_gamma_picks_the_fewest_components():
     _, q = _planted(scales=(3.0, 2.0, 1.0), noise=0.0)  # variances 9 : 4 : 1
-    assert extract_primitive([q], NAMES, ExtractionConfig(gamma=0.6)).basis.shape[1] == 1   # 9/14 = .64
-    assert extract_primitive([q], NAMES, ExtractionConfig(gamma=0.9)).basis.shape[1] == 2   # 13/14 = .93
+    assert extract_primitive([q], NAMES, ExtractionConfig(gamma=0.6)).basis.shape[1] == 1  # 9/14 = .64
+    assert extract_primitive([q], NAMES, ExtractionConfig(gamma=0.9)).basis.shape[1] == 2  # 13/14 = .93
     assert extract_primitive([q], NAMES, ExtractionConfig(gamma=0.95)).basis.shape[1] == 3
     assert extract_primitive([q], NAMES, ExtractionConfig(num_components=5)).basis.shape[1] == 5
 
@@ -78,8 +78,12 @@ def test_corrupted_files_are_rejected_with_the_file_named(tmp_path):
         "not_orthonormal": lambda p: _rewrite(p, basis=2 * np.load(good)["basis"]),
         "wrong_shape": lambda p: _rewrite(p, coef_min=np.zeros(7)),
         "bad_json": lambda p: _rewrite(p, metadata_json=np.array("{")),
-        "wrong_version": lambda p: _rewrite(p, metadata_json=np.array(json.dumps(
-            {"format": "primpc-primitive", "format_version": 99, "joint_names": NAMES}))),
+        "wrong_version": lambda p: _rewrite(
+            p,
+            metadata_json=np.array(
+                json.dumps({"format": "primpc-primitive", "format_version": 99, "joint_names": NAMES})
+            ),
+        ),
     }
     for label, corrupt in cases.items():
         path = tmp_path / f"{label}.npz"

@@ -19,14 +19,23 @@ from primpc_drake.experiments.config import campaign_from_mapping
 from primpc_drake.experiments.runner import run_campaign
 from primpc_drake.systems.plan_message import PLAN_INFO_FIELDS
 
+pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
+
 ray = pytest.importorskip("ray")  # the README's test command installs the ray extra
 
 SMALL = {
-    "name": "ray-vs-pool", "trials": 2, "duration_s": 0.3, "threads_per_trial": 1,
-    "base": {"controller": {"planner": {"num_samples": 8, "optimizer": {"num_elites": 2}}},
-             "logging": {"plots": False, "replay": False}},
-    "conditions": [{"name": "ours", "label": "Ours"},
-                   {"name": "joint", "label": "No primitive", "task_options": {"action_space": "joint"}}],
+    "name": "ray-vs-pool",
+    "trials": 2,
+    "duration_s": 0.3,
+    "threads_per_trial": 1,
+    "base": {
+        "controller": {"planner": {"num_samples": 8, "optimizer": {"num_elites": 2}}},
+        "logging": {"plots": False, "replay": False},
+    },
+    "conditions": [
+        {"name": "ours", "label": "Ours"},
+        {"name": "joint", "label": "No primitive", "task_options": {"action_space": "joint"}},
+    ],
 }
 TRIALS = ["joint/trial_000", "joint/trial_001", "ours/trial_000", "ours/trial_001"]
 WALL_CLOCK_RECORD_KEYS = {"host", "started_at", "finished_at", "wall_s"}
@@ -64,8 +73,9 @@ def test_a_campaign_on_a_local_ray_instance_matches_the_process_pool(tmp_path):
         ray_record, ray_metrics, ray_signals = trial(tmp_path / "ray", name)
         pool_record, pool_metrics, pool_signals = trial(tmp_path / "pool", name)
         assert ray_record["status"] == "completed" and ray_record["seed"] == int(name[-1])
-        assert {k: v for k, v in ray_record.items() if k not in WALL_CLOCK_RECORD_KEYS} == \
-            {k: v for k, v in pool_record.items() if k not in WALL_CLOCK_RECORD_KEYS}
+        assert {k: v for k, v in ray_record.items() if k not in WALL_CLOCK_RECORD_KEYS} == {
+            k: v for k, v in pool_record.items() if k not in WALL_CLOCK_RECORD_KEYS
+        }
         assert without_wall_clock(ray_metrics) == without_wall_clock(pool_metrics)
         assert ray_metrics["planner"]["plan_updates"] > 0 and "task_metrics" in ray_metrics
         assert sorted(ray_signals) == sorted(pool_signals)
@@ -75,5 +85,7 @@ def test_a_campaign_on_a_local_ray_instance_matches_the_process_pool(tmp_path):
                 values, other = np.delete(values, compute_wall, axis=1), np.delete(other, compute_wall, axis=1)
             assert values.shape == other.shape and np.array_equal(values, other, equal_nan=True), (name, key)
     # Different seeds and conditions do differ: the comparison above is not vacuous.
-    assert not np.array_equal(trial(tmp_path / "ray", TRIALS[2])[2]["true_state.data"],
-                              trial(tmp_path / "ray", TRIALS[3])[2]["true_state.data"])
+    assert not np.array_equal(
+        trial(tmp_path / "ray", TRIALS[2])[2]["true_state.data"],
+        trial(tmp_path / "ray", TRIALS[3])[2]["true_state.data"],
+    )

@@ -15,12 +15,20 @@ from primpc_drake.experiments.statistics import fisher_test, format_p, rank_sum_
 from primpc_drake.experiments.trials import plan_trials
 
 CAMPAIGN = {
-    "name": "synthetic", "trials": 3, "duration_s": 180.0, "description": "made up numbers",
+    "name": "synthetic",
+    "trials": 3,
+    "duration_s": 180.0,
+    "description": "made up numbers",
     "conditions": [
         {"name": "ours", "label": "Ours", "group": "Ours", "num_samples": 350},
         {"name": "ours_n100", "label": "Ours N=100", "group": "Ours", "num_samples": 100},
-        {"name": "noprim", "label": "No primitive", "group": "No primitive", "num_samples": 350,
-         "task_options": {"action_space": "joint"}},
+        {
+            "name": "noprim",
+            "label": "No primitive",
+            "group": "No primitive",
+            "num_samples": 350,
+            "task_options": {"action_space": "joint"},
+        },
         {"name": "no_constraint", "label": "No constraint", "task_options": {"drop_constraint": False}},
         {"name": "grasp_ours", "label": "Ours", "task": "grasp", "vary_placement": False, "paper": "90% (9/10)"},
         {"name": "grasp_noprim", "label": "No primitive", "task": "grasp", "vary_placement": False},
@@ -28,32 +36,53 @@ CAMPAIGN = {
         {"name": "reorient_free", "label": "Without constraint", "task": "reorientation"},
     ],
     "experiments": [
-        {"name": "budget", "kind": "rotation_budget", "reference": "ours",
-         "conditions": ["ours_n100", "ours", "noprim"]},
-        {"name": "ablation", "kind": "rotation_ablation", "reference": "ours",
-         "conditions": ["ours", "no_constraint", "noprim"], "pooled": ["noprim"]},
+        {
+            "name": "budget",
+            "kind": "rotation_budget",
+            "reference": "ours",
+            "conditions": ["ours_n100", "ours", "noprim"],
+        },
+        {
+            "name": "ablation",
+            "kind": "rotation_ablation",
+            "reference": "ours",
+            "conditions": ["ours", "no_constraint", "noprim"],
+            "pooled": ["noprim"],
+        },
         {"name": "mismatch", "kind": "model_mismatch", "reference": "ours", "conditions": ["ours", "no_constraint"]},
         {"name": "grasp", "kind": "grasp", "reference": "grasp_ours", "conditions": ["grasp_ours", "grasp_noprim"]},
-        {"name": "reorientation", "kind": "reorientation", "reference": "reorient",
-         "conditions": ["reorient", "reorient_free"]},
+        {
+            "name": "reorientation",
+            "kind": "reorientation",
+            "reference": "reorient",
+            "conditions": ["reorient", "reorient_free"],
+        },
     ],
 }
 
 # condition -> per trial: task_metrics (None: the trial failed)
 ROTATION = {
-    "ours": [dict(attempts=3, successes=3, turn_speeds_deg_s=[18.0, 19.0, 20.0], drops=0),
-             dict(attempts=2, successes=2, turn_speeds_deg_s=[17.0, 21.0], drops=0),
-             dict(attempts=2, successes=2, turn_speeds_deg_s=[19.5, 18.5], drops=0)],
+    "ours": [
+        dict(attempts=3, successes=3, turn_speeds_deg_s=[18.0, 19.0, 20.0], drops=0),
+        dict(attempts=2, successes=2, turn_speeds_deg_s=[17.0, 21.0], drops=0),
+        dict(attempts=2, successes=2, turn_speeds_deg_s=[19.5, 18.5], drops=0),
+    ],
     "ours_n100": [dict(attempts=1, successes=0, turn_speeds_deg_s=[], drops=1)] * 3,
-    "noprim": [dict(attempts=1, successes=0, turn_speeds_deg_s=[], drops=1, max_rotation_per_attempt_deg=[a])
-               for a in (130.0, 150.0, 120.0)],
-    "no_constraint": [dict(attempts=3, successes=2, turn_speeds_deg_s=[20.0, 22.0], drops=1),
-                      dict(attempts=2, successes=1, turn_speeds_deg_s=[21.0], drops=1),
-                      None],
+    "noprim": [
+        dict(attempts=1, successes=0, turn_speeds_deg_s=[], drops=1, max_rotation_per_attempt_deg=[a])
+        for a in (130.0, 150.0, 120.0)
+    ],
+    "no_constraint": [
+        dict(attempts=3, successes=2, turn_speeds_deg_s=[20.0, 22.0], drops=1),
+        dict(attempts=2, successes=1, turn_speeds_deg_s=[21.0], drops=1),
+        None,
+    ],
 }
 GRASP = {"grasp_ours": [True, True, False], "grasp_noprim": [False, False, False]}
-REORIENT = {"reorient": [(True, 52.0, 7.5), (True, 52.0, 8.0), (False, 30.0, 9.0)],
-            "reorient_free": [(False, 20.0, 8.5), (False, 12.0, 8.0), (True, 52.0, 7.0)]}
+REORIENT = {
+    "reorient": [(True, 52.0, 7.5), (True, 52.0, 8.0), (False, 30.0, 9.0)],
+    "reorient_free": [(False, 20.0, 8.5), (False, 12.0, 8.0), (True, 52.0, 7.0)],
+}
 
 
 def write_synthetic_campaign(out: pathlib.Path) -> None:
@@ -72,18 +101,32 @@ def write_synthetic_campaign(out: pathlib.Path) -> None:
             task = {"success": GRASP[spec.condition][k]}
         else:
             done, active, rmse = REORIENT[spec.condition][k]
-            task = {"completed": done, "active_duration_s": active, "heading_rmse_deg": rmse, "hold_error_deg": 1.8,
-                    "heading_time_s": [0.0, 1.0, 2.0], "heading_desired_deg": [0.0, 6.0, 12.0],
-                    "heading_measured_deg": [0.0, 5.0, 11.0]}
-        record = {**spec.as_dict(), "status": "completed" if task is not None else "failed",
-                  "failure": None if task is not None else {"kind": "grasp_not_found",
-                                                             "message": "GraspNotFound: object touches the palm"},
-                  "wall_s": 100.0}
+            task = {
+                "completed": done,
+                "active_duration_s": active,
+                "heading_rmse_deg": rmse,
+                "hold_error_deg": 1.8,
+                "heading_time_s": [0.0, 1.0, 2.0],
+                "heading_desired_deg": [0.0, 6.0, 12.0],
+                "heading_measured_deg": [0.0, 5.0, 11.0],
+            }
+        record = {
+            **spec.as_dict(),
+            "status": "completed" if task is not None else "failed",
+            "failure": None
+            if task is not None
+            else {"kind": "grasp_not_found", "message": "GraspNotFound: object touches the palm"},
+            "wall_s": 100.0,
+        }
         (folder / "trial.json").write_text(json.dumps(record))
         if task is not None:
-            metrics = {"status": "completed", "simulated_s": spec.duration_s, "task_metrics": task,
-                       "object": {"dropped": bool(task.get("drops", 0)) or task.get("completed") is False},
-                       "planner": {"mean_compute_wall_s": 0.038 if spec.num_samples == 350 else 0.02}}
+            metrics = {
+                "status": "completed",
+                "simulated_s": spec.duration_s,
+                "task_metrics": task,
+                "object": {"dropped": bool(task.get("drops", 0)) or task.get("completed") is False},
+                "planner": {"mean_compute_wall_s": 0.038 if spec.num_samples == 350 else 0.02},
+            }
             (folder / "metrics.json").write_text(json.dumps(metrics))
     # One trial that never finished (no trial.json): shown as pending.
     (out / "grasp_noprim" / "trial_002" / "trial.json").unlink()

@@ -131,15 +131,18 @@ def test_violators_stop_at_the_end_of_their_chunk(pusher):
         stop = stops[i]
         np.testing.assert_array_equal(result.state[i, :stop], reference.state[i, :stop])
         # Nothing simulated after the stop: the record repeats the last simulated step.
-        np.testing.assert_array_equal(result.state[i, stop:], np.broadcast_to(result.state[i, stop - 1], (T - stop, result.state.shape[2])))
+        np.testing.assert_array_equal(
+            result.state[i, stop:], np.broadcast_to(result.state[i, stop - 1], (T - stop, result.state.shape[2]))
+        )
     survivors = ~result.violated
     np.testing.assert_array_equal(result.state[survivors], reference.state[survivors])
 
 
 def test_violation_in_the_first_step_stops_everything_after_one_chunk(pusher):
     with RolloutEngine(pusher, nthread=1, chunk_steps=4) as engine:
-        result = engine.run(initial_state(pusher), random_controls(),
-                            constraint=lambda s, d: np.ones(s.shape[:2], dtype=bool))
+        result = engine.run(
+            initial_state(pusher), random_controls(), constraint=lambda s, d: np.ones(s.shape[:2], dtype=bool)
+        )
     assert result.violated.all() and np.all(result.violation_step == 0)
     assert result.steps_simulated == N * 4
 
@@ -178,7 +181,9 @@ def test_state_spec_records_a_subset_of_columns(pusher):
     with RolloutEngine(pusher, nthread=2) as full, RolloutEngine(pusher, nthread=2, state_spec=spec) as part:
         a, b = full.run(x0, u), part.run(x0, u, constraint=never)
         assert part.nstate == pusher.nq + pusher.nv and part.nstate_initial == x0.size
-    np.testing.assert_array_equal(b.state, np.concatenate([a.state[..., cols["qpos"]], a.state[..., cols["qvel"]]], axis=-1))
+    np.testing.assert_array_equal(
+        b.state, np.concatenate([a.state[..., cols["qpos"]], a.state[..., cols["qvel"]]], axis=-1)
+    )
 
 
 def test_argument_errors_name_the_argument(pusher):

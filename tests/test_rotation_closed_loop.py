@@ -2,17 +2,26 @@
 
 from __future__ import annotations
 
+import pytest
+
 from primpc_drake.diagrams.config import ControllerConfig, LoggingConfig, PlannerSettings, SimulationConfig
 from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.sim.run import run_simulation
+
+pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
 
 
 def test_shipped_primitive_closed_loop_turns_the_prism_and_keeps_it_off_the_table(tmp_path):
     # The defaults (gait phase about the shipped cycle) at a small budget, 3 s.
     config = SimulationConfig(
-        task="rotation", duration_s=3.0, seed=0,
-        controller=ControllerConfig(planner=PlannerSettings(num_samples=64, optimizer=CemConfig(num_elites=10), nthread=2)),
-        logging=LoggingConfig(plots=False, replay=False))
+        task="rotation",
+        duration_s=3.0,
+        seed=0,
+        controller=ControllerConfig(
+            planner=PlannerSettings(num_samples=64, optimizer=CemConfig(num_elites=10), nthread=2)
+        ),
+        logging=LoggingConfig(plots=False, replay=False),
+    )
     result = run_simulation(config, tmp_path / "run", progress=False)
     assert result.status == "completed"
     metrics = result.metrics

@@ -77,4 +77,6 @@ def test_plot_script_reads_the_unwrapped_rotation_of_a_run_folder(tmp_path):
     times, psi, drop = module["rotation_deg"](run)
     np.testing.assert_allclose(psi, 100.0 * t, atol=1e-9)
     assert drop == 3.0
-    assert module["main"]([str(tmp_path / "f.png"), f"{run}=synthetic"]) == 0 and (tmp_path / "f.png").stat().st_size > 0
+    assert (
+        module["main"]([str(tmp_path / "f.png"), f"{run}=synthetic"]) == 0 and (tmp_path / "f.png").stat().st_size > 0
+    )

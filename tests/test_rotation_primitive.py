@@ -9,6 +9,8 @@ from primpc_drake.models.hand_scene import FINGERS, HandSceneConfig
 from primpc_drake.primitives.finger_gait import GaitConfig, fingertip_targets, hexagon_radius
 from primpc_drake.primitives.io import load_primitive
 
+pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
+
 SHIPPED = pathlib.Path(__file__).resolve().parents[1] / "primpc_drake" / "data" / "rotation_primitive_40mm.npz"
 SHIPPED_GAIT = SHIPPED.with_name("rotation_gait_40mm.npz")
 

@@ -44,6 +44,7 @@ def test_cost_terms_match_hand_computation(model):
     # 1 cm off in x, turned 0.5 rad about the axis and tilted 0.1 rad about x.
     tilt = np.array([math.cos(0.05), math.sin(0.05), 0.0, 0.0])
     from primpc_drake.core.quaternions import quat_mul
+
     quat = quat_mul(_zquat(0.5), tilt)  # body-frame: twist, then a tilt in the body frame
     sd = _sensordata(model, [[[0.01, 0.0, 0.1]]], [[quat]])
     expected = 200.0 * 0.01**2 + 1.0 * (0.5 - 2 * math.pi) ** 2 + 5.0 * 0.1**2
@@ -84,11 +85,13 @@ def test_update_reference_reads_the_full_physics_state(model):
 
 def test_constraint_fires_on_table_and_on_palm_contact(model):
     task = _task(model)
-    sd = _sensordata(model, np.zeros((3, 3, 3)), np.tile(_zquat(0.0), (3, 3, 1)),
-                     table=[[0, 0, 1], [0, 0, 0], [0, 0, 0]])
+    sd = _sensordata(
+        model, np.zeros((3, 3, 3)), np.tile(_zquat(0.0), (3, 3, 1)), table=[[0, 0, 1], [0, 0, 0], [0, 0, 0]]
+    )
     sd[2, 1, sensor_slice(model, "object_palm_contact")] = 1.0
-    np.testing.assert_array_equal(task.constraint(None, sd),
-                                  [[False, False, True], [False, False, False], [False, True, False]])
+    np.testing.assert_array_equal(
+        task.constraint(None, sd), [[False, False, True], [False, False, False], [False, True, False]]
+    )
     assert task.has_constraint
     table_only = _task(model, palm_constraint=False)
     np.testing.assert_array_equal(table_only.constraint(None, sd)[2], [False, False, False])

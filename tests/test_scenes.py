@@ -19,7 +19,7 @@ def test_hand_scene_compiles_for_any_positive_size(af_m):
     assert model.joint("object_free").qposadr[0] == 0
     # The compiled mesh is the prism asked for: its bounding box spans the across-corners
     # width along x and the across-flats width along y.
-    vert = model.mesh_vert[model.mesh_vertadr[0]: model.mesh_vertadr[0] + model.mesh_vertnum[0]]
+    vert = model.mesh_vert[model.mesh_vertadr[0] : model.mesh_vertadr[0] + model.mesh_vertnum[0]]
     extent = vert.max(axis=0) - vert.min(axis=0)
     np.testing.assert_allclose(sorted(extent[:2]), sorted([af_m, 2 * af_m / math.sqrt(3)]), rtol=1e-5)
     for name in ("object_pos", "object_quat", "ff_tip_pos", "th_tip_pos", "object_table_contact"):
@@ -54,15 +54,18 @@ def test_palm_faces_the_table():
     assert 0.0 < z - 0.04 and z + 0.04 < data.xpos[palm][2]
 
 
-@pytest.mark.parametrize("kwargs, field", [
-    ({"object_af_m": 0.0}, "object_af_m"),
-    ({"object_af_m": float("nan")}, "object_af_m"),
-    ({"object_mass_kg": -1.0}, "object_mass_kg"),
-    ({"timestep_s": 0.0}, "timestep_s"),
-    ({"hand_quat_wxyz": (0, 0, 0, 0)}, "hand_quat_wxyz"),
-    ({"hand_pos_m": (0, 0)}, "hand_pos_m"),
-    ({"integrator": "leapfrog"}, "integrator"),
-])
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"object_af_m": 0.0}, "object_af_m"),
+        ({"object_af_m": float("nan")}, "object_af_m"),
+        ({"object_mass_kg": -1.0}, "object_mass_kg"),
+        ({"timestep_s": 0.0}, "timestep_s"),
+        ({"hand_quat_wxyz": (0, 0, 0, 0)}, "hand_quat_wxyz"),
+        ({"hand_pos_m": (0, 0)}, "hand_pos_m"),
+        ({"integrator": "leapfrog"}, "integrator"),
+    ],
+)
 def test_bad_hand_config_names_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
         HandSceneConfig(**kwargs)

@@ -21,16 +21,30 @@ from primpc_drake.planning.planner import SamplingPlanner
 from primpc_drake.sim.run import run_simulation
 from primpc_drake.sim.run_folder import read_signals
 
-SMALL = SimulationConfig(duration_s=0.2, controller=ControllerConfig(
-    planner=PlannerSettings(num_samples=16, optimizer=CemConfig(num_elites=3), nthread=2)))
+pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
+
+SMALL = SimulationConfig(
+    duration_s=0.2,
+    controller=ControllerConfig(planner=PlannerSettings(num_samples=16, optimizer=CemConfig(num_elites=3), nthread=2)),
+)
 
 
 def test_run_folder_has_signals_metrics_plots_and_replay(tmp_path):
     result = run_simulation(SMALL, tmp_path / "run", progress=False)
     out = result.out_dir
     assert result.status == "completed"
-    for name in ("signals.npz", "main_signals.csv", "schema.json", "metrics.json", "config.yaml", "README.md",
-                 "replay.html", "plots/object.png", "plots/commands.png", "plots/plan_updates.png"):
+    for name in (
+        "signals.npz",
+        "main_signals.csv",
+        "schema.json",
+        "metrics.json",
+        "config.yaml",
+        "README.md",
+        "replay.html",
+        "plots/object.png",
+        "plots/commands.png",
+        "plots/plan_updates.png",
+    ):
         assert (out / name).is_file(), name
     signals = read_signals(out)
     schema = json.loads((out / "schema.json").read_text())

@@ -81,11 +81,9 @@ def test_weights_partition_unity_and_batch_matches_single(kind):
 
 def test_few_knots_degrade_gracefully():
     # K = 2: the cubic is the line; K = 3: the parabola through the points.
-    np.testing.assert_allclose(
-        interpolate(np.array([[0.0], [2.0]]), [0.0, 1.0], [0.25], "cubic")[:, 0], [0.5])
+    np.testing.assert_allclose(interpolate(np.array([[0.0], [2.0]]), [0.0, 1.0], [0.25], "cubic")[:, 0], [0.5])
     t = np.array([0.0, 1.0, 3.0])
-    np.testing.assert_allclose(
-        interpolate((t**2)[:, None], t, [2.0], "cubic")[:, 0], [4.0])
+    np.testing.assert_allclose(interpolate((t**2)[:, None], t, [2.0], "cubic")[:, 0], [4.0])
 
 
 def test_interpolation_errors_name_the_argument():

@@ -78,7 +78,8 @@ def test_fisher_reproduces_the_paper_grasp_result():
     assert format_p(result) == "1.19e-04"
     # Reorientation: 8 of 10 completed vs 3 of 10.
     assert fisher_test(8, 10, 3, 10).p_value == pytest.approx(
-        scipy.stats.fisher_exact([[8, 2], [3, 7]]).pvalue, rel=1e-12)
+        scipy.stats.fisher_exact([[8, 2], [3, 7]]).pvalue, rel=1e-12
+    )
 
 
 def test_fisher_validates_counts_and_binary_test_counts_booleans():

@@ -79,7 +79,7 @@ def test_velocities_of_a_known_motion_are_exact(tau):
     log, _, state, estimator = run_estimator(sensors, StateEstimatorConfig(velocity_filter_tau_s=tau), 0.3)
     est = log.data()[:, -1]
     nq = model.nq
-    qvel = est[1 + nq:]
+    qvel = est[1 + nq :]
     np.testing.assert_allclose(qvel[0:3], v_lin, atol=1e-9)
     np.testing.assert_allclose(qvel[3:6], w_body, atol=1e-7)  # constant body rate: exact
     np.testing.assert_allclose(qvel[6:22], v_joint, atol=1e-9)
@@ -89,7 +89,7 @@ def test_velocities_of_a_known_motion_are_exact(tau):
 
     slices = state_slices(model)
     np.testing.assert_array_equal(state[slices["qvel"]], qvel)
-    np.testing.assert_array_equal(state[slices["qpos"]], est[1:1 + nq])
+    np.testing.assert_array_equal(state[slices["qpos"]], est[1 : 1 + nq])
     assert state[slices["time"]][0] == pytest.approx(0.291)
 
 
@@ -106,8 +106,9 @@ def test_velocities_match_mujoco_on_a_simulated_motion():
     class Sine(LeafSystem):
         def __init__(self):
             super().__init__()
-            self.DeclareVectorOutputPort("u", NU, lambda c, o: o.SetFromVector(
-                hold - 0.25 * np.sin(2 * np.pi * 2.0 * c.get_time())))
+            self.DeclareVectorOutputPort(
+                "u", NU, lambda c, o: o.SetFromVector(hold - 0.25 * np.sin(2 * np.pi * 2.0 * c.get_time()))
+            )
 
     sine = builder.AddSystem(Sine())
     estimator = builder.AddSystem(StateEstimator(twin_model(), StateEstimatorConfig(), "grasp"))
@@ -129,7 +130,7 @@ def test_velocities_match_mujoco_on_a_simulated_motion():
     est = est_log.FindLog(context).data()[:, 10:]  # rows at 0.1 s on: filters settled
     true = true_log.FindLog(context).data()[:, 10:]
     nq = model.nq
-    est_v, true_v = est[1 + nq:], true[1 + nq:]
+    est_v, true_v = est[1 + nq :], true[1 + nq :]
     np.testing.assert_allclose(est_v[0:6], true_v[0:6], atol=1e-6)
     # Fingers: the estimate (read at t - 9 ms, differences over ~10 ms, 5 ms filter) lags
     # MuJoCo's velocity at t by ~20 ms; against a 2 Hz sine that is a phase error of
@@ -165,6 +166,7 @@ def test_invalid_until_both_sensors_delivered():
         def _moc(self, context, output):
             output.SetFromVector(np.concatenate(([np.nan], self.p0, self.quat0)))
 
-    _, valid_log, _, _ = run_estimator(NoMocap(model, np.zeros(NU), np.zeros(3), np.zeros(3)),
-                                       StateEstimatorConfig(), 0.1)
+    _, valid_log, _, _ = run_estimator(
+        NoMocap(model, np.zeros(NU), np.zeros(3), np.zeros(3)), StateEstimatorConfig(), 0.1
+    )
     assert np.all(valid_log.data()[0] == 0.0)

@@ -11,7 +11,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from primpc_drake.planning.action_space import JointSpace
+from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.plan import Plan
 from primpc_drake.systems.sampling_mpc import SamplingMpc, SamplingMpcConfig
 from primpc_drake.systems.spline_trajectory_source import SplineTrajectorySource
@@ -59,9 +59,11 @@ def build(planner, config, valid=1.0):
     builder.Connect(state.get_output_port(), mpc.GetInputPort("state"))
     builder.Connect(flag.get_output_port(), mpc.GetInputPort("state_valid"))
     builder.Connect(mpc.GetOutputPort("plan"), source.GetInputPort("plan"))
-    logs = {"info": LogVectorOutput(mpc.GetOutputPort("plan_info"), builder, 0.001),
-            "command": LogVectorOutput(source.GetOutputPort("joint_command"), builder, 0.003),
-            "status": LogVectorOutput(source.GetOutputPort("status"), builder, 0.003)}
+    logs = {
+        "info": LogVectorOutput(mpc.GetOutputPort("plan_info"), builder, 0.001),
+        "command": LogVectorOutput(source.GetOutputPort("joint_command"), builder, 0.003),
+        "status": LogVectorOutput(source.GetOutputPort("status"), builder, 0.003),
+    }
     return builder.Build(), mpc, logs
 
 
@@ -131,7 +133,7 @@ def test_realtime_mode_keeps_publishing_while_a_plan_computes():
     for index in published[published >= 1]:
         row = info[info[:, 0] == index][0]
         assert 0.03 <= row[2] - row[1] <= 0.3, row  # release - state time
-        before = (status[:, 2] < row[1])  # rows whose plan predates this one's state
+        before = status[:, 2] < row[1]  # rows whose plan predates this one's state
         assert before.any()
     first_release = info[info[:, 0] == 1][0][2]
     times = logs["status"].FindLog(context).sample_times()

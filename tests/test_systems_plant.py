@@ -13,7 +13,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
 
-from primpc_drake.planning.action_space import JointSpace
+from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.plan import Plan
 from primpc_drake.systems.mujoco_plant import MujocoPlant, MujocoPlantConfig, PlantSensorsConfig
 from primpc_drake.systems.plan_message import PlanMessage
@@ -50,8 +50,10 @@ def build(model, sensors=PlantSensorsConfig(), seed=0, log_period=0.001, plan=No
         source = builder.AddSystem(SplineTrajectorySource(low, high, model.key("grasp").ctrl))
         builder.Connect(value.get_output_port(), source.GetInputPort("plan"))
         builder.Connect(source.GetOutputPort("joint_command"), plant.GetInputPort("joint_command"))
-    logs = {name: LogVectorOutput(plant.GetOutputPort(name), builder, log_period)
-            for name in ("joint_positions", "object_pose", "true_state")}
+    logs = {
+        name: LogVectorOutput(plant.GetOutputPort(name), builder, log_period)
+        for name in ("joint_positions", "object_pose", "true_state")
+    }
     if source is not None:
         logs["command"] = LogVectorOutput(source.GetOutputPort("joint_command"), builder, PERIOD)
     diagram = builder.Build()
@@ -81,8 +83,8 @@ def test_zero_order_hold_matches_bare_mujoco_bit_for_bit():
         data.ctrl[:] = commands[math.floor(k * model.opt.timestep / PERIOD + 1e-9)]
         mujoco.mj_step(model, data)
     assert steps == 149  # Drake at 0.300 s; MuJoCo caught up to the steps started before 0.300 - 3 ms
-    np.testing.assert_array_equal(true_state[1:1 + model.nq], data.qpos)
-    np.testing.assert_array_equal(true_state[1 + model.nq:], data.qvel)
+    np.testing.assert_array_equal(true_state[1 : 1 + model.nq], data.qpos)
+    np.testing.assert_array_equal(true_state[1 + model.nq :], data.qvel)
     assert np.ptp(true_state[8:24]) > 0  # the fingers did move
 
 
@@ -95,10 +97,12 @@ def test_encoders_at_333_hz_and_mocap_at_100_hz_sample_the_state_at_their_ticks(
     simulator.AdvanceTo(0.1)
     context = simulator.get_context()
     state = logs["true_state"].FindLog(context)
-    by_time = {round(t, 6): q for t, q in zip(state.data()[0], state.data()[1:1 + model.nq].T)}
+    by_time = {round(t, 6): q for t, q in zip(state.data()[0], state.data()[1 : 1 + model.nq].T)}
     times = logs["joint_positions"].FindLog(context).sample_times()
-    for name, period, columns, atol in (("joint_positions", PERIOD, slice(7, 23), 1e-12),
-                                        ("object_pose", 0.01, slice(0, 7), 1e-12)):
+    for name, period, columns, atol in (
+        ("joint_positions", PERIOD, slice(7, 23), 1e-12),
+        ("object_pose", 0.01, slice(0, 7), 1e-12),
+    ):
         data = logs[name].FindLog(context).data()
         capture = data[0]
         assert np.all(np.isnan(capture[times == 0.0]))
@@ -122,16 +126,19 @@ def test_encoders_at_333_hz_and_mocap_at_100_hz_sample_the_state_at_their_ticks(
 
 def test_latency_delays_visibility_and_dropouts_are_seeded():
     model = plant_model()
-    sensors = PlantSensorsConfig(encoder_latency_s=0.006, mocap_latency_s=0.02, mocap_dropout_probability=0.4,
-                                 encoder_noise_rad=0.01)
+    sensors = PlantSensorsConfig(
+        encoder_latency_s=0.006, mocap_latency_s=0.02, mocap_dropout_probability=0.4, encoder_noise_rad=0.01
+    )
     runs = []
     for seed in (3, 3, 4):
         diagram, plant, logs = build(model, sensors, seed=seed)
         simulator = Simulator(diagram)
         simulator.Initialize()
         simulator.AdvanceTo(0.3)
-        runs.append({k: v.FindLog(simulator.get_context()).data().copy() for k, v in logs.items()}
-                    | {"t": logs["joint_positions"].FindLog(simulator.get_context()).sample_times().copy()})
+        runs.append(
+            {k: v.FindLog(simulator.get_context()).data().copy() for k, v in logs.items()}
+            | {"t": logs["joint_positions"].FindLog(simulator.get_context()).sample_times().copy()}
+        )
     first, same, other = runs
     times = first["t"]
     enc_capture = first["joint_positions"][0]
@@ -172,7 +179,7 @@ def test_non_finite_commands_keep_the_previous_command_and_ranges_are_enforced()
     simulator.Initialize()
     simulator.AdvanceTo(0.03)
     context = plant.GetMyContextFromRoot(simulator.get_context())
-    held = context.get_discrete_state(0).get_value()[-model.nu:]
+    held = context.get_discrete_state(0).get_value()[-model.nu :]
     assert held[0] == model.key("grasp").ctrl[0]
     assert held[1] == model.actuator_ctrlrange[1, 1]
     assert np.all(np.isfinite(plant.GetOutputPort("true_state").Eval(context)))

@@ -10,7 +10,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
-from primpc_drake.planning.action_space import JointSpace
+from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.plan import Plan
 from primpc_drake.systems.plan_message import PlanMessage
 from primpc_drake.systems.spline_trajectory_source import SplineTrajectorySource
@@ -122,7 +122,8 @@ def test_unusable_commands_are_never_sent_and_commands_are_clamped():
 
 
 def test_no_plan_holds_the_initial_command():
-    times, command, status = run(PlanSchedule([1.0], [ramp(1, 1.0, 2.0, 0.3, 0.3)]), 0.02,
-                                 initial=np.array([0.1, 2.0, -3.0, 0.0]))
+    times, command, status = run(
+        PlanSchedule([1.0], [ramp(1, 1.0, 2.0, 0.3, 0.3)]), 0.02, initial=np.array([0.1, 2.0, -3.0, 0.0])
+    )
     np.testing.assert_allclose(command[-1], [0.1, 1.0, -1.0, 0.0])  # clamped initial command
     assert np.all(status[times > 0.001, 0] == 1.0)

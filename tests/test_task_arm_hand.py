@@ -12,7 +12,7 @@ from primpc_drake.core.quaternions import quat_from_rotvec, quat_mul, rotate, ro
 from primpc_drake.models.arm_hand_task_scene import designed_grasp_in_palm, initial_command
 from primpc_drake.models.grasp_scene import OPEN_POSTURE
 from primpc_drake.models.hex_prism import hex_prism_vertices
-from primpc_drake.planning.action_space import ArmHandSpace, JointSpace
+from primpc_drake.planning.action_spaces import ArmHandSpace, JointSpace
 from primpc_drake.planning.rollout import RolloutEngine
 from primpc_drake.tasks.arm_hand import (
     ActuatorSubsetSpace,
@@ -62,12 +62,12 @@ def test_scene_welds_the_palm_to_the_mocap_and_the_arm_follows(twin, made):
     u0 = initial_command(twin)
     assert u0.size == space.ncontrol == mujoco.mj_stateSize(twin, space.control_spec)
     u = u0.copy()
-    u[twin.nu:twin.nu + 3] += [0.0, 0.05, -0.10]
+    u[twin.nu : twin.nu + 3] += [0.0, 0.05, -0.10]
     with RolloutEngine(twin, nthread=1) as engine:
         result = engine.run(x0, np.tile(u, (1, 100, 1)), space.control_spec)
     palm_pos = result.sensordata[0, -1, sensor_slice(twin, "wrist_pos")]
     palm_quat = result.sensordata[0, -1, sensor_slice(twin, "wrist_quat")]
-    np.testing.assert_allclose(palm_pos, u[twin.nu:twin.nu + 3], atol=2e-3)
+    np.testing.assert_allclose(palm_pos, u[twin.nu : twin.nu + 3], atol=2e-3)
     assert orientation_error(u[-4:], palm_quat, None) < 0.01
     np.testing.assert_allclose(result.state[0, -1, 1:4], x0[1:4], atol=5e-4)  # untouched (settles 0.1 mm)
 
@@ -118,13 +118,17 @@ def test_prism_symmetries_map_the_prism_onto_itself():
         moved = rotate(q, vertices)
         assert np.abs(moved[:, None, :] - vertices[None]).max(axis=-1).min(axis=1).max() < 1e-12
     # 12 different rotations.
-    assert min(orientation_error(a, b, None) for i, a in enumerate(sym) for b in sym[i + 1:]) > 0.5
+    assert min(orientation_error(a, b, None) for i, a in enumerate(sym) for b in sym[i + 1 :]) > 0.5
 
 
 def _sensordata(model, obj_pos, obj_quat, palm_pos, palm_quat):
     sd = np.zeros((1, len(obj_pos), model.nsensordata))
-    for name, values in (("object_pos", obj_pos), ("object_quat", obj_quat), ("wrist_pos", palm_pos),
-                         ("wrist_quat", palm_quat)):
+    for name, values in (
+        ("object_pos", obj_pos),
+        ("object_quat", obj_quat),
+        ("wrist_pos", palm_pos),
+        ("wrist_quat", palm_quat),
+    ):
         sd[0, :, sensor_slice(model, name)] = values
     return sd
 
@@ -191,13 +195,16 @@ def test_actuator_subset_space_places_the_hand_and_holds_the_rest():
         ActuatorSubsetSpace(inner, (1, 3), np.full(4, 2.0), -np.ones(4), np.ones(4))
 
 
-@pytest.mark.parametrize("kwargs, field", [
-    ({"w_ee_pos": -1.0}, "w_ee_pos"),
-    ({"target_dy_m": float("inf")}, "target_dy_m"),
-    ({"workspace_x_min_m": 0.9}, "workspace_x_min_m"),
-    ({"ee_pos_explore_m": 0.0}, "ee_pos_explore_m"),
-    ({"action_space": "arm"}, "action_space"),
-])
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"w_ee_pos": -1.0}, "w_ee_pos"),
+        ({"target_dy_m": float("inf")}, "target_dy_m"),
+        ({"workspace_x_min_m": 0.9}, "workspace_x_min_m"),
+        ({"ee_pos_explore_m": 0.0}, "ee_pos_explore_m"),
+        ({"action_space": "arm"}, "action_space"),
+    ],
+)
 def test_bad_options_name_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
         ArmHandOptions(**kwargs)
@@ -212,10 +219,12 @@ def test_metrics_on_synthetic_logs():
     # Reach (nothing moves) until 3 s, lift and carry from 3 s to 8 s, then hold.
     s = np.clip((t - 3.0) / 5.0, 0.0, 1.0)[:, None]
     pos = start + s * (target - start)
-    clearance = (pos[:, 2] - start[2])
+    clearance = pos[:, 2] - start[2]
     m = arm_hand_metrics(t, pos, target, clearance, np.zeros(t.size, bool))
     # Within 3 cm once the remaining path (22.4 cm over 5 s) is below 3 cm: s >= 1 - 3 / 22.36.
-    assert m.success and m.success_time_s == pytest.approx(3.0 + 5.0 * (1 - 0.03 / np.linalg.norm(target - start)), abs=0.1)
+    assert m.success and m.success_time_s == pytest.approx(
+        3.0 + 5.0 * (1 - 0.03 / np.linalg.norm(target - start)), abs=0.1
+    )
     assert m.lifted and m.lift_time_s == pytest.approx(4.0) and not m.dropped_after_lift
     assert m.min_distance_m == pytest.approx(0.0) and m.final_distance_m == pytest.approx(0.0)
     # Lifted, carried halfway, dropped back onto the table.

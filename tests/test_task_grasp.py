@@ -10,7 +10,7 @@ import pytest
 
 from primpc_drake.core.mujoco_sensors import sensor_slice
 from primpc_drake.models.grasp_scene import OPEN_POSTURE, GraspSceneConfig, build_grasp_scene
-from primpc_drake.planning.action_space import JointSpace, PrimitiveResidualSpace
+from primpc_drake.planning.action_spaces import JointSpace, PrimitiveResidualSpace
 from primpc_drake.primitives.io import load_primitive
 from primpc_drake.primitives.ninapro import FLEXION_ACTUATORS
 from primpc_drake.tasks.grasp import (
@@ -67,14 +67,22 @@ def test_cost_matches_hand_computation(twin):
     z0 = start[2]
     tilt = 0.2  # rad about the world x axis, applied after the start orientation
     q = np.array([math.cos(tilt / 2), math.sin(tilt / 2), 0, 0])
-    quat = np.array([q[0] * start[3] - q[1] * start[4], q[0] * start[4] + q[1] * start[3],
-                     q[0] * start[5] - q[1] * start[6], q[0] * start[6] + q[1] * start[5]])  # q * q0
+    quat = np.array(
+        [
+            q[0] * start[3] - q[1] * start[4],
+            q[0] * start[4] + q[1] * start[3],
+            q[0] * start[5] - q[1] * start[6],
+            q[0] * start[6] + q[1] * start[5],
+        ]
+    )  # q * q0
     positions = [[[0.0, 0.0, z0], [0.0, 0.0, z0 + 0.03]], [[0.0, 0.0, z0 + 0.10], [0.0, 0.0, z0 + 0.12]]]
     quats = [[start[3:7], start[3:7]], [start[3:7], quat]]
     costs = task.stage_costs(_sensordata(twin, positions, quats))
     expected = [[10 * 0.10**2, 10 * 0.07**2], [0.0, 10 * 0.02**2 + tilt**2]]
     np.testing.assert_allclose(costs, expected, atol=1e-12)
-    np.testing.assert_allclose(task.running_cost(None, _sensordata(twin, positions, quats), None), np.sum(expected, axis=1))
+    np.testing.assert_allclose(
+        task.running_cost(None, _sensordata(twin, positions, quats), None), np.sum(expected, axis=1)
+    )
     assert task.z_des == pytest.approx(z0 + 0.10)
     assert not task.has_constraint and task.constraint(None, None) is None
 
@@ -99,6 +107,7 @@ def test_primitive_space_spans_flexion_and_leaves_abduction_to_the_residual(twin
     assert make_grasp(twin, GraspOptions(absorb_clamp=True))[1].absorb_clamp is True
 
 
+@pytest.mark.slow
 def test_shipped_primitive_is_simulated_labelled_so_and_rebuilt_by_its_script(tmp_path):
     import runpy
 
@@ -123,14 +132,17 @@ def test_a_primitive_over_other_joints_is_refused(twin, tmp_path):
         make_grasp(twin, GraspOptions(primitive_file=str(tmp_path / "other.npz")))
 
 
-@pytest.mark.parametrize("kwargs, field", [
-    ({"w_height": -1.0}, "w_height"),
-    ({"action_space": "free"}, "action_space"),
-    ({"residual_explore_rad": 0.05}, "residual_explore_rad"),
-    ({"coef_refine_scale": 0.0}, "coef_refine_scale"),
-    ({"success_lift_m": float("nan")}, "success_lift_m"),
-    ({"absorb_clamp": 1.0}, "absorb_clamp"),
-])
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"w_height": -1.0}, "w_height"),
+        ({"action_space": "free"}, "action_space"),
+        ({"residual_explore_rad": 0.05}, "residual_explore_rad"),
+        ({"coef_refine_scale": 0.0}, "coef_refine_scale"),
+        ({"success_lift_m": float("nan")}, "success_lift_m"),
+        ({"absorb_clamp": 1.0}, "absorb_clamp"),
+    ],
+)
 def test_bad_options_name_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
         GraspOptions(**kwargs)

@@ -12,7 +12,7 @@ from primpc_drake.core.mujoco_sensors import sensor_slice
 from primpc_drake.core.quaternions import quat_mul
 from primpc_drake.models.grasp import hand_scene_with_grasp
 from primpc_drake.models.hand_scene import HandSceneConfig
-from primpc_drake.planning.action_space import JointSpace
+from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.rollout import state_slices
 from primpc_drake.tasks.reorientation import (
     PHASE_DELAY,
@@ -43,23 +43,48 @@ def _zquat(angle):
 def test_profile_sweeps_holds_reverses_and_repeats():
     p = HeadingProfile()  # 60 deg over 10 s, hold 3 s, two cycles of 26 s
     t = np.array([0.0, 5.0, 10.0, 11.5, 13.0, 18.0, 23.0, 24.5, 26.0, 31.0, 36.0, 51.9, 52.0, 60.0])
-    np.testing.assert_allclose(np.degrees(p.desired_rad(t)), [0, 30, 60, 60, 60, 30, 0, 0, 0, 30, 60, 0, 0, 0], atol=1e-9)
-    np.testing.assert_array_equal(p.phase(t), [PHASE_SWEEP, PHASE_SWEEP, PHASE_HOLD, PHASE_HOLD, PHASE_SWEEP,
-                                               PHASE_SWEEP, PHASE_HOLD, PHASE_HOLD, PHASE_SWEEP, PHASE_SWEEP,
-                                               PHASE_HOLD, PHASE_HOLD, PHASE_DONE, PHASE_DONE])
+    np.testing.assert_allclose(
+        np.degrees(p.desired_rad(t)), [0, 30, 60, 60, 60, 30, 0, 0, 0, 30, 60, 0, 0, 0], atol=1e-9
+    )
+    np.testing.assert_array_equal(
+        p.phase(t),
+        [
+            PHASE_SWEEP,
+            PHASE_SWEEP,
+            PHASE_HOLD,
+            PHASE_HOLD,
+            PHASE_SWEEP,
+            PHASE_SWEEP,
+            PHASE_HOLD,
+            PHASE_HOLD,
+            PHASE_SWEEP,
+            PHASE_SWEEP,
+            PHASE_HOLD,
+            PHASE_HOLD,
+            PHASE_DONE,
+            PHASE_DONE,
+        ],
+    )
     assert p.end_s == 52.0 and p.cycle_s == 26.0
     # Constant rate: 6 deg/s in each sweep.
     slope = np.degrees(np.diff(p.desired_rad(np.array([1.0, 2.0, 14.0, 15.0]))))
     np.testing.assert_allclose(slope[[0, 2]], [6.0, -6.0])
     mirrored = HeadingProfile(direction=-1, delay_s=2.0, cycles=1)
-    np.testing.assert_allclose(np.degrees(mirrored.desired_rad(np.array([1.0, 7.0, 30.0]))), [0.0, -30.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(
+        np.degrees(mirrored.desired_rad(np.array([1.0, 7.0, 30.0]))), [0.0, -30.0, 0.0], atol=1e-9
+    )
     assert mirrored.phase(np.array([1.0]))[0] == PHASE_DELAY and mirrored.end_s == 28.0
 
 
-@pytest.mark.parametrize("kwargs, field", [
-    ({"amplitude_deg": 0.0}, "amplitude_deg"), ({"cycles": 0}, "cycles"), ({"hold_s": -1.0}, "hold_s"),
-    ({"direction": 0}, "direction"),
-])
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"amplitude_deg": 0.0}, "amplitude_deg"),
+        ({"cycles": 0}, "cycles"),
+        ({"hold_s": -1.0}, "hold_s"),
+        ({"direction": 0}, "direction"),
+    ],
+)
 def test_bad_profile_names_the_field(kwargs, field):
     with pytest.raises(ValueError, match=f"HeadingProfile.{field}"):
         HeadingProfile(**kwargs)
@@ -114,8 +139,9 @@ def test_update_reference_records_measured_and_desired_heading(model):
 
 def test_constraint_switches(model):
     start = model.key("grasp").qpos
-    state, sd = _arrays(model, np.zeros((2, 3)), np.zeros((2, 3, 3)), np.tile(start[3:7], (2, 3, 1)),
-                        table=[[0, 1, 0], [0, 0, 0]])
+    state, sd = _arrays(
+        model, np.zeros((2, 3)), np.zeros((2, 3, 3)), np.tile(start[3:7], (2, 3, 1)), table=[[0, 1, 0], [0, 0, 0]]
+    )
     sd[1, 2, sensor_slice(model, "object_palm_contact")] = 1.0
     on = ReorientationTask(model, ReorientationConfig(), start)
     np.testing.assert_array_equal(on.constraint(state, sd), [[False, True, False], [False, False, False]])
@@ -185,7 +211,9 @@ def test_run_metrics_and_heading_plot_from_a_run_folder(model, tmp_path):
     run.mkdir()
     state = np.hstack([t[:, None], qpos, np.zeros((t.size, model.nv))])
     np.savez(run / "signals.npz", **{"true_state.time_s": t, "true_state.data": state})
-    (run / "metrics.json").write_text(json.dumps({"config": {"task_options": options}, "task_metrics": {"drop_time_s": 5.0}}))
+    (run / "metrics.json").write_text(
+        json.dumps({"config": {"task_options": options}, "task_metrics": {"drop_time_s": 5.0}})
+    )
     png = plot_heading_from_run(run)
     assert png == run / "plots" / "heading.png" and png.stat().st_size > 10_000
     direct = plot_heading(t, unwrapped_heading(qpos[:, 3:7]), profile, tmp_path / "h.png")

@@ -33,8 +33,9 @@ def _configs(samples: int, threads: int):
 
     base = SimulationConfig(task="hold")
     off = dataclasses.replace(base, controller=ControllerConfig(mpc=SamplingMpcConfig(timing="off")))
-    loop = dataclasses.replace(base, controller=ControllerConfig(
-        planner=PlannerSettings(num_samples=samples, nthread=threads)))
+    loop = dataclasses.replace(
+        base, controller=ControllerConfig(planner=PlannerSettings(num_samples=samples, nthread=threads))
+    )
     return off, loop
 
 
@@ -73,7 +74,7 @@ def measure_overhead(seconds: float, repeats: int) -> dict[str, float]:
     key = model.key(sim.entry.keyframe).id
     diagram_s, bare_s, inside_s, untimed_s = [], [], [], []
     try:
-        for repeat in range(repeats):
+        for _ in range(repeats):
             mujoco.mj_resetDataKeyframe(model, data, key)
             started = time.perf_counter()
             for _ in range(steps):
@@ -100,8 +101,10 @@ def measure_overhead(seconds: float, repeats: int) -> dict[str, float]:
         sim.close()
     med, low = statistics.median, min
     return {
-        "diagram_s_per_sim_s": med(untimed_s), "diagram_min_s_per_sim_s": low(untimed_s),
-        "bare_s_per_sim_s": med(bare_s), "bare_min_s_per_sim_s": low(bare_s),
+        "diagram_s_per_sim_s": med(untimed_s),
+        "diagram_min_s_per_sim_s": low(untimed_s),
+        "bare_s_per_sim_s": med(bare_s),
+        "bare_min_s_per_sim_s": low(bare_s),
         "inside_s_per_sim_s": med(inside_s),
         "ratio_vs_bare": med([d / b for d, b in zip(untimed_s, bare_s)]),
         "ratio_vs_bare_min": low(untimed_s) / low(bare_s),
@@ -190,16 +193,22 @@ def measure_closed_loop(seconds: float, samples: int, threads: int) -> dict[str,
         updates = sim.controller.mpc.update_count
     finally:
         sim.close()
-    return {"simulated_s": seconds, "wall_s": wall, "real_time_factor": seconds / wall, "planner_updates": updates,
-            "wall_per_update_s": wall / max(updates, 1)}
+    return {
+        "simulated_s": seconds,
+        "wall_s": wall,
+        "real_time_factor": seconds / wall,
+        "planner_updates": updates,
+        "wall_per_update_s": wall / max(updates, 1),
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = OneLineArgumentParser(prog="primpc bench diagram", description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per overhead repeat")
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--loop-seconds", type=float, default=2.0,
-                        help="simulated seconds of the N=--samples closed loop (0: skip)")
+    parser.add_argument(
+        "--loop-seconds", type=float, default=2.0, help="simulated seconds of the N=--samples closed loop (0: skip)"
+    )
     parser.add_argument("--samples", type=int, default=350)
     parser.add_argument("--threads", type=int, default=0, help="planner threads (0: all cores)")
     args = parser.parse_args(argv)
@@ -208,22 +217,35 @@ def main(argv: list[str] | None = None) -> int:
     threads = args.threads or (os.cpu_count() or 1)
     print(machine_line())
     r = measure_overhead(args.seconds, args.repeats)
-    print(f"diagram overhead, planning off (estimator + source + plant, no loggers), hand scene, plant dt "
-          f"{1e3 / r['plant_steps_per_sim_s']:.0f} ms, {args.repeats} repeats x {args.seconds:g} sim s "
-          "(median / min), ms wall per simulated s:")
-    print(f"  whole diagram                 {1e3 * r['diagram_s_per_sim_s']:8.2f} / {1e3 * r['diagram_min_s_per_sim_s']:8.2f}")
-    print(f"  bare mj_step loop             {1e3 * r['bare_s_per_sim_s']:8.2f} / {1e3 * r['bare_min_s_per_sim_s']:8.2f}")
+    print(
+        f"diagram overhead, planning off (estimator + source + plant, no loggers), hand scene, plant dt "
+        f"{1e3 / r['plant_steps_per_sim_s']:.0f} ms, {args.repeats} repeats x {args.seconds:g} sim s "
+        "(median / min), ms wall per simulated s:"
+    )
+    print(
+        f"  whole diagram                 {1e3 * r['diagram_s_per_sim_s']:8.2f} / "
+        f"{1e3 * r['diagram_min_s_per_sim_s']:8.2f}"
+    )
+    print(
+        f"  bare mj_step loop             {1e3 * r['bare_s_per_sim_s']:8.2f} / {1e3 * r['bare_min_s_per_sim_s']:8.2f}"
+    )
     print(f"  mj_step inside the diagram    {1e3 * r['inside_s_per_sim_s']:8.2f}")
-    print(f"  ratio diagram / bare loop     {r['ratio_vs_bare']:8.3f} / {r['ratio_vs_bare_min']:8.3f}   (target <= 1.10)")
+    print(
+        f"  ratio diagram / bare loop     {r['ratio_vs_bare']:8.3f} / {r['ratio_vs_bare_min']:8.3f}   (target <= 1.10)"
+    )
     print(f"  ratio diagram / its mj_step   {r['ratio_vs_inside']:8.3f}")
     floor = measure_skeleton(args.seconds, args.repeats)
     print(f"  floor: same events, no-op Python (skeleton) / bare loop {floor['ratio']:.3f} / {floor['ratio_min']:.3f}")
     if args.loop_seconds > 0:
         c = measure_closed_loop(args.loop_seconds, args.samples, threads)
-        print(f"closed loop, simulated latency 38 ms, N = {args.samples}, {threads} planner threads, "
-              f"{args.loop_seconds:g} sim s:")
-        print(f"  wall {c['wall_s']:.2f} s, real-time factor {c['real_time_factor']:.4f}, "
-              f"{c['planner_updates']} planner updates, {1e3 * c['wall_per_update_s']:.0f} ms wall per update")
+        print(
+            f"closed loop, simulated latency 38 ms, N = {args.samples}, {threads} planner threads, "
+            f"{args.loop_seconds:g} sim s:"
+        )
+        print(
+            f"  wall {c['wall_s']:.2f} s, real-time factor {c['real_time_factor']:.4f}, "
+            f"{c['planner_updates']} planner updates, {1e3 * c['wall_per_update_s']:.0f} ms wall per update"
+        )
     return 0
 
 

@@ -15,4 +15,7 @@ def machine_line() -> str:
         pass
     import mujoco
 
-    return f"machine: {cpu}, {os.cpu_count()} logical cores, Python {platform.python_version()}, MuJoCo {mujoco.__version__}"
+    return (
+        f"machine: {cpu}, {os.cpu_count()} logical cores, Python {platform.python_version()}, "
+        f"MuJoCo {mujoco.__version__}"
+    )

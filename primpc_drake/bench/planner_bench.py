@@ -52,7 +52,7 @@ import numpy as np
 
 from primpc_drake.core.arguments import OneLineArgumentParser
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
-from primpc_drake.planning.action_space import PrimitiveResidualSpace
+from primpc_drake.planning.action_spaces import PrimitiveResidualSpace
 from primpc_drake.planning.optimizers import OPTIMIZERS, CemConfig, optimizer_config
 from primpc_drake.planning.planner import PlannerConfig, SamplingPlanner
 from primpc_drake.planning.rollout import DEFAULT_CHUNK_STEPS, FULLPHYSICS, state_slices
@@ -124,9 +124,12 @@ def synthetic_space(model: mujoco.MjModel, q_bar: np.ndarray, dim: int = 4) -> P
     basis, _ = np.linalg.qr(np.random.default_rng(0).normal(size=(model.nu, dim)))
     primitive = Primitive(
         joint_names=tuple(model.actuator(i).name for i in range(model.nu)),
-        q_bar=np.clip(q_bar, low, high), basis=basis,
-        coef_min=np.full(dim, -0.3), coef_max=np.full(dim, 0.3),
-        explained_variance=np.full(dim, 0.2), metadata={"source": "synthetic (benchmark)"},
+        q_bar=np.clip(q_bar, low, high),
+        basis=basis,
+        coef_min=np.full(dim, -0.3),
+        coef_max=np.full(dim, 0.3),
+        explained_variance=np.full(dim, 0.2),
+        metadata={"source": "synthetic (benchmark)"},
     )
     return PrimitiveResidualSpace(primitive, low, high)
 
@@ -139,15 +142,23 @@ def machine_info(nthread: int) -> str:
     except (OSError, StopIteration):
         pass
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
-    return (f"CPU: {cpu}\ncores (os.cpu_count): {os.cpu_count()}, usable: {len(os.sched_getaffinity(0))}\n"
-            f"threads used: {nthread}\nload average (1/5/15 min): {load}\n"
-            f"mujoco {mujoco.__version__}, numpy {np.__version__}, python {platform.python_version()}")
+    return (
+        f"CPU: {cpu}\ncores (os.cpu_count): {os.cpu_count()}, usable: {len(os.sched_getaffinity(0))}\n"
+        f"threads used: {nthread}\nload average (1/5/15 min): {load}\n"
+        f"mujoco {mujoco.__version__}, numpy {np.__version__}, python {platform.python_version()}"
+    )
 
 
 def _config(samples: int, nthread: int, chunk_steps: int | None, seed: int, optimizer: object = None) -> PlannerConfig:
-    return PlannerConfig(horizon_s=HORIZON_S, num_knots=NUM_KNOTS, num_samples=samples,
-                         optimizer=optimizer if optimizer is not None else CemConfig(),
-                         nthread=nthread, chunk_steps=chunk_steps, seed=seed)
+    return PlannerConfig(
+        horizon_s=HORIZON_S,
+        num_knots=NUM_KNOTS,
+        num_samples=samples,
+        optimizer=optimizer if optimizer is not None else CemConfig(),
+        nthread=nthread,
+        chunk_steps=chunk_steps,
+        seed=seed,
+    )
 
 
 @dataclasses.dataclass
@@ -168,11 +179,21 @@ class Timings:
         return 1e3 * statistics.median(self.wall), 1e3 * statistics.median(self.cpu)
 
 
-def overhead_table(scene: Scene, space, samples: Sequence[int], nthread: int, repeats: int, seed: int,
-                   optimizers: Sequence[str] = ("cem",)) -> list[str]:
+def overhead_table(
+    scene: Scene,
+    space,
+    samples: Sequence[int],
+    nthread: int,
+    repeats: int,
+    seed: int,
+    optimizers: Sequence[str] = ("cem",),
+) -> list[str]:
     task = HoldObjectTask(scene.model, scene.state)
-    rows = ["| optimizer | N | planner update wall / CPU (ms) | bare mujoco.rollout wall / CPU (ms) | ratio wall "
-            "| ratio CPU |", "|---|---|---|---|---|---|"]
+    rows = [
+        "| optimizer | N | planner update wall / CPU (ms) | bare mujoco.rollout wall / CPU (ms) | ratio wall "
+        "| ratio CPU |",
+        "|---|---|---|---|---|---|",
+    ]
     datas = [mujoco.MjData(scene.model) for _ in range(nthread)]
     with mujoco.rollout.Rollout(nthread=0 if nthread == 1 else nthread) as bare:
         for name, num in ((name, num) for name in optimizers for num in samples):
@@ -181,14 +202,15 @@ def overhead_table(scene: Scene, space, samples: Sequence[int], nthread: int, re
             with SamplingPlanner(scene.model, task, space, config) as planner:
                 planner.reset(0.0, scene.ctrl)
                 for k in range(repeats + 1):  # round 0 warms caches and is dropped
-                    plan_t.timed(lambda: planner.update(0.01 * k, scene.state))
+                    plan_t.timed(lambda: planner.update(0.01 * k, scene.state))  # noqa: B023 -- called at once
                     controls = planner.last_controls  # bare baseline: the very same commands
-                    bare_t.timed(lambda: bare.rollout(scene.model, datas, scene.state[None], controls))
+                    bare_t.timed(lambda: bare.rollout(scene.model, datas, scene.state[None], controls))  # noqa: B023
             for t in (plan_t, bare_t):
                 del t.wall[0], t.cpu[0]
             (pw, pc), (bw, bc) = plan_t.median_ms(), bare_t.median_ms()
-            rows.append(f"| {name} | {num} | {pw:.1f} / {pc:.1f} | {bw:.1f} / {bc:.1f} | {pw / bw:.3f} "
-                        f"| {pc / bc:.3f} |")
+            rows.append(
+                f"| {name} | {num} | {pw:.1f} / {pc:.1f} | {bw:.1f} / {bc:.1f} | {pw / bw:.3f} | {pc / bc:.3f} |"
+            )
     return rows
 
 
@@ -202,8 +224,9 @@ def calibrate_height_limit(scene: Scene, space, samples: int, nthread: int, seed
     return float(np.median(first_half.max(axis=1)))
 
 
-def termination_table(scene: Scene, space, samples: int, nthread: int, repeats: int, seed: int,
-                      chunk_sizes: Sequence[int]) -> list[str]:
+def termination_table(
+    scene: Scene, space, samples: int, nthread: int, repeats: int, seed: int, chunk_sizes: Sequence[int]
+) -> list[str]:
     limit = calibrate_height_limit(scene, space, samples, nthread, seed)
     task = HoldObjectTask(scene.model, scene.state, height_limit_m=limit)
     steps = round(HORIZON_S / TIMESTEP_S)
@@ -229,11 +252,18 @@ def termination_table(scene: Scene, space, samples: int, nthread: int, repeats: 
             for nstep in np.unique(stop):
                 bare_rollout(np.flatnonzero(stop == nstep), int(nstep))
 
-        jobs = [(f"{'no termination' if c == steps else 'termination'} | {c}", planner,
-                 lambda p=planner: (p.reset(0.0, scene.ctrl), p.update(0.0, scene.state)))
-                for c, planner in zip(chunks, planners)]
-        jobs += [(f"oracle: same steps, bare rollouts | {p.config.chunk_steps}", None, lambda p=p: oracle(p))
-                 for p in planners[1:]]
+        jobs = [
+            (
+                f"{'no termination' if c == steps else 'termination'} | {c}",
+                planner,
+                lambda p=planner: (p.reset(0.0, scene.ctrl), p.update(0.0, scene.state)),
+            )
+            for c, planner in zip(chunks, planners)
+        ]
+        jobs += [
+            (f"oracle: same steps, bare rollouts | {p.config.chunk_steps}", None, lambda p=p: oracle(p))
+            for p in planners[1:]
+        ]
         jobs.append(("bound: survivors alone, bare | -", None, lambda: bare_rollout(np.flatnonzero(~violated), steps)))
         timings = [Timings() for _ in jobs]
         for _ in range(repeats):
@@ -244,11 +274,13 @@ def termination_table(scene: Scene, space, samples: int, nthread: int, repeats: 
             planner.close()
         bare.close()
 
-    rows = [f"drop-like constraint: object height changes > {1e3 * limit:.2f} mm in the first half (calibrated); "
-            f"N = {samples}, H = {steps} steps",
-            "| run | chunk (steps) | wall / CPU (ms) | violated | by mid-horizon | mean violation step "
-            "| steps simulated / N*T | ratio wall | ratio CPU |",
-            "|---|---|---|---|---|---|---|---|---|"]
+    rows = [
+        f"drop-like constraint: object height changes > {1e3 * limit:.2f} mm in the first half (calibrated); "
+        f"N = {samples}, H = {steps} steps",
+        "| run | chunk (steps) | wall / CPU (ms) | violated | by mid-horizon | mean violation step "
+        "| steps simulated / N*T | ratio wall | ratio CPU |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     base_wall, base_cpu = timings[0].median_ms()
     for (label, planner, _), timing in zip(jobs, timings):
         wall, cpu = timing.median_ms()
@@ -257,8 +289,10 @@ def termination_table(scene: Scene, space, samples: int, nthread: int, repeats: 
             stats, result = planner.last_stats, planner.last_result
             step = result.violation_step[result.violated]
             mid = np.mean(result.violated & (result.violation_step < steps // 2))
-            cells = (f"| {result.violated.mean():.0%} | {mid:.0%} | {step.mean() if step.size else float('nan'):.1f} "
-                     f"| {stats.steps_simulated / stats.steps_budget:.2f}")
+            cells = (
+                f"| {result.violated.mean():.0%} | {mid:.0%} | {step.mean() if step.size else float('nan'):.1f} "
+                f"| {stats.steps_simulated / stats.steps_budget:.2f}"
+            )
         rows.append(f"| {label} | {wall:.1f} / {cpu:.1f} {cells} | {wall / base_wall:.3f} | {cpu / base_cpu:.3f} |")
     return rows
 
@@ -271,23 +305,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--nthread", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--chunk-sweep", action="store_true", help="table 2 for chunks of 5, 10 and 25 steps")
-    parser.add_argument("--optimizers", nargs="+", choices=[n for n, _ in OPTIMIZERS.values()],
-                        default=[n for n, _ in OPTIMIZERS.values()], help="optimisers of table 1 (default: all)")
+    parser.add_argument(
+        "--optimizers",
+        nargs="+",
+        choices=[n for n, _ in OPTIMIZERS.values()],
+        default=[n for n, _ in OPTIMIZERS.values()],
+        help="optimisers of table 1 (default: all)",
+    )
     args = parser.parse_args(argv)
 
     scene = load_scene()
     space = synthetic_space(scene.model, scene.ctrl)
     print(f"# planner benchmark: {scene.name}")
-    print(f"H = {HORIZON_S} s at dt = {scene.model.opt.timestep} s, K = {NUM_KNOTS}, "
-          f"latent dim {space.dim}, nq {scene.model.nq}, nv {scene.model.nv}, nu {scene.model.nu}")
+    print(
+        f"H = {HORIZON_S} s at dt = {scene.model.opt.timestep} s, K = {NUM_KNOTS}, "
+        f"latent dim {space.dim}, nq {scene.model.nq}, nv {scene.model.nv}, nu {scene.model.nu}"
+    )
     print(machine_info(args.nthread))
     print("\n## planner update vs bare rollout (target ratio <= 1.03)")
-    print("\n".join(overhead_table(scene, space, args.samples, args.nthread, args.repeats, args.seed,
-                                    args.optimizers)))
+    print("\n".join(overhead_table(scene, space, args.samples, args.nthread, args.repeats, args.seed, args.optimizers)))
     chunks = (5, 10, 25) if args.chunk_sweep else (DEFAULT_CHUNK_STEPS,)
     print("\n## early termination, half the rollouts violate by mid-horizon (target ratio <= 0.7)")
-    print("\n".join(termination_table(scene, space, args.termination_samples, args.nthread, args.repeats,
-                                      args.seed, chunks)))
+    print(
+        "\n".join(
+            termination_table(scene, space, args.termination_samples, args.nthread, args.repeats, args.seed, chunks)
+        )
+    )
     return 0
 
 

@@ -28,8 +28,9 @@ def _median_time(fn, repeats: int) -> float:
     return statistics.median(times)
 
 
-def bench_model(model: mujoco.MjModel, key: str, samples: int, steps: int, threads: tuple[int, ...],
-                repeats: int) -> dict[str, float]:
+def bench_model(
+    model: mujoco.MjModel, key: str, samples: int, steps: int, threads: tuple[int, ...], repeats: int
+) -> dict[str, float]:
     """Median microseconds per step: mj_step, and rollout with each thread count."""
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key(key).id)
@@ -51,7 +52,7 @@ def bench_model(model: mujoco.MjModel, key: str, samples: int, steps: int, threa
         datas = [mujoco.MjData(model) for _ in range(n)]
         initial = np.broadcast_to(state0, (samples, state0.size)).copy()
         with rollout.Rollout(nthread=n) as runner:
-            run = lambda: runner.rollout(model, datas, initial, ctrl)  # noqa: E731
+            run = lambda: runner.rollout(model, datas, initial, ctrl)  # noqa: E731, B023 -- used in this iteration only
             run()  # warm the pool
             result[f"rollout x{n}"] = 1e6 * _median_time(run, repeats) / (samples * steps)
     return result

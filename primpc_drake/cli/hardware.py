@@ -43,7 +43,7 @@ def _config_from_args(args: argparse.Namespace):
     if args.seed is not None:
         replace["seed"] = args.seed
     if args.option:
-        replace["task_options"] = {**dict(config.task_options), **parse_key_values(args.option, '--option')}
+        replace["task_options"] = {**dict(config.task_options), **parse_key_values(args.option, "--option")}
     config = dataclasses.replace(config, **replace)
     if args.emulate:
         config = emulation_config(config)
@@ -54,8 +54,9 @@ def _config_from_args(args: argparse.Namespace):
         safety = dataclasses.replace(config.driver.safety, position_timeout_s=timeout_ms / 1000.0)
         config = dataclasses.replace(config, driver=dataclasses.replace(config.driver, safety=safety))
     if args.object_pose:
-        config = dataclasses.replace(config, object_pose=dataclasses.replace(config.object_pose,
-                                                                             source=args.object_pose))
+        config = dataclasses.replace(
+            config, object_pose=dataclasses.replace(config.object_pose, source=args.object_pose)
+        )
     check_task_selection(config)
     return config
 
@@ -67,8 +68,11 @@ def _hardware(args: argparse.Namespace) -> int:
         check_output_file(args.json, "--json")
     config = _config_from_args(args)
     if not args.emulate:
-        print(f"driving the hand on CAN {config.driver.bus.interface}:{config.driver.bus.channel} "
-              f"(no emulator; pass --emulate for the fake hand)", file=sys.stderr)
+        print(
+            f"driving the hand on CAN {config.driver.bus.interface}:{config.driver.bus.channel} "
+            f"(no emulator; pass --emulate for the fake hand)",
+            file=sys.stderr,
+        )
     result = run_hardware(config, emulate=args.emulate, meshcat=live_meshcat_from_args(args))
     print(format_report(result.metrics, args.emulate))
     if args.json:
@@ -82,28 +86,47 @@ def _hardware(args: argparse.Namespace) -> int:
 def add_hardware_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``primpc hardware [--emulate] [--seconds S] [--samples N] ...``."""
     parser = subparsers.add_parser(
-        "hardware", help="run the controller on the Allegro hand (or its emulator) at real-time rate",
+        "hardware",
+        help="run the controller on the Allegro hand (or its emulator) at real-time rate",
         description="The hardware diagram (Allegro driver + pose source + the simulation's controller subdiagram, "
-                    "MPC in real-time mode) under Drake's Simulator at real-time rate 1; reports command rate, "
-                    "jitter, frames lost and tracking error.")
-    parser.add_argument("--emulate", action="store_true",
-                        help="run against the emulated hand (virtual CAN) with a fake mocap stream")
+        "MPC in real-time mode) under Drake's Simulator at real-time rate 1; reports command rate, "
+        "jitter, frames lost and tracking error.",
+    )
+    parser.add_argument(
+        "--emulate", action="store_true", help="run against the emulated hand (virtual CAN) with a fake mocap stream"
+    )
     parser.add_argument("--seconds", type=float, default=None, help="duration in s (default: config, 5)")
     parser.add_argument("--samples", type=int, default=None, help="rollouts per planner update N (default 350)")
     parser.add_argument("--threads", type=int, default=None, help="planner threads (default: all cores)")
-    parser.add_argument("--optimizer", choices=["cem", "mppi", "predictive_sampling"], default=None,
-                        help="sampling optimiser with its default settings (default: config, cem); tune it in "
-                             "YAML: controller.planner.optimizer: !MppiConfig {temperature: 0.1}")
-    parser.add_argument("--timing", choices=["realtime", "off"], default=None,
-                        help="MPC timing: real-time worker (default) or no planning (hold the keyframe)")
+    parser.add_argument(
+        "--optimizer",
+        choices=["cem", "mppi", "predictive_sampling"],
+        default=None,
+        help="sampling optimiser with its default settings (default: config, cem); tune it in "
+        "YAML: controller.planner.optimizer: !MppiConfig {temperature: 0.1}",
+    )
+    parser.add_argument(
+        "--timing",
+        choices=["realtime", "off"],
+        default=None,
+        help="MPC timing: real-time worker (default) or no planning (hold the keyframe)",
+    )
     parser.add_argument("--task", default=None, help="task (default: config, hold)")
     parser.add_argument("--seed", type=int, default=None, help="planner seed (default 0)")
     parser.add_argument("--config", default=None, help="HardwareConfig YAML (see primpc_drake/diagrams/hardware.py)")
-    parser.add_argument("--position-timeout-ms", type=float, default=None,
-                        help=f"driver position watchdog (default: {EMULATE_POSITION_TIMEOUT_MS:g} with --emulate, "
-                             "else the config's 10)")
-    parser.add_argument("--object-pose", choices=["mocap", "fake_udp", "constant"], default=None,
-                        help="object pose source (--emulate default: fake_udp)")
+    parser.add_argument(
+        "--position-timeout-ms",
+        type=float,
+        default=None,
+        help=f"driver position watchdog (default: {EMULATE_POSITION_TIMEOUT_MS:g} with --emulate, "
+        "else the config's 10)",
+    )
+    parser.add_argument(
+        "--object-pose",
+        choices=["mocap", "fake_udp", "constant"],
+        default=None,
+        help="object pose source (--emulate default: fake_udp)",
+    )
     parser.add_argument("--option", action="append", default=[], metavar="KEY=VALUE", help="task option (repeatable)")
     parser.add_argument("--json", default=None, help="also write the metrics as JSON to this file")
     add_meshcat_arguments(parser)

@@ -79,9 +79,12 @@ def _primitives_extract(args: argparse.Namespace) -> int:
     trajectories = [load_trajectory_file(f, len(ALLEGRO_ACTUATORS)) for f in args.files]  # before the scene
     model = hand_scene_with_grasp(HandSceneConfig())
     names = [model.actuator(i).name for i in range(model.nu)]
-    primitive = extract_primitive(trajectories, names, extraction,
-                                  metadata={"source": "trajectory files", "files": [str(f) for f in args.files],
-                                            "name": args.name})
+    primitive = extract_primitive(
+        trajectories,
+        names,
+        extraction,
+        metadata={"source": "trajectory files", "files": [str(f) for f in args.files], "name": args.name},
+    )
     path = save_primitive(primitive, args.out)
     print(primitive_summary(primitive))
     print(f"wrote {path}")
@@ -102,7 +105,8 @@ def _primitives_show(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineArgumentParser(
-        prog="primpc", description="Primitive-informed sampling-based MPC for multi-fingered hands.")
+        prog="primpc", description="Primitive-informed sampling-based MPC for multi-fingered hands."
+    )
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     scene = commands.add_parser("scene", help="inspect the MuJoCo scenes")
@@ -117,8 +121,12 @@ def build_parser() -> argparse.ArgumentParser:
     prim_commands = primitives.add_subparsers(dest="primitives_command", required=True, metavar="SUBCOMMAND")
     extract = prim_commands.add_parser("extract", help="PCA primitive from joint trajectories")
     extract.add_argument("files", nargs="*", help="(T, 16) joint trajectories in rad, .csv or .npy")
-    extract.add_argument("--gait", action="store_true", help="rebuild the shipped rotation primitive from the scripted finger gait "
-                         "(d = 4 unless --components; --components 0 applies --gamma)")
+    extract.add_argument(
+        "--gait",
+        action="store_true",
+        help="rebuild the shipped rotation primitive from the scripted finger gait "
+        "(d = 4 unless --components; --components 0 applies --gamma)",
+    )
     extract.add_argument("--out", required=True, help="output .npz")
     extract.add_argument("--gamma", type=float, default=0.9, help="explained-variance threshold (default 0.9)")
     extract.add_argument("--components", type=int, default=None, help="force d components")
@@ -179,8 +187,11 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 -- a bug: one line for the user, the trace on request
         if os.environ.get("PRIMPC_TRACEBACK"):
             raise
-        print(f"primpc: internal error: {type(exc).__name__}: {_one_line(exc)} "
-              "(set PRIMPC_TRACEBACK=1 for the traceback, and please report it)", file=sys.stderr)
+        print(
+            f"primpc: internal error: {type(exc).__name__}: {_one_line(exc)} "
+            "(set PRIMPC_TRACEBACK=1 for the traceback, and please report it)",
+            file=sys.stderr,
+        )
         return 1
 
 

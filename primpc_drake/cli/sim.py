@@ -37,12 +37,17 @@ def _config_from_args(args: argparse.Namespace):
         replace["seed"] = args.seed
     options = getattr(args, "option", None) or []
     if options:
-        replace["task_options"] = {**dict(config.task_options), **parse_key_values(options, '--option')}
+        replace["task_options"] = {**dict(config.task_options), **parse_key_values(options, "--option")}
     config = dataclasses.replace(config, **replace)
     if getattr(args, "no_replay", False) or getattr(args, "no_plots", False):
-        config = dataclasses.replace(config, logging=dataclasses.replace(
-            config.logging, replay=config.logging.replay and not args.no_replay,
-            plots=config.logging.plots and not args.no_plots))
+        config = dataclasses.replace(
+            config,
+            logging=dataclasses.replace(
+                config.logging,
+                replay=config.logging.replay and not args.no_replay,
+                plots=config.logging.plots and not args.no_plots,
+            ),
+        )
     check_task_selection(config)
     return config
 
@@ -53,18 +58,24 @@ def _sim(args: argparse.Namespace) -> int:
     from primpc_drake.sim.run import run_simulation
 
     config = _config_from_args(args)
-    out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / (
-        f"{config.task}-{datetime.datetime.now().strftime('%Y%m%d-%H%M%S')}")
+    out = (
+        pathlib.Path(args.out)
+        if args.out
+        else pathlib.Path("runs") / (f"{config.task}-{datetime.datetime.now().strftime('%Y%m%d-%H%M%S')}")
+    )
     check_output_dir(out, "--out")
     meshcat = live_meshcat_from_args(args)
     result = run_simulation(config, out, progress=not args.quiet, meshcat=meshcat)
     metrics = result.metrics
     obj = metrics.get("object", {})
     planner = metrics.get("planner", {})
-    print(f"{result.status}: simulated {result.simulated_s:.3f} s in {result.wall_s:.2f} s "
-          f"(real-time factor {metrics.get('real_time_factor') or 0:.3f}); "
-          f"{planner.get('plan_updates', 0)} plan updates; object drift {1e3 * obj.get('final_position_error_m', 0):.1f} mm, "
-          f"twist {obj.get('final_twist_deg', 0):.1f} deg, dropped {obj.get('dropped')}")
+    print(
+        f"{result.status}: simulated {result.simulated_s:.3f} s in {result.wall_s:.2f} s "
+        f"(real-time factor {metrics.get('real_time_factor') or 0:.3f}); "
+        f"{planner.get('plan_updates', 0)} plan updates; "
+        f"object drift {1e3 * obj.get('final_position_error_m', 0):.1f} mm, "
+        f"twist {obj.get('final_twist_deg', 0):.1f} deg, dropped {obj.get('dropped')}"
+    )
     print(f"run folder: {result.out_dir}")
     return 130 if result.status == "interrupted" else 0
 
@@ -91,29 +102,46 @@ def add_sim_parser(subparsers) -> argparse.ArgumentParser:
     from primpc_drake.tasks.registry import task_names
 
     parser = subparsers.add_parser(
-        "sim", help="run the closed loop in simulation and write a run folder",
+        "sim",
+        help="run the closed loop in simulation and write a run folder",
         description="Closed-loop simulation (MuJoCo plant, Drake diagram) as fast as possible; writes signals, "
-                    "metrics, plots and a Meshcat replay into a run folder.")
+        "metrics, plots and a Meshcat replay into a run folder.",
+    )
     parser.add_argument("task", choices=task_names(), help="task to run")
     parser.add_argument("--seconds", type=float, default=None, help="simulated duration in s (default: config, 2)")
     parser.add_argument("--samples", type=int, default=None, help="rollouts per planner update N (default 350)")
     parser.add_argument("--seed", type=int, default=None, help="seed of the planner and sensor noise (default 0)")
     parser.add_argument("--threads", type=int, default=None, help="planner threads (default: all cores)")
-    parser.add_argument("--optimizer", choices=["cem", "mppi", "predictive_sampling"], default=None,
-                        help="sampling optimiser with its default settings (default: config, cem); tune it in "
-                             "YAML: controller.planner.optimizer: !MppiConfig {temperature: 0.1}")
-    parser.add_argument("--timing", choices=["simulated", "realtime", "off"], default=None,
-                        help="MPC timing: simulated latency (deterministic), real-time worker, or no planning")
-    parser.add_argument("--config", default=None,
-                        help="SimulationConfig YAML (see primpc_drake/diagrams/config.py); the TASK argument "
-                             "replaces the file's task")
+    parser.add_argument(
+        "--optimizer",
+        choices=["cem", "mppi", "predictive_sampling"],
+        default=None,
+        help="sampling optimiser with its default settings (default: config, cem); tune it in "
+        "YAML: controller.planner.optimizer: !MppiConfig {temperature: 0.1}",
+    )
+    parser.add_argument(
+        "--timing",
+        choices=["simulated", "realtime", "off"],
+        default=None,
+        help="MPC timing: simulated latency (deterministic), real-time worker, or no planning",
+    )
+    parser.add_argument(
+        "--config",
+        default=None,
+        help="SimulationConfig YAML (see primpc_drake/diagrams/config.py); the TASK argument replaces the file's task",
+    )
     parser.add_argument("--out", default=None, help="run folder (default runs/<task>-<date>-<time>)")
     parser.add_argument("--no-replay", action="store_true", help="skip the Meshcat replay HTML")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     add_meshcat_arguments(parser)
-    parser.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
-                        help="task option (repeatable), e.g. --option action_space=joint --option w_pos=5000")
+    parser.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="task option (repeatable), e.g. --option action_space=joint --option w_pos=5000",
+    )
     parser.set_defaults(func=_sim)
     return parser
 
@@ -121,7 +149,8 @@ def add_sim_parser(subparsers) -> argparse.ArgumentParser:
 def add_diagram_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``primpc diagram --out FILE``."""
     parser = subparsers.add_parser(
-        "diagram", help="write the graphviz of the simulation diagram (SVG, or .dot without graphviz)")
+        "diagram", help="write the graphviz of the simulation diagram (SVG, or .dot without graphviz)"
+    )
     parser.add_argument("--out", required=True, help="output file (.svg/.png/.pdf rendered with dot; .dot text)")
     parser.add_argument("--task", default=None, help="task whose diagram to draw (default: config, hold)")
     parser.add_argument("--config", default=None, help="SimulationConfig YAML")

@@ -29,8 +29,10 @@ def read_text_file(path: str | os.PathLike, what: str) -> str:
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ValueError(f"{what} {path} is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
-                         f"{exc.start}); is it a binary file?") from None
+        raise ValueError(
+            f"{what} {path} is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
+            f"{exc.start}); is it a binary file?"
+        ) from None
 
 
 def _nearest_existing(path: pathlib.Path) -> pathlib.Path:
@@ -46,8 +48,9 @@ def _probe_writable(directory: pathlib.Path, what: str, target: pathlib.Path) ->
     try:
         fd, probe = tempfile.mkstemp(prefix=".primpc-write-probe-", dir=directory)
     except OSError as exc:
-        raise ValueError(f"{what} {target} cannot be written: no file can be created in {directory} "
-                         f"({exc.strerror or exc})") from None
+        raise ValueError(
+            f"{what} {target} cannot be written: no file can be created in {directory} ({exc.strerror or exc})"
+        ) from None
     os.close(fd)
     os.unlink(probe)
 

@@ -99,15 +99,23 @@ class PlannerSettings:
         checks.integer(self, "nthread", 0)
         checks.integer(self, "chunk_steps", 0)
         if type(self.optimizer) not in OPTIMIZERS:
-            raise ValueError(f"PlannerSettings.optimizer must be one of {[c.__name__ for c in OPTIMIZERS]}, "
-                             f"got {self.optimizer!r}")
+            raise ValueError(
+                f"PlannerSettings.optimizer must be one of {[c.__name__ for c in OPTIMIZERS]}, got {self.optimizer!r}"
+            )
 
     def planner_config(self, seed: int) -> PlannerConfig:
         return PlannerConfig(
-            horizon_s=self.horizon_s, num_knots=int(self.num_knots), interpolation=Interpolation(self.interpolation),
-            num_samples=int(self.num_samples), iterations=int(self.iterations), optimizer=self.optimizer,
-            failure_cost=self.failure_cost, nthread=int(self.nthread) or (os.cpu_count() or 1),
-            chunk_steps=int(self.chunk_steps) or None, seed=int(seed))
+            horizon_s=self.horizon_s,
+            num_knots=int(self.num_knots),
+            interpolation=Interpolation(self.interpolation),
+            num_samples=int(self.num_samples),
+            iterations=int(self.iterations),
+            optimizer=self.optimizer,
+            failure_cost=self.failure_cost,
+            nthread=int(self.nthread) or (os.cpu_count() or 1),
+            chunk_steps=int(self.chunk_steps) or None,
+            seed=int(seed),
+        )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -153,8 +161,9 @@ class SimulationConfig:
         checks.integer(self, "seed", 0)
         check_task_name(self, "task")
         if not isinstance(self.task_options, Mapping):
-            raise ValueError(f"SimulationConfig.task_options must be a mapping of option: value, "
-                             f"got {self.task_options!r}")
+            raise ValueError(
+                f"SimulationConfig.task_options must be a mapping of option: value, got {self.task_options!r}"
+            )
 
 
 def check_task_name(owner: object, name: str) -> None:
@@ -210,8 +219,11 @@ def _mirror(cls: type) -> type:
         if field.default_factory is not dataclasses.MISSING:
             return dataclasses.field(default_factory=lambda: _to_mirror(field.default_factory()))
         value = None if field.default is dataclasses.MISSING else _to_mirror(field.default)
-        return dataclasses.field(default_factory=lambda: value) if isinstance(value, list | dict) else \
-            dataclasses.field(default=value)
+        return (
+            dataclasses.field(default_factory=lambda: value)
+            if isinstance(value, list | dict)
+            else dataclasses.field(default=value)
+        )
 
     fields = [(name, _mirror_type(tp), default(name)) for name, tp in _resolved_fields(cls)]
     # The same name as cls: a tagged union's YAML tag is the class name (!MppiConfig).
@@ -301,8 +313,10 @@ def _check_document(document: object, cls: type, path: str) -> None:
     unknown = sorted(set(document) - set(fields) - {"_tag"})
     if unknown:
         moved = [f"{name} is now {_MOVED[cls.__name__, name]}" for name in unknown if (cls.__name__, name) in _MOVED]
-        raise ValueError(f"{where}: unknown field(s) {unknown} for {cls.__name__}; known: {sorted(fields)}"
-                         + (f" ({'; '.join(moved)})" if moved else ""))
+        raise ValueError(
+            f"{where}: unknown field(s) {unknown} for {cls.__name__}; known: {sorted(fields)}"
+            + (f" ({'; '.join(moved)})" if moved else "")
+        )
     for name, value in document.items():
         if name == "_tag":
             continue
@@ -329,8 +343,9 @@ def _check_document(document: object, cls: type, path: str) -> None:
                     raise ValueError(f"{here}.{key}: expected a number, bool or string, got {item!r}")
 
 
-def config_from_yaml(data: str | None = None, filename: str | os.PathLike | None = None,
-                     schema: type = None, defaults: object = None) -> object:
+def config_from_yaml(
+    data: str | None = None, filename: str | os.PathLike | None = None, schema: type = None, defaults: object = None
+) -> object:
     """Load ``schema`` (a frozen config dataclass) from YAML text or a file."""
     from pydrake.common.yaml import yaml_load, yaml_load_typed
 
@@ -378,6 +393,7 @@ def config_to_yaml(config: object) -> str:
 
 def config_as_dict(config: object) -> dict:
     """Plain nested dict (JSON-safe) of a config dataclass."""
+
     def clean(value):
         if isinstance(value, float) and not math.isfinite(value):
             return str(value)
@@ -386,4 +402,5 @@ def config_as_dict(config: object) -> dict:
         if isinstance(value, list | tuple):
             return [clean(v) for v in value]
         return value
+
     return clean(dataclasses.asdict(config))

@@ -37,7 +37,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from primpc_drake.core.mujoco_model import actuator_limits
 from primpc_drake.diagrams.config import ControllerConfig
-from primpc_drake.planning.action_space import ActionSpace
+from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.systems.mujoco_plant import CTRL, command_layout
 from primpc_drake.systems.sampling_mpc import SamplingMpc
@@ -116,13 +116,16 @@ def build_controller_diagram(
     if layout.size != action_space.ncontrol:
         raise ValueError(
             f"the action space decodes {action_space.ncontrol} controls but the twin takes {layout.size} for "
-            f"control_spec {action_space.control_spec} (nu={twin_model.nu}, nmocap={twin_model.nmocap})")
+            f"control_spec {action_space.control_spec} (nu={twin_model.nu}, nmocap={twin_model.nmocap})"
+        )
     if command0 is None:
         command0 = initial_command(twin_model, keyframe, action_space.control_spec)
     command0 = np.asarray(command0, dtype=float)
     if command0.shape != (action_space.ncontrol,):
-        raise ValueError(f"the initial command has shape {command0.shape}, the action space decodes "
-                         f"({action_space.ncontrol},) controls")
+        raise ValueError(
+            f"the initial command has shape {command0.shape}, the action space decodes "
+            f"({action_space.ncontrol},) controls"
+        )
     planner = None
     if config.mpc.timing != "off":
         if planner_factory is None:
@@ -132,12 +135,20 @@ def build_controller_diagram(
     builder = DiagramBuilder()
     estimator = builder.AddNamedSystem("state_estimator", StateEstimator(twin_model, config.estimator, keyframe))
     mpc = builder.AddNamedSystem(
-        "sampling_mpc", SamplingMpc(planner, action_space, command0, estimator.nstate, config.mpc))
+        "sampling_mpc", SamplingMpc(planner, action_space, command0, estimator.nstate, config.mpc)
+    )
     source = builder.AddNamedSystem(
         "spline_trajectory_source",
-        SplineTrajectorySource(action_space.ctrl_low, action_space.ctrl_high, command0, config.source,
-                               quaternion_starts=layout.quaternion_starts(),
-                               position_starts=layout.position_starts(), plan_model=mpc.plan_model))
+        SplineTrajectorySource(
+            action_space.ctrl_low,
+            action_space.ctrl_high,
+            command0,
+            config.source,
+            quaternion_starts=layout.quaternion_starts(),
+            position_starts=layout.position_starts(),
+            plan_model=mpc.plan_model,
+        ),
+    )
     builder.Connect(estimator.GetOutputPort("state"), mpc.GetInputPort("state"))
     builder.Connect(estimator.GetOutputPort("state_valid"), mpc.GetInputPort("state_valid"))
     builder.Connect(mpc.GetOutputPort("plan"), source.GetInputPort("plan"))

@@ -28,7 +28,9 @@ def write_diagram_graphviz(diagram: Diagram, out: str | pathlib.Path, max_depth:
     if dot is None:
         path = out.with_suffix(".dot")
         path.write_text(text)
-        return path, (f"graphviz 'dot' was not found, so {out} was not rendered; wrote the graphviz source "
-                      f"{path} instead (render it with: dot -T{fmt} {path} -o {out})")
+        return path, (
+            f"graphviz 'dot' was not found, so {out} was not rendered; wrote the graphviz source "
+            f"{path} instead (render it with: dot -T{fmt} {path} -o {out})"
+        )
     subprocess.run([dot, f"-T{fmt}", "-o", str(out)], input=text, text=True, check=True)
     return out, f"wrote {out}"

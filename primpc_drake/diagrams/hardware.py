@@ -66,7 +66,7 @@ from primpc_drake.hardware.allegro_config import AllegroDriverConfig
 from primpc_drake.hardware.driver_status import AllegroHandFault
 from primpc_drake.hardware.mocap_source import MocapConfig
 from primpc_drake.hardware.pose_sources import ConstantPoseSource, StreamedPoseSource
-from primpc_drake.planning.action_space import ActionSpace
+from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.systems import config_checks as checks
 from primpc_drake.systems.allegro_hardware import (
@@ -98,10 +98,13 @@ class ObjectPoseConfig:
         checks.one_of(self, "source", POSE_SOURCES)
         checks.positive(self, "fake_rate_hz")
         pose = tuple(self.fixed_pose)
-        if pose and (len(pose) != 7 or not np.all(np.isfinite(np.asarray(pose, dtype=float)))
-                     or np.linalg.norm(pose[3:]) < 1e-9):
-            raise ValueError(f"ObjectPoseConfig.fixed_pose must be empty or [x, y, z, qw, qx, qy, qz] "
-                             f"with a nonzero quaternion, got {self.fixed_pose!r}")
+        if pose and (
+            len(pose) != 7 or not np.all(np.isfinite(np.asarray(pose, dtype=float))) or np.linalg.norm(pose[3:]) < 1e-9
+        ):
+            raise ValueError(
+                f"ObjectPoseConfig.fixed_pose must be empty or [x, y, z, qw, qx, qy, qz] "
+                f"with a nonzero quaternion, got {self.fixed_pose!r}"
+            )
         object.__setattr__(self, "fixed_pose", tuple(float(v) for v in pose))
 
 
@@ -135,14 +138,20 @@ class HardwareConfig:
         check_task_name(self, "task")
         timing = self.controller.mpc.timing
         if timing not in ("realtime", "off"):
-            raise ValueError(f"HardwareConfig.controller.mpc.timing must be 'realtime' (or 'off') on hardware, "
-                             f"got {timing!r}: a simulated latency means nothing on a real clock")
+            raise ValueError(
+                f"HardwareConfig.controller.mpc.timing must be 'realtime' (or 'off') on hardware, "
+                f"got {timing!r}: a simulated latency means nothing on a real clock"
+            )
         source_period = self.controller.source.period_s
-        for name, period in (("interface.command_period_s", self.interface.command_period_s),
-                             ("driver.safety.control_period_s", self.driver.safety.control_period_s)):
+        for name, period in (
+            ("interface.command_period_s", self.interface.command_period_s),
+            ("driver.safety.control_period_s", self.driver.safety.control_period_s),
+        ):
             if abs(period - source_period) > 1e-12:
-                raise ValueError(f"HardwareConfig.{name}={period} must equal controller.source.period_s="
-                                 f"{source_period} (one command per hand period)")
+                raise ValueError(
+                    f"HardwareConfig.{name}={period} must equal controller.source.period_s="
+                    f"{source_period} (one command per hand period)"
+                )
 
 
 def load_hardware_config(filename: str | os.PathLike, defaults: HardwareConfig | None = None) -> HardwareConfig:
@@ -231,15 +240,17 @@ def check_driver_joint_order(twin_model: mujoco.MjModel) -> None:
     names = [twin_model.actuator(i).name for i in range(twin_model.nu)]
     short = [n.rsplit("/", 1)[-1] for n in names]
     if tuple(short) != DRIVER_JOINT_NAMES:
-        raise ValueError(f"the twin's actuators {names} are not the Allegro driver's 16 joints in its order "
-                         f"{list(DRIVER_JOINT_NAMES)}; this hardware diagram drives the hand alone")
+        raise ValueError(
+            f"the twin's actuators {names} are not the Allegro driver's 16 joints in its order "
+            f"{list(DRIVER_JOINT_NAMES)}; this hardware diagram drives the hand alone"
+        )
 
 
 def keyframe_object_pose(twin_model: mujoco.MjModel, keyframe: str, object_joint: str) -> np.ndarray:
     """(7,) pose of the object's free joint in the twin keyframe (qpos0 without one)."""
     qadr, _ = free_joint_addresses(twin_model, object_joint)
     qpos = twin_model.key(keyframe).qpos if keyframe else twin_model.qpos0
-    return np.array(qpos[qadr:qadr + 7], dtype=float)
+    return np.array(qpos[qadr : qadr + 7], dtype=float)
 
 
 def make_pose_source(config: ObjectPoseConfig, fixed_pose: np.ndarray, clock=time.monotonic):
@@ -249,14 +260,23 @@ def make_pose_source(config: ObjectPoseConfig, fixed_pose: np.ndarray, clock=tim
     if config.source == "constant":
         return ConstantPoseSource(fixed_pose, clock=clock)
     if config.source == "fake_udp":
-        mocap = dataclasses.replace(config.mocap, protocol="pose_udp", bind_address="127.0.0.1", port=0,
-                                    multicast_group=None)
+        mocap = dataclasses.replace(
+            config.mocap, protocol="pose_udp", bind_address="127.0.0.1", port=0, multicast_group=None
+        )
         return StreamedPoseSource(MocapSource(mocap, clock=clock), fixed_pose, rate_hz=config.fake_rate_hz)
     return MocapSource(config.mocap, clock=clock)
 
 
-def build_hardware_diagram(config: HardwareConfig, *, driver=None, pose_source=None, planner_factory=None,
-                           log: bool = True, clock=time.monotonic, meshcat=None) -> HardwareDiagram:
+def build_hardware_diagram(
+    config: HardwareConfig,
+    *,
+    driver=None,
+    pose_source=None,
+    planner_factory=None,
+    log: bool = True,
+    clock=time.monotonic,
+    meshcat=None,
+) -> HardwareDiagram:
     """Build the hardware loop of ``config``. Nothing is started until the Simulator's
     initialization (or ``diagram.hardware.start()``).
 
@@ -280,8 +300,11 @@ def build_hardware_diagram(config: HardwareConfig, *, driver=None, pose_source=N
     check_driver_joint_order(twin_model)
     task, space = entry.make(twin_model, config.task_options)
     controller_config = config.controller
-    fixed_pose = (np.array(config.object_pose.fixed_pose) if config.object_pose.fixed_pose
-                  else keyframe_object_pose(twin_model, entry.keyframe, controller_config.estimator.object_joint))
+    fixed_pose = (
+        np.array(config.object_pose.fixed_pose)
+        if config.object_pose.fixed_pose
+        else keyframe_object_pose(twin_model, entry.keyframe, controller_config.estimator.object_joint)
+    )
     fixed_pose[3:] /= np.linalg.norm(fixed_pose[3:])
 
     if driver is None:
@@ -291,15 +314,35 @@ def build_hardware_diagram(config: HardwareConfig, *, driver=None, pose_source=N
 
     builder = DiagramBuilder()
     command0 = initial_command(twin_model, entry.keyframe)
-    hardware = builder.AddNamedSystem("allegro_hardware", AllegroHardwareInterface(
-        driver, pose_source, config.interface, initial_command=command0, initial_pose=fixed_pose, clock=clock))
+    hardware = builder.AddNamedSystem(
+        "allegro_hardware",
+        AllegroHardwareInterface(
+            driver, pose_source, config.interface, initial_command=command0, initial_pose=fixed_pose, clock=clock
+        ),
+    )
     live = None
     if meshcat is not None:
-        live = prepare_live_view(meshcat, entry, twin_model, config.task_options, task, space, controller_config,
-                                 planner_factory, LiveViewConfig(max_time_s=config.duration_s))
+        live = prepare_live_view(
+            meshcat,
+            entry,
+            twin_model,
+            config.task_options,
+            task,
+            space,
+            controller_config,
+            planner_factory,
+            LiveViewConfig(max_time_s=config.duration_s),
+        )
         planner_factory = live.planner_factory
-    parts = build_controller_diagram(controller_config, twin_model, task, space, keyframe=entry.keyframe,
-                                     seed=config.seed, planner_factory=planner_factory)
+    parts = build_controller_diagram(
+        controller_config,
+        twin_model,
+        task,
+        space,
+        keyframe=entry.keyframe,
+        seed=config.seed,
+        planner_factory=planner_factory,
+    )
     controller = builder.AddSystem(parts.diagram)
     connect_plant(builder, hardware, controller)
     if live is not None:
@@ -323,11 +366,11 @@ def build_hardware_diagram(config: HardwareConfig, *, driver=None, pose_source=N
             loggers[name] = sink
     diagram = builder.Build()
     diagram.set_name("primpc_hardware")
-    return HardwareDiagram(diagram, hardware, parts, loggers, twin_model, task, space, entry, config, fixed_pose,
-                           live)
+    return HardwareDiagram(diagram, hardware, parts, loggers, twin_model, task, space, entry, config, fixed_pose, live)
 
 
 # -- the emulator ------------------------------------------------------------------------
+
 
 def emulation_config(config: HardwareConfig, channel: str | None = None) -> HardwareConfig:
     """``config`` pointed at an emulated hand: the driver's bus becomes python-can's
@@ -350,8 +393,10 @@ def emulated_hand(config: HardwareConfig, initial_q_rad: np.ndarray | None = Non
 
     bus = config.driver.bus
     if bus.interface != "virtual":
-        raise ValueError(f"the emulator runs on python-can's 'virtual' interface, the config's bus is "
-                         f"{bus.interface!r} (use emulation_config)")
+        raise ValueError(
+            f"the emulator runs on python-can's 'virtual' interface, the config's bus is "
+            f"{bus.interface!r} (use emulation_config)"
+        )
     q0 = None if initial_q_rad is None else tuple(float(v) for v in initial_q_rad)
     emulator = AllegroHandEmulator(EmulatorConfig(bus=bus, initial_q_rad=q0))
     emulator.start()

@@ -49,10 +49,19 @@ class LiveView:
         else:
             period, offset = mpc_config.update_period_s, mpc_config.offset_s
         joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, self.object_joint)
-        self.system = builder.AddNamedSystem("live_meshcat_view", LiveMeshcatView(
-            self.meshcat, model, object_joint=self.object_joint if joint >= 0 else None, planner=self.planner,
-            tuning=self.tuning if self.planner is not None else None, knob_period_s=period, knob_offset_s=offset,
-            config=self.config))
+        self.system = builder.AddNamedSystem(
+            "live_meshcat_view",
+            LiveMeshcatView(
+                self.meshcat,
+                model,
+                object_joint=self.object_joint if joint >= 0 else None,
+                planner=self.planner,
+                tuning=self.tuning if self.planner is not None else None,
+                knob_period_s=period,
+                knob_offset_s=offset,
+                config=self.config,
+            ),
+        )
         builder.Connect(state_port, self.system.get_input_port())
         return self.system
 
@@ -67,18 +76,30 @@ class LiveView:
         changes, last = [], self.tuning.initial_values if self.tuning is not None else {}
         for record in self.planner.history:
             if dict(record.values) != dict(last):
-                changes.append({"time_s": record.time_s, **{k: v for k, v in record.values.items()
-                                                             if last.get(k) != v}})
+                changes.append(
+                    {"time_s": record.time_s, **{k: v for k, v in record.values.items() if last.get(k) != v}}
+                )
                 last = record.values
         return changes
 
 
-def prepare_live_view(meshcat, entry, twin_model: mujoco.MjModel, options: Mapping[str, object], task,
-                      action_space, controller_config, planner_factory=None,
-                      config: LiveViewConfig = LiveViewConfig()) -> LiveView:
+def prepare_live_view(
+    meshcat,
+    entry,
+    twin_model: mujoco.MjModel,
+    options: Mapping[str, object],
+    task,
+    action_space,
+    controller_config,
+    planner_factory=None,
+    config: LiveViewConfig = LiveViewConfig(),
+) -> LiveView:
     """The live view of a loop about to be built: knobs of ``entry``'s task (None when
     the MPC does not plan), the object joint from the estimator config."""
     planning = controller_config.mpc.timing != "off"
-    tuning = (TaskTuning(entry, twin_model, options, controller_config.planner.num_samples, task, action_space)
-              if planning else None)
+    tuning = (
+        TaskTuning(entry, twin_model, options, controller_config.planner.num_samples, task, action_space)
+        if planning
+        else None
+    )
     return LiveView(meshcat, tuning, controller_config.estimator.object_joint, config, planner_factory)

@@ -36,7 +36,7 @@ from primpc_drake.diagrams.config import PlantConfig, SimulationConfig, TwinConf
 from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, connect_plant
 from primpc_drake.diagrams.live_view import LiveView, LiveViewConfig, prepare_live_view
 from primpc_drake.models.perturb import perturb_object, with_solver
-from primpc_drake.planning.action_space import ActionSpace
+from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.systems.mujoco_plant import CTRL, MujocoPlant, MujocoPlantConfig, command_layout
 from primpc_drake.systems.plan_message import PLAN_INFO_FIELDS
@@ -66,8 +66,9 @@ class SimulationDiagram:
 
     def log_columns(self) -> dict[str, list[str]]:
         """Column names of every logged signal."""
-        return log_columns(self.plant_model, self.twin_model, self.action_space.ncontrol,
-                           self.action_space.control_spec)
+        return log_columns(
+            self.plant_model, self.twin_model, self.action_space.ncontrol, self.action_space.control_spec
+        )
 
 
 def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
@@ -118,17 +119,20 @@ def command_names(model: mujoco.MjModel, control_spec: int = CTRL) -> list[str]:
     return names
 
 
-def log_columns(plant_model: mujoco.MjModel, twin_model: mujoco.MjModel, ncontrol: int,
-                control_spec: int = CTRL) -> dict[str, list[str]]:
+def log_columns(
+    plant_model: mujoco.MjModel, twin_model: mujoco.MjModel, ncontrol: int, control_spec: int = CTRL
+) -> dict[str, list[str]]:
     actuators = command_names(twin_model, control_spec)
     actuators += [f"control{i}" for i in range(len(actuators), ncontrol)]
     return {
-        "true_state": ["mujoco_time_s"] + [f"qpos:{n}" for n in qpos_names(plant_model)]
+        "true_state": ["mujoco_time_s"]
+        + [f"qpos:{n}" for n in qpos_names(plant_model)]
         + [f"qvel:{n}" for n in qvel_names(plant_model)],
         "command": actuators,
         "source_status": ["holding", "plan_index", "plan_state_time_s"],
         "plan_info": list(PLAN_INFO_FIELDS),
-        "estimate": ["valid"] + [f"qpos:{n}" for n in qpos_names(twin_model)]
+        "estimate": ["valid"]
+        + [f"qpos:{n}" for n in qpos_names(twin_model)]
         + [f"qvel:{n}" for n in qvel_names(twin_model)],
         "mocap": ["capture_time_s", "x", "y", "z", "qw", "qx", "qy", "qz"],
     }
@@ -143,8 +147,9 @@ def scene_model(entry: TaskEntry, config: SimulationConfig, part: PlantConfig | 
     return model
 
 
-def build_simulation_diagram(config: SimulationConfig, *, planner_factory=None, log: bool = True,
-                             meshcat=None) -> SimulationDiagram:
+def build_simulation_diagram(
+    config: SimulationConfig, *, planner_factory=None, log: bool = True, meshcat=None
+) -> SimulationDiagram:
     """Build the closed loop of ``config`` (task from ``tasks.registry``).
 
     Args:
@@ -163,21 +168,41 @@ def build_simulation_diagram(config: SimulationConfig, *, planner_factory=None, 
 
     builder = DiagramBuilder()
     plant_config = MujocoPlantConfig(
-        command_period_s=controller_config.source.period_s, object_joint=controller_config.estimator.object_joint,
-        sensors=config.plant.sensors, seed=config.seed)
+        command_period_s=controller_config.source.period_s,
+        object_joint=controller_config.estimator.object_joint,
+        sensors=config.plant.sensors,
+        seed=config.seed,
+    )
     plant = builder.AddNamedSystem(
-        "mujoco_plant", MujocoPlant(plant_model, plant_config, entry.keyframe, control_spec=space.control_spec))
+        "mujoco_plant", MujocoPlant(plant_model, plant_config, entry.keyframe, control_spec=space.control_spec)
+    )
     # A task's own first command (arm-hand: keyframe ctrl + mocap pose); passed only when
     # given, so hand tasks build the controller with exactly the hardware diagram's call.
-    extra = {} if entry.initial_command is None else {
-        "command0": entry.initial_command(twin_model, entry.keyframe)}
+    extra = {} if entry.initial_command is None else {"command0": entry.initial_command(twin_model, entry.keyframe)}
     live = None
     if meshcat is not None:
-        live = prepare_live_view(meshcat, entry, twin_model, config.task_options, task, space, controller_config,
-                                 planner_factory, LiveViewConfig(max_time_s=config.duration_s))
+        live = prepare_live_view(
+            meshcat,
+            entry,
+            twin_model,
+            config.task_options,
+            task,
+            space,
+            controller_config,
+            planner_factory,
+            LiveViewConfig(max_time_s=config.duration_s),
+        )
         planner_factory = live.planner_factory
-    parts = build_controller_diagram(controller_config, twin_model, task, space, keyframe=entry.keyframe,
-                                     seed=config.seed, planner_factory=planner_factory, **extra)
+    parts = build_controller_diagram(
+        controller_config,
+        twin_model,
+        task,
+        space,
+        keyframe=entry.keyframe,
+        seed=config.seed,
+        planner_factory=planner_factory,
+        **extra,
+    )
     controller = builder.AddSystem(parts.diagram)
     connect_plant(builder, plant, controller)
     if live is not None:
@@ -200,5 +225,4 @@ def build_simulation_diagram(config: SimulationConfig, *, planner_factory=None, 
             loggers[name] = sink
     diagram = builder.Build()
     diagram.set_name("primpc_simulation")
-    return SimulationDiagram(diagram, plant, parts, loggers, plant_model, twin_model, task, space, entry, config,
-                             live)
+    return SimulationDiagram(diagram, plant, parts, loggers, plant_model, twin_model, task, space, entry, config, live)

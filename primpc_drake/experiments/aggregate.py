@@ -81,28 +81,43 @@ def summarize(name: str, label: str, rows: Sequence[TrialRow]) -> ConditionSumma
     rmse = [r.heading_rmse_deg for r in ok if r.heading_rmse_deg is not None]
     hold = [r.hold_error_deg for r in ok if r.hold_error_deg is not None]
     return ConditionSummary(
-        name=name, label=label, trials=len(rows), completed=status["completed"],
+        name=name,
+        label=label,
+        trials=len(rows),
+        completed=status["completed"],
         failed=status["failed"] + status["error"],
-        not_run=status["not_run"], pending=status["pending"] + status["interrupted"],
+        not_run=status["not_run"],
+        pending=status["pending"] + status["interrupted"],
         failures=tuple(sorted(failures.items(), key=lambda kv: -kv[1])),
-        attempts=attempts, successes=successes, success_ratio=successes / attempts if attempts else None,
+        attempts=attempts,
+        successes=successes,
+        success_ratio=successes / attempts if attempts else None,
         trial_success_ratios=tuple(r.success_ratio for r in ok if r.success_ratio is not None),
-        turn_speeds_deg_s=speeds, median_turn_speed_deg_s=_median(speeds), mean_turn_speed_deg_s=_mean(speeds),
+        turn_speeds_deg_s=speeds,
+        median_turn_speed_deg_s=_median(speeds),
+        mean_turn_speed_deg_s=_mean(speeds),
         sd_turn_speed_deg_s=_sd(speeds),
         trial_median_speeds_deg_s=tuple(r.median_turn_speed_deg_s for r in ok if r.turn_speeds_deg_s),
-        drops=sum(r.drops or 0 for r in ok), trial_drops=tuple(r.drops for r in ok if r.drops is not None),
+        drops=sum(r.drops or 0 for r in ok),
+        trial_drops=tuple(r.drops for r in ok if r.drops is not None),
         mean_update_s=_mean(updates),
         max_rotation_per_attempt_deg=tuple(a for r in ok for a in r.max_rotation_per_attempt_deg),
-        success_count=_count([r.success for r in ok]), grasped_count=_count([r.grasped for r in ok]),
+        success_count=_count([r.success for r in ok]),
+        grasped_count=_count([r.grasped for r in ok]),
         completed_count=_count([r.completed for r in ok]),
         active_durations_s=tuple(r.active_duration_s for r in ok if r.active_duration_s is not None),
-        median_heading_rmse_deg=_median(rmse), median_hold_error_deg=_median(hold),
-        simulated_s=sum(r.simulated_s or 0.0 for r in ok))
+        median_heading_rmse_deg=_median(rmse),
+        median_hold_error_deg=_median(hold),
+        simulated_s=sum(r.simulated_s or 0.0 for r in ok),
+    )
 
 
 # Outcomes tested per experiment kind: (key, label, test).
-ROTATION_TESTS = (("success_ratio", "success ratio", "rank_sum"), ("speed", "median speed", "rank_sum"),
-                  ("drops", "drops", "rank_sum"))
+ROTATION_TESTS = (
+    ("success_ratio", "success ratio", "rank_sum"),
+    ("speed", "median speed", "rank_sum"),
+    ("drops", "drops", "rank_sum"),
+)
 TESTS_BY_KIND = {
     "rotation_budget": ROTATION_TESTS,
     "rotation_ablation": ROTATION_TESTS,
@@ -110,8 +125,12 @@ TESTS_BY_KIND = {
     "model_mismatch": ROTATION_TESTS,
     "grasp": (("success", "success", "fisher"),),
     "arm_hand": (("success", "success", "fisher"),),
-    "reorientation": (("completed", "completed", "fisher"), ("duration", "active duration", "rank_sum"),
-                      ("heading_rmse", "heading RMSE", "rank_sum"), ("hold_error", "hold error", "rank_sum")),
+    "reorientation": (
+        ("completed", "completed", "fisher"),
+        ("duration", "active duration", "rank_sum"),
+        ("heading_rmse", "heading RMSE", "rank_sum"),
+        ("hold_error", "hold error", "rank_sum"),
+    ),
 }
 
 

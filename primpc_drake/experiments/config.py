@@ -35,8 +35,15 @@ from primpc_drake.core.typed_values import from_mapping
 from primpc_drake.diagrams.config import SimulationConfig, check_task_name, config_from_yaml
 
 # Which table columns, tests and figure an experiment gets (see report.py / figures.py).
-EXPERIMENT_KINDS = ("rotation_budget", "rotation_ablation", "object_size", "model_mismatch",
-                    "grasp", "reorientation", "arm_hand")
+EXPERIMENT_KINDS = (
+    "rotation_budget",
+    "rotation_ablation",
+    "object_size",
+    "model_mismatch",
+    "grasp",
+    "reorientation",
+    "arm_hand",
+)
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")  # used as a folder name
 
 
@@ -46,8 +53,9 @@ def _check_name(owner: str, value: object) -> None:
 
 
 def _positive_or_none(owner: str, value: object) -> None:
-    if value is not None and not (isinstance(value, int | float) and not isinstance(value, bool)
-                                  and math.isfinite(value) and value > 0):
+    if value is not None and not (
+        isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value) and value > 0
+    ):
         raise ValueError(f"{owner} must be a number > 0 (or left out), got {value!r}")
 
 
@@ -92,11 +100,13 @@ class ConditionConfig:
         if not isinstance(self.paper, str):
             raise ValueError(f"ConditionConfig.paper must be text, got {self.paper!r}")
         check_task_name(self, "task")
-        if self.num_samples is not None and (isinstance(self.num_samples, bool) or not isinstance(self.num_samples, int)
-                                             or self.num_samples < 2):
+        if self.num_samples is not None and (
+            isinstance(self.num_samples, bool) or not isinstance(self.num_samples, int) or self.num_samples < 2
+        ):
             raise ValueError(f"ConditionConfig.num_samples must be an integer >= 2, got {self.num_samples!r}")
-        if self.trials is not None and (isinstance(self.trials, bool) or not isinstance(self.trials, int)
-                                        or self.trials < 1):
+        if self.trials is not None and (
+            isinstance(self.trials, bool) or not isinstance(self.trials, int) or self.trials < 1
+        ):
             raise ValueError(f"ConditionConfig.trials must be an integer >= 1, got {self.trials!r}")
         for name in ("object_af_m", "duration_s"):
             _positive_or_none(f"ConditionConfig.{name}", getattr(self, name))
@@ -140,8 +150,10 @@ class ExperimentConfig:
         if not self.conditions:
             raise ValueError(f"ExperimentConfig.conditions of {self.name!r} must name at least one condition")
         if self.reference and self.reference not in self.conditions:
-            raise ValueError(f"ExperimentConfig.reference {self.reference!r} of {self.name!r} must be one of its "
-                             f"conditions {list(self.conditions)}")
+            raise ValueError(
+                f"ExperimentConfig.reference {self.reference!r} of {self.name!r} must be one of its "
+                f"conditions {list(self.conditions)}"
+            )
         stray = sorted(set(self.pooled) - set(self.conditions))
         if stray:
             raise ValueError(f"ExperimentConfig.pooled of {self.name!r}: {stray} are not among its conditions")
@@ -186,8 +198,9 @@ class CampaignConfig:
                 raise ValueError(f"CampaignConfig.{name} must be an integer >= {low}, got {value!r}")
         _positive_or_none("CampaignConfig.duration_s", self.duration_s)
         if not (isinstance(self.placement_radius_m, int | float) and 0.0 <= self.placement_radius_m <= 0.03):
-            raise ValueError("CampaignConfig.placement_radius_m must be in [0, 0.03] m, "
-                             f"got {self.placement_radius_m!r}")
+            raise ValueError(
+                f"CampaignConfig.placement_radius_m must be in [0, 0.03] m, got {self.placement_radius_m!r}"
+            )
         if not self.conditions:
             raise ValueError("CampaignConfig.conditions must list at least one condition")
         names = [c.name for c in self.conditions]
@@ -207,8 +220,10 @@ class CampaignConfig:
         for experiment in self.experiments:
             missing = [c for c in experiment.conditions if c not in names]
             if missing:
-                raise ValueError(f"CampaignConfig.experiments[{experiment.name}] names unknown condition(s) {missing}; "
-                                 f"conditions: {names}")
+                raise ValueError(
+                    f"CampaignConfig.experiments[{experiment.name}] names unknown condition(s) {missing}; "
+                    f"conditions: {names}"
+                )
 
     def condition(self, name: str) -> ConditionConfig:
         for condition in self.conditions:

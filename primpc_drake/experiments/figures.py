@@ -78,9 +78,14 @@ def budget_figure(entries: Sequence[Entry], path: pathlib.Path, samples: Mapping
         top.errorbar(n, mean, yerr=sd, marker=marker, capsize=3, label=f"{name}: speed")
         right.plot(n, [_ratio(s) for _, s in rows], marker=marker, ls="--", mfc="none", label=f"{name}: success")
         per_attempt = [np.asarray(s.max_rotation_per_attempt_deg) for _, s in rows]
-        bottom.errorbar(n, [a.mean() if a.size else np.nan for a in per_attempt],
-                        yerr=[a.std(ddof=1) if a.size > 1 else 0.0 for a in per_attempt],
-                        marker=marker, capsize=3, label=name)
+        bottom.errorbar(
+            n,
+            [a.mean() if a.size else np.nan for a in per_attempt],
+            yerr=[a.std(ddof=1) if a.size > 1 else 0.0 for a in per_attempt],
+            marker=marker,
+            capsize=3,
+            label=name,
+        )
     top.set_ylabel("successful-turn speed [deg/s]")
     right.set_ylabel("success ratio")
     right.set_ylim(-0.05, 1.05)
@@ -94,20 +99,24 @@ def budget_figure(entries: Sequence[Entry], path: pathlib.Path, samples: Mapping
     for c, s in entries:
         if s.mean_update_s is not None:
             updates.setdefault(samples[c.name], []).append(s.mean_update_s)
-    bottom.set_xticks(ns, [f"N={n}\n" + (f"{1e3 * np.mean(updates[n]):.0f} ms" if n in updates else "n/a")
-                           for n in ns])
+    bottom.set_xticks(ns, [f"N={n}\n" + (f"{1e3 * np.mean(updates[n]):.0f} ms" if n in updates else "n/a") for n in ns])
     bottom.set_xlabel("rollout budget N (mean MPC update time)")
     return _save(fig, path)
 
 
-def _speeds_and_ratios(entries: Sequence[Entry], path: pathlib.Path, pooled: ConditionSummary | None,
-                       second: str = "ratio") -> pathlib.Path:
+def _speeds_and_ratios(
+    entries: Sequence[Entry], path: pathlib.Path, pooled: ConditionSummary | None, second: str = "ratio"
+) -> pathlib.Path:
     """Turn speeds per condition (left) and per-trial success ratios or drops (right)."""
     plt = _plt()
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
     speeding = [(c, s) for c, s in entries if s.turn_speeds_deg_s] or list(entries)
-    _strip(left, [c.display for c, _ in speeding], [s.turn_speeds_deg_s for _, s in speeding],
-           "successful-turn speed [deg/s]")
+    _strip(
+        left,
+        [c.display for c, _ in speeding],
+        [s.turn_speeds_deg_s for _, s in speeding],
+        "successful-turn speed [deg/s]",
+    )
     labels = [c.display for c, _ in entries]
     if second == "drops":
         right.bar(range(len(entries)), [s.drops for _, s in entries], color="tab:red")
@@ -124,8 +133,9 @@ def _speeds_and_ratios(entries: Sequence[Entry], path: pathlib.Path, pooled: Con
     return _save(fig, path)
 
 
-def ablation_figure(entries: Sequence[Entry], path: pathlib.Path,
-                    pooled: ConditionSummary | None = None) -> pathlib.Path:
+def ablation_figure(
+    entries: Sequence[Entry], path: pathlib.Path, pooled: ConditionSummary | None = None
+) -> pathlib.Path:
     """Fig. 4: speeds of Ours / No constraint, success ratios incl. the pooled ablations."""
     return _speeds_and_ratios(entries, path, pooled)
 
@@ -140,8 +150,9 @@ def mismatch_figure(entries: Sequence[Entry], path: pathlib.Path) -> pathlib.Pat
     return _speeds_and_ratios(entries, path, None, second="drops")
 
 
-def reorientation_figure(entries: Sequence[Entry], path: pathlib.Path, trace: dict | None,
-                         durations: Sequence[Sequence[tuple[float, str]]]) -> pathlib.Path:
+def reorientation_figure(
+    entries: Sequence[Entry], path: pathlib.Path, trace: dict | None, durations: Sequence[Sequence[tuple[float, str]]]
+) -> pathlib.Path:
     """Fig. 7: heading trace of one trial (left); each trial's active duration (right):
     circle = completed, cross = ended by a drop, bar = ran out of time (our trials can be
     shorter than the sequence). ``durations[i]``: (s, "completed" | "dropped" | "ended")
@@ -158,8 +169,11 @@ def reorientation_figure(entries: Sequence[Entry], path: pathlib.Path, trace: di
         _no_data(left, "no heading trace logged")
     left.set_xlabel("time [s]")
     left.set_ylabel("object heading [deg]")
-    style = {"completed": dict(marker="o", facecolors="none", edgecolors="tab:blue"),
-             "dropped": dict(marker="x", color="tab:red"), "ended": dict(marker="|", color="0.4", s=80)}
+    style = {
+        "completed": dict(marker="o", facecolors="none", edgecolors="tab:blue"),
+        "dropped": dict(marker="x", color="tab:red"),
+        "ended": dict(marker="|", color="0.4", s=80),
+    }
     for i, trials in enumerate(durations):
         for j, (seconds, outcome) in enumerate(trials):
             right.scatter(seconds, i + 0.08 * (j - len(trials) / 2), **style[outcome])

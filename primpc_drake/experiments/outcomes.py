@@ -118,11 +118,16 @@ STARTS_ON_TABLE = ("grasp", "arm-hand")
 def trial_row(record: dict, metrics: dict | None) -> TrialRow:
     """The row of one trial from its ``trial.json`` record and ``metrics.json`` (or None)."""
     failure = record.get("failure") or None
-    base = dict(condition=str(record["condition"]), index=int(record["index"]), status=str(record["status"]),
-                task=str(record.get("task", "")), seed=_integer(record.get("seed")),
-                num_samples=_integer(record.get("num_samples")),
-                failure=failure.get("message") if isinstance(failure, dict) else None,
-                wall_s=_number(record.get("wall_s")))
+    base = dict(
+        condition=str(record["condition"]),
+        index=int(record["index"]),
+        status=str(record["status"]),
+        task=str(record.get("task", "")),
+        seed=_integer(record.get("seed")),
+        num_samples=_integer(record.get("num_samples")),
+        failure=failure.get("message") if isinstance(failure, dict) else None,
+        wall_s=_number(record.get("wall_s")),
+    )
     if metrics is None or base["status"] != "completed":
         return TrialRow(**base)
     task = metrics.get("task_metrics") or {}
@@ -146,13 +151,23 @@ def trial_row(record: dict, metrics: dict | None) -> TrialRow:
     if completed is None and drops is not None:
         completed = drops == 0
     return TrialRow(
-        **base, simulated_s=simulated, mean_update_s=_number(planner.get("mean_compute_wall_s")), drops=drops,
-        drop_time_s=drop_time, attempts=_integer(task.get("attempts")), successes=_integer(task.get("successes")),
+        **base,
+        simulated_s=simulated,
+        mean_update_s=_number(planner.get("mean_compute_wall_s")),
+        drops=drops,
+        drop_time_s=drop_time,
+        attempts=_integer(task.get("attempts")),
+        successes=_integer(task.get("successes")),
         turn_speeds_deg_s=_numbers(task.get("turn_speeds_deg_s")),
         max_rotation_per_attempt_deg=_numbers(task.get("max_rotation_per_attempt_deg")),
         accumulated_rotation_deg=_number(task.get("accumulated_rotation_deg")),
-        success=_flag(task.get("success")), grasped=grasped, completed=completed,
-        active_duration_s=active, heading_rmse_deg=rmse, hold_error_deg=hold)
+        success=_flag(task.get("success")),
+        grasped=grasped,
+        completed=completed,
+        active_duration_s=active,
+        heading_rmse_deg=rmse,
+        hold_error_deg=hold,
+    )
 
 
 def _read_json(path: pathlib.Path) -> dict | None:
@@ -170,8 +185,16 @@ def load_trial_rows(out_dir: str | pathlib.Path, plan: list[dict]) -> list[Trial
         folder = out / spec["condition"] / f"trial_{int(spec['index']):03d}"
         record = _read_json(folder / TRIAL_RECORD)
         if record is None or record.get("config_hash") != spec.get("config_hash"):
-            rows.append(TrialRow(condition=spec["condition"], index=int(spec["index"]), status="pending",
-                                 task=spec.get("task", ""), seed=spec.get("seed"), num_samples=spec.get("num_samples")))
+            rows.append(
+                TrialRow(
+                    condition=spec["condition"],
+                    index=int(spec["index"]),
+                    status="pending",
+                    task=spec.get("task", ""),
+                    seed=spec.get("seed"),
+                    num_samples=spec.get("num_samples"),
+                )
+            )
             continue
         rows.append(trial_row(record, _read_json(folder / "metrics.json")))
     return rows

@@ -29,8 +29,10 @@ def import_ray():
     try:
         import ray
     except ImportError:
-        raise RuntimeError("--ray needs the optional dependency 'ray': pip install 'primpc-drake[ray]' "
-                           "(or run without --ray to use local processes)") from None
+        raise RuntimeError(
+            "--ray needs the optional dependency 'ray': pip install 'primpc-drake[ray]' "
+            "(or run without --ray to use local processes)"
+        ) from None
     return ray
 
 
@@ -72,13 +74,13 @@ def unpack_trial(archive: bytes, trial_dir: pathlib.Path) -> None:
             shutil.rmtree(staging)
 
 
-def run_on_ray(specs: list[TrialSpec], out: pathlib.Path, address: str,
-               threads_per_trial: int) -> Iterator[tuple[TrialSpec, dict]]:
+def run_on_ray(
+    specs: list[TrialSpec], out: pathlib.Path, address: str, threads_per_trial: int
+) -> Iterator[tuple[TrialSpec, dict]]:
     """Yield (spec, record) as the cluster finishes trials; Ctrl-C cancels the rest."""
     ray = import_ray()
     if not ray.is_initialized():
-        ray.init(address=None if address == "local" else address, include_dashboard=False,
-                 log_to_driver=False)
+        ray.init(address=None if address == "local" else address, include_dashboard=False, log_to_driver=False)
     remote = ray.remote(num_cpus=threads_per_trial, max_retries=0)(_remote_trial)
     env = {k: os.environ[k] for k in ("MENAGERIE_ROOT",) if k in os.environ}
     pending = {remote.remote(spec, env): spec for spec in specs}
@@ -90,8 +92,11 @@ def run_on_ray(specs: list[TrialSpec], out: pathlib.Path, address: str,
                 try:
                     record, archive = ray.get(ref)
                 except Exception as exc:  # noqa: BLE001 -- a lost node / worker is not a trial result
-                    record = {**spec.as_dict(), "status": "interrupted",
-                              "failure": {"kind": "ray", "message": f"{type(exc).__name__}: {exc}"}}
+                    record = {
+                        **spec.as_dict(),
+                        "status": "interrupted",
+                        "failure": {"kind": "ray", "message": f"{type(exc).__name__}: {exc}"},
+                    }
                     yield spec, record
                     continue
                 if record["status"] != "interrupted":

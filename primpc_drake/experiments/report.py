@@ -49,8 +49,10 @@ class Table:
 Block = tuple | Table
 
 
-def load_campaign_folder(out_dir: str | pathlib.Path, campaign_file: str | pathlib.Path | None = None,
-                         ) -> tuple[CampaignConfig, list[dict], list[TrialRow]]:
+def load_campaign_folder(
+    out_dir: str | pathlib.Path,
+    campaign_file: str | pathlib.Path | None = None,
+) -> tuple[CampaignConfig, list[dict], list[TrialRow]]:
     """The campaign, its trial plan and a row per planned trial, from a campaign folder.
 
     ``campaign_file``: report with this campaign YAML's labels, ``paper`` texts and
@@ -76,8 +78,10 @@ def load_campaign_folder(out_dir: str | pathlib.Path, campaign_file: str | pathl
         ran = {c.name for c in campaign.conditions}
         given = {c.name for c in override.conditions}
         if ran != given:
-            raise ValueError(f"{campaign_file} does not declare the conditions of {out}: missing "
-                             f"{sorted(ran - given)}, not run {sorted(given - ran)}")
+            raise ValueError(
+                f"{campaign_file} does not declare the conditions of {out}: missing "
+                f"{sorted(ran - given)}, not run {sorted(given - ran)}"
+            )
         campaign = override
     return campaign, plan, load_trial_rows(out, plan)
 
@@ -127,11 +131,27 @@ def _experiment_table(kind: str, campaign: CampaignConfig, entries, p_values) ->
     tests = TESTS_BY_KIND[kind]
     p_headers = tuple(f"p {label}" for _, label, _ in tests)
     if kind in ROTATION_KINDS:
-        headers = ("condition", "N", "trials", "success ratio", "median turn speed [deg/s]", "drops",
-                   "max rotation / attempt [deg]", "mean update [ms]") + p_headers
+        headers = (
+            "condition",
+            "N",
+            "trials",
+            "success ratio",
+            "median turn speed [deg/s]",
+            "drops",
+            "max rotation / attempt [deg]",
+            "mean update [ms]",
+        ) + p_headers
     elif kind == "reorientation":
-        headers = ("condition", "N", "trials", "completed", "median active duration [s]",
-                   "median heading RMSE [deg]", "median hold error [deg]", "drops") + p_headers
+        headers = (
+            "condition",
+            "N",
+            "trials",
+            "completed",
+            "median active duration [s]",
+            "median heading RMSE [deg]",
+            "median hold error [deg]",
+            "drops",
+        ) + p_headers
     else:
         headers = ("condition", "N", "trials", "success", "grasped", "drops", "mean update [ms]") + p_headers
     rows = []
@@ -140,18 +160,43 @@ def _experiment_table(kind: str, campaign: CampaignConfig, entries, p_values) ->
         label = condition.display if condition is not None else s.label
         if kind in ROTATION_KINDS:
             attempt_text = _mean_sd_text(s.max_rotation_per_attempt_deg)
-            cells = (label, n, _trials_text(s), ratio_text(s.successes, s.attempts), _speed_text(s), _drops_text(s),
-                     attempt_text, _update_text(s))
+            cells = (
+                label,
+                n,
+                _trials_text(s),
+                ratio_text(s.successes, s.attempts),
+                _speed_text(s),
+                _drops_text(s),
+                attempt_text,
+                _update_text(s),
+            )
         elif kind == "reorientation":
-            cells = (label, n, _trials_text(s), _count_text(s.completed_count), _median_text(s.active_durations_s),
-                     number_text(s.median_heading_rmse_deg, 2), number_text(s.median_hold_error_deg, 2), _drops_text(s))
+            cells = (
+                label,
+                n,
+                _trials_text(s),
+                _count_text(s.completed_count),
+                _median_text(s.active_durations_s),
+                number_text(s.median_heading_rmse_deg, 2),
+                number_text(s.median_hold_error_deg, 2),
+                _drops_text(s),
+            )
         else:
-            cells = (label, n, _trials_text(s), _count_text(s.success_count), _count_text(s.grasped_count),
-                     _drops_text(s), _update_text(s))
+            cells = (
+                label,
+                n,
+                _trials_text(s),
+                _count_text(s.success_count),
+                _count_text(s.grasped_count),
+                _drops_text(s),
+                _update_text(s),
+            )
         results = p_values.get(s.name, {})
         is_reference = bool(p_values) and condition is not None and s.name not in p_values
-        rows.append(cells + tuple(format_p(results.get(key)) if results else ("ref" if is_reference else "")
-                                  for key, _, _ in tests))
+        rows.append(
+            cells
+            + tuple(format_p(results.get(key)) if results else ("ref" if is_reference else "") for key, _, _ in tests)
+        )
     papers = [condition.paper if condition is not None else "" for condition, _ in entries]
     if any(papers):
         headers += ("paper",)
@@ -179,8 +224,11 @@ def _measured_heading(out: pathlib.Path, row: TrialRow) -> dict | None:
     if t.size == 0:
         return None
     heading = unwrapped_heading(state[:, 4:8])  # qpos[3:7], after the mujoco time column
-    trace = {"heading_time_s": t.tolist(), "heading_measured_deg": np.degrees(heading).tolist(),
-             "title": f"{row.condition}, trial {row.index} (measured twist)"}
+    trace = {
+        "heading_time_s": t.tolist(),
+        "heading_measured_deg": np.degrees(heading).tolist(),
+        "title": f"{row.condition}, trial {row.index} (measured twist)",
+    }
     try:  # the task's own profile; any mismatch just leaves the desired curve out
         from primpc_drake.tasks.reorientation import ReorientationConfig
         from primpc_drake.tasks.task_entry import options_into
@@ -194,8 +242,16 @@ def _measured_heading(out: pathlib.Path, row: TrialRow) -> dict | None:
     return trace
 
 
-def _figure(kind: str, experiment: ExperimentConfig, campaign: CampaignConfig, entries, pooled, rows,
-            out: pathlib.Path, path: pathlib.Path) -> pathlib.Path:
+def _figure(
+    kind: str,
+    experiment: ExperimentConfig,
+    campaign: CampaignConfig,
+    entries,
+    pooled,
+    rows,
+    out: pathlib.Path,
+    path: pathlib.Path,
+) -> pathlib.Path:
     if kind == "rotation_budget":
         return figures.budget_figure(entries, path, {c.name: _n_of(campaign, c) for c, _ in entries})
     if kind == "rotation_ablation":
@@ -215,26 +271,42 @@ def _figure(kind: str, experiment: ExperimentConfig, campaign: CampaignConfig, e
                 break
         if trace is None and candidates:
             trace = _measured_heading(out, candidates[0])
+
         def outcome(row: TrialRow) -> str:
             return "completed" if row.completed else "dropped" if row.drops else "ended"
 
-        durations = [[(r.active_duration_s, outcome(r)) for r in rows
-                      if r.condition == c.name and r.ok and r.active_duration_s is not None] for c, _ in entries]
+        durations = [
+            [
+                (r.active_duration_s, outcome(r))
+                for r in rows
+                if r.condition == c.name and r.ok and r.active_duration_s is not None
+            ]
+            for c, _ in entries
+        ]
         return figures.reorientation_figure(entries, path, trace, durations)
     return figures.binary_figure(entries, path, experiment.title or experiment.name)
 
 
-def experiment_blocks(campaign: CampaignConfig, experiment: ExperimentConfig, rows: Sequence[TrialRow],
-                      out: pathlib.Path, figure_dir: pathlib.Path) -> list[Block]:
+def experiment_blocks(
+    campaign: CampaignConfig,
+    experiment: ExperimentConfig,
+    rows: Sequence[TrialRow],
+    out: pathlib.Path,
+    figure_dir: pathlib.Path,
+) -> list[Block]:
     """Heading, table, figure and notes of one experiment."""
     kind = experiment.kind
-    entries = [(campaign.condition(name), summarize(name, campaign.condition(name).display,
-                                                    _trial_rows_of(rows, [name])))
-               for name in experiment.conditions]
+    entries = [
+        (campaign.condition(name), summarize(name, campaign.condition(name).display, _trial_rows_of(rows, [name])))
+        for name in experiment.conditions
+    ]
     pooled = None
     if experiment.pooled:
-        pooled = summarize("pooled", "pooled: " + ", ".join(campaign.condition(n).display for n in experiment.pooled),
-                           _trial_rows_of(rows, experiment.pooled))
+        pooled = summarize(
+            "pooled",
+            "pooled: " + ", ".join(campaign.condition(n).display for n in experiment.pooled),
+            _trial_rows_of(rows, experiment.pooled),
+        )
     p_values = {}
     if experiment.reference:
         reference_rows = _trial_rows_of(rows, [experiment.reference])
@@ -246,10 +318,21 @@ def experiment_blocks(campaign: CampaignConfig, experiment: ExperimentConfig, ro
     table_entries = entries + ([(None, pooled)] if pooled is not None else [])
     blocks: list[Block] = [("h2", experiment.title or experiment.name)]
     reference = campaign.condition(experiment.reference).display if experiment.reference else None
-    tests = ", ".join(f"{label} ({'Fisher exact' if test == 'fisher' else 'exact rank-sum'})"
-                      for _, label, test in TESTS_BY_KIND[kind])
-    blocks.append(("p", f"Kind `{kind}`. " + (f"p-values: two-sided, trial level, vs **{reference}**: {tests}."
-                                               if reference else "No reference condition: no tests.")))
+    tests = ", ".join(
+        f"{label} ({'Fisher exact' if test == 'fisher' else 'exact rank-sum'})"
+        for _, label, test in TESTS_BY_KIND[kind]
+    )
+    blocks.append(
+        (
+            "p",
+            f"Kind `{kind}`. "
+            + (
+                f"p-values: two-sided, trial level, vs **{reference}**: {tests}."
+                if reference
+                else "No reference condition: no tests."
+            ),
+        )
+    )
     blocks.append(_experiment_table(kind, campaign, table_entries, p_values))
     path = _figure(kind, experiment, campaign, entries, pooled, rows, out, figure_dir / f"{experiment.name}.png")
     blocks.append(("img", path, experiment.title or experiment.name))
@@ -261,15 +344,21 @@ def _failure_blocks(campaign: CampaignConfig, rows: Sequence[TrialRow]) -> list[
     for condition in campaign.conditions:
         s = summarize(condition.name, condition.display, _trial_rows_of(rows, [condition.name]))
         for message, count in s.failures:
-            lines.append((f"{condition.name} ({condition.display})" if condition.label else condition.name,
-                          str(count), message))
+            lines.append(
+                (f"{condition.name} ({condition.display})" if condition.label else condition.name, str(count), message)
+            )
     if not lines:
         return []
-    return [("h2", "Failed and not-run trials"),
-            ("p", "A failed trial (no grasp found for its placement) is a result and is not rerun unless "
-                  "`--retry-failed`; a trial that raised an error or was not run (its task is not registered "
-                  "yet) runs again at the next `primpc campaign run`."),
-            Table(("condition", "trials", "reason"), tuple(lines))]
+    return [
+        ("h2", "Failed and not-run trials"),
+        (
+            "p",
+            "A failed trial (no grasp found for its placement) is a result and is not rerun unless "
+            "`--retry-failed`; a trial that raised an error or was not run (its task is not registered "
+            "yet) runs again at the next `primpc campaign run`.",
+        ),
+        Table(("condition", "trials", "reason"), tuple(lines)),
+    ]
 
 
 def build_report(out_dir: str | pathlib.Path, campaign_file: str | pathlib.Path | None = None) -> list[Block]:
@@ -278,19 +367,24 @@ def build_report(out_dir: str | pathlib.Path, campaign_file: str | pathlib.Path 
     out = pathlib.Path(out_dir)
     campaign, plan, rows = load_campaign_folder(out, campaign_file)
     figure_dir = out / "report" / "figures"
-    status = {k: sum(r.status == k for r in rows)
-              for k in ("completed", "failed", "error", "not_run", "pending", "interrupted")}
+    status = {
+        k: sum(r.status == k for r in rows)
+        for k in ("completed", "failed", "error", "not_run", "pending", "interrupted")
+    }
     simulated = sum(r.simulated_s or 0.0 for r in rows)
     wall = sum(r.wall_s or 0.0 for r in rows)
     blocks: list[Block] = [
         ("h1", f"Campaign {campaign.name}"),
         ("p", (campaign.description.strip() + " ") if campaign.description else ""),
-        ("p", f"{len(rows)} trials in {len(campaign.conditions)} conditions: {status['completed']} completed, "
-              f"{status['failed']} failed, {status['error']} error(s), {status['not_run']} not run, "
-              f"{status['pending'] + status['interrupted']} pending. {simulated:.0f} s simulated in "
-              f"{wall / 3600:.2f} trial-hours of wall time. Placements vary within a "
-              f"{2e2 * campaign.placement_radius_m:.1f} cm disc; trial k has seed {campaign.seed} + k in every "
-              f"condition."),
+        (
+            "p",
+            f"{len(rows)} trials in {len(campaign.conditions)} conditions: {status['completed']} completed, "
+            f"{status['failed']} failed, {status['error']} error(s), {status['not_run']} not run, "
+            f"{status['pending'] + status['interrupted']} pending. {simulated:.0f} s simulated in "
+            f"{wall / 3600:.2f} trial-hours of wall time. Placements vary within a "
+            f"{2e2 * campaign.placement_radius_m:.1f} cm disc; trial k has seed {campaign.seed} + k in every "
+            f"condition.",
+        ),
     ]
     for experiment in campaign.experiments:
         blocks.extend(experiment_blocks(campaign, experiment, rows, out, figure_dir))
@@ -299,8 +393,11 @@ def build_report(out_dir: str | pathlib.Path, campaign_file: str | pathlib.Path 
     if others:
         blocks.append(("h2", "Other conditions"))
         for kind in dict.fromkeys(_TASK_KIND.get(c.task, "grasp") for c in others):
-            entries = [(c, summarize(c.name, c.display, _trial_rows_of(rows, [c.name])))
-                       for c in others if _TASK_KIND.get(c.task, "grasp") == kind]
+            entries = [
+                (c, summarize(c.name, c.display, _trial_rows_of(rows, [c.name])))
+                for c in others
+                if _TASK_KIND.get(c.task, "grasp") == kind
+            ]
             blocks.append(_experiment_table(kind, campaign, entries, {}))
     blocks += _failure_blocks(campaign, rows)
     return blocks
@@ -327,9 +424,11 @@ def to_markdown(blocks: Sequence[Block], base: pathlib.Path) -> str:
     return "\n".join(lines)
 
 
-_CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
-        "table{border-collapse:collapse;margin:1em 0;font-size:0.9em}td,th{border:1px solid #ccc;padding:3px 7px}"
-        "th{background:#f3f3f3}img{max-width:100%}")
+_CSS = (
+    "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
+    "table{border-collapse:collapse;margin:1em 0;font-size:0.9em}td,th{border:1px solid #ccc;padding:3px 7px}"
+    "th{background:#f3f3f3}img{max-width:100%}"
+)
 
 
 def _inline_code(text: str) -> str:
@@ -354,12 +453,16 @@ def to_html(blocks: Sequence[Block], title: str) -> str:
             body.append(f"<{block[0]}>{html.escape(block[1])}</{block[0]}>")
         elif block[1]:
             body.append(f"<p>{_inline_code(block[1])}</p>")
-    return (f"<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
-            f"<style>{_CSS}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")
+    return (
+        f"<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+        f"<style>{_CSS}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n"
+    )
 
 
-def write_report(out_dir: str | pathlib.Path, campaign_file: str | pathlib.Path | None = None,
-                 ) -> tuple[pathlib.Path, pathlib.Path]:
+def write_report(
+    out_dir: str | pathlib.Path,
+    campaign_file: str | pathlib.Path | None = None,
+) -> tuple[pathlib.Path, pathlib.Path]:
     """Write ``report/report.md`` and ``report/report.html`` into a campaign folder."""
     out = pathlib.Path(out_dir)
     blocks = build_report(out, campaign_file)

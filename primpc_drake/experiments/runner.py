@@ -67,10 +67,12 @@ class CampaignRunSummary:
     already_failed: int = 0
 
     def describe(self) -> str:
-        return (f"{self.status}: {self.ran} trial(s) run in {self.wall_s:.0f} s ({self.completed} completed, "
-                f"{self.failed} failed, {self.errors} error(s), {self.not_run} not run, "
-                f"{self.interrupted} interrupted); "
-                f"{self.already_finished} of {self.total} were already finished")
+        return (
+            f"{self.status}: {self.ran} trial(s) run in {self.wall_s:.0f} s ({self.completed} completed, "
+            f"{self.failed} failed, {self.errors} error(s), {self.not_run} not run, "
+            f"{self.interrupted} interrupted); "
+            f"{self.already_finished} of {self.total} were already finished"
+        )
 
 
 def campaign_to_dict(campaign: CampaignConfig) -> dict:
@@ -134,9 +136,15 @@ class _Progress:
         if enabled:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=sum(map(_cost, specs + done)), initial=sum(map(_cost, done)), file=sys.stderr,
-                            dynamic_ncols=True, desc="trials", postfix=self._text(),
-                            bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}] {postfix}")
+            self.bar = tqdm(
+                total=sum(map(_cost, specs + done)),
+                initial=sum(map(_cost, done)),
+                file=sys.stderr,
+                dynamic_ncols=True,
+                desc="trials",
+                postfix=self._text(),
+                bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}] {postfix}",
+            )
 
     def _text(self) -> str:
         return f"{self.trials_done}/{self.trials_total} trials" + (f", {self.failed} failed" if self.failed else "")
@@ -269,9 +277,16 @@ def _pending(specs: list[TrialSpec], out: pathlib.Path, retry_failed: bool):
     return todo, done, not_run
 
 
-def run_campaign(campaign: CampaignConfig, out_dir: str | os.PathLike, *, workers: int | None = None,
-                 ray_address: str | None = None, progress: bool = True, retry_failed: bool = False,
-                 log: Callable[[str], None] | None = None) -> CampaignRunSummary:
+def run_campaign(
+    campaign: CampaignConfig,
+    out_dir: str | os.PathLike,
+    *,
+    workers: int | None = None,
+    ray_address: str | None = None,
+    progress: bool = True,
+    retry_failed: bool = False,
+    log: Callable[[str], None] | None = None,
+) -> CampaignRunSummary:
     """Run the campaign's unfinished trials into ``out_dir``.
 
     ``workers``: trials at once (default ``cores // threads_per_trial``; with Ray, the
@@ -296,8 +311,10 @@ def run_campaign(campaign: CampaignConfig, out_dir: str | os.PathLike, *, worker
         else:
             where = f"Ray cluster {ray_address!r}"
         estimate = estimate_campaign(todo)
-        log(f"campaign {campaign.name!r}: {len(done)} of {len(todo) + len(done) + len(not_run)} trials finished, "
-            f"{len(todo)} to run on {where}: {estimate.describe(cores * campaign.threads_per_trial)}")
+        log(
+            f"campaign {campaign.name!r}: {len(done)} of {len(todo) + len(done) + len(not_run)} trials finished, "
+            f"{len(todo)} to run on {where}: {estimate.describe(cores * campaign.threads_per_trial)}"
+        )
         counts = {"completed": 0, "failed": 0, "error": 0, "not_run": len(not_run), "interrupted": 0}
         bar = _Progress(todo, done + [s for s, _ in not_run], progress)
         status, results = "completed", None
@@ -326,10 +343,21 @@ def run_campaign(campaign: CampaignConfig, out_dir: str | os.PathLike, *, worker
             log("interrupted: trials that were in progress have no trial.json and rerun at the next 'campaign run'")
     ran = counts["completed"] + counts["failed"] + counts["error"] + counts["interrupted"]
     done_completed = sum((read_trial_record(out / spec.folder) or {}).get("status") == "completed" for spec in done)
-    return CampaignRunSummary(out, status, len(todo) + len(done) + len(not_run), len(done), ran,
-                              counts["completed"], counts["failed"], counts["error"], counts["not_run"],
-                              counts["interrupted"], time.perf_counter() - started,
-                              done_completed, len(done) - done_completed)
+    return CampaignRunSummary(
+        out,
+        status,
+        len(todo) + len(done) + len(not_run),
+        len(done),
+        ran,
+        counts["completed"],
+        counts["failed"],
+        counts["error"],
+        counts["not_run"],
+        counts["interrupted"],
+        time.perf_counter() - started,
+        done_completed,
+        len(done) - done_completed,
+    )
 
 
 def load_plan(out_dir: str | os.PathLike) -> list[dict]:

@@ -66,7 +66,7 @@ def rank_sum_test(x: Sequence[float], y: Sequence[float], seed: int = 0) -> Test
     if a.size == 0 or b.size == 0:
         return TestResult("rank_sum", None, None, int(a.size), int(b.size), True, "a sample is empty")
     ranks = scipy.stats.rankdata(np.concatenate([a, b]))  # mid-ranks: ties share their mean rank
-    ra, rb = ranks[: a.size], ranks[a.size:]
+    ra, rb = ranks[: a.size], ranks[a.size :]
     offset = a.size * (a.size + 1) / 2.0
 
     def u_statistic(first, second, axis=-1):  # noqa: ARG001 -- second is implied by first
@@ -83,8 +83,14 @@ def rank_sum_test(x: Sequence[float], y: Sequence[float], seed: int = 0) -> Test
         result = scipy.stats.mannwhitneyu(a, b, alternative="two-sided", method="exact")
         return TestResult("rank_sum", float(result.pvalue), observed, int(a.size), int(b.size), True)
     result = scipy.stats.permutation_test(
-        (ra, rb), u_statistic, permutation_type="independent", vectorized=True, alternative="two-sided",
-        n_resamples=np.inf if exact else MONTE_CARLO_RESAMPLES, rng=np.random.default_rng(seed))
+        (ra, rb),
+        u_statistic,
+        permutation_type="independent",
+        vectorized=True,
+        alternative="two-sided",
+        n_resamples=np.inf if exact else MONTE_CARLO_RESAMPLES,
+        rng=np.random.default_rng(seed),
+    )
     note = "" if exact else f"Monte Carlo over {MONTE_CARLO_RESAMPLES} of {splits:.3g} splits"
     return TestResult("rank_sum", float(result.pvalue), observed, int(a.size), int(b.size), exact, note)
 

@@ -62,8 +62,15 @@ def needs_run(record: dict | None, spec: TrialSpec, retry_failed: bool = False) 
 
 
 def not_run_record(spec: TrialSpec, kind: str, message: str) -> dict:
-    return {**spec.as_dict(), "status": "not_run", "failure": {"kind": kind, "message": message},
-            "sim_status": None, "wall_s": 0.0, "host": socket.gethostname(), "finished_at": _now()}
+    return {
+        **spec.as_dict(),
+        "status": "not_run",
+        "failure": {"kind": kind, "message": message},
+        "sim_status": None,
+        "wall_s": 0.0,
+        "host": socket.gethostname(),
+        "finished_at": _now(),
+    }
 
 
 def record_not_run(trial_dir: pathlib.Path, spec: TrialSpec, kind: str, message: str) -> dict:
@@ -120,8 +127,14 @@ def execute_trial(spec: TrialSpec, trial_dir: str | os.PathLike, capture_output:
     if trial_dir.exists():
         shutil.rmtree(trial_dir)  # leftovers of a killed attempt must not mix with this one
     trial_dir.mkdir(parents=True)
-    record = {**spec.as_dict(), "status": None, "failure": None, "sim_status": None,
-              "host": socket.gethostname(), "started_at": _now()}
+    record = {
+        **spec.as_dict(),
+        "status": None,
+        "failure": None,
+        "sim_status": None,
+        "host": socket.gethostname(),
+        "started_at": _now(),
+    }
     started = time.perf_counter()
     output = redirect_output(trial_dir / "log.txt") if capture_output else contextlib.nullcontext()
     with output:

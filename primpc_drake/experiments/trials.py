@@ -78,18 +78,28 @@ def trial_config(campaign: CampaignConfig, condition: ConditionConfig, index: in
     controller = base.controller
     planner = controller.planner
     n = condition.num_samples or planner.num_samples
-    planner = dataclasses.replace(planner, num_samples=n,
-                                  nthread=campaign.threads_per_trial)
+    planner = dataclasses.replace(planner, num_samples=n, nthread=campaign.threads_per_trial)
     scene = base.scene
     scene = dataclasses.replace(
-        scene, object_af_m=condition.object_af_m or scene.object_af_m,
-        object_offset_m=placement_offset(campaign, index) if condition.vary_placement else scene.object_offset_m)
-    twin = dataclasses.replace(base.twin, friction_scale=base.twin.friction_scale * condition.twin_friction_scale,
-                               mass_scale=base.twin.mass_scale * condition.twin_mass_scale)
+        scene,
+        object_af_m=condition.object_af_m or scene.object_af_m,
+        object_offset_m=placement_offset(campaign, index) if condition.vary_placement else scene.object_offset_m,
+    )
+    twin = dataclasses.replace(
+        base.twin,
+        friction_scale=base.twin.friction_scale * condition.twin_friction_scale,
+        mass_scale=base.twin.mass_scale * condition.twin_mass_scale,
+    )
     return dataclasses.replace(
-        base, task=condition.task, duration_s=campaign.duration_of(condition), seed=campaign.seed + index,
-        scene=scene, twin=twin, task_options={**dict(base.task_options), **dict(condition.task_options)},
-        controller=dataclasses.replace(controller, planner=planner))
+        base,
+        task=condition.task,
+        duration_s=campaign.duration_of(condition),
+        seed=campaign.seed + index,
+        scene=scene,
+        twin=twin,
+        task_options={**dict(base.task_options), **dict(condition.task_options)},
+        controller=dataclasses.replace(controller, planner=planner),
+    )
 
 
 def estimate_core_s(config: SimulationConfig) -> float:
@@ -99,8 +109,11 @@ def estimate_core_s(config: SimulationConfig) -> float:
     updates = config.duration_s / mpc.update_period_s if planning else 0.0
     factor = TASK_COST_FACTOR.get(config.task, 1.0)
     rollouts = updates * config.controller.planner.num_samples * config.controller.planner.iterations
-    return (rollouts * CORE_S_PER_ROLLOUT_UPDATE * factor + config.duration_s * PLANT_CORE_S_PER_SIM_S
-            + TRIAL_OVERHEAD_CORE_S)
+    return (
+        rollouts * CORE_S_PER_ROLLOUT_UPDATE * factor
+        + config.duration_s * PLANT_CORE_S_PER_SIM_S
+        + TRIAL_OVERHEAD_CORE_S
+    )
 
 
 def plan_trials(campaign: CampaignConfig) -> list[TrialSpec]:
@@ -110,12 +123,21 @@ def plan_trials(campaign: CampaignConfig) -> list[TrialSpec]:
         for index in range(campaign.trials_of(condition)):
             config = trial_config(campaign, condition, index)
             text = config_to_yaml(config)
-            specs.append(TrialSpec(
-                campaign=campaign.name, condition=condition.name, index=index, seed=config.seed, task=config.task,
-                object_offset_m=tuple(config.scene.object_offset_m), duration_s=config.duration_s,
-                num_samples=config.controller.planner.num_samples, config_yaml=text,
-                config_hash=hashlib.sha256(text.encode()).hexdigest()[:16],
-                estimated_core_s=estimate_core_s(config)))
+            specs.append(
+                TrialSpec(
+                    campaign=campaign.name,
+                    condition=condition.name,
+                    index=index,
+                    seed=config.seed,
+                    task=config.task,
+                    object_offset_m=tuple(config.scene.object_offset_m),
+                    duration_s=config.duration_s,
+                    num_samples=config.controller.planner.num_samples,
+                    config_yaml=text,
+                    config_hash=hashlib.sha256(text.encode()).hexdigest()[:16],
+                    estimated_core_s=estimate_core_s(config),
+                )
+            )
     return specs
 
 
@@ -130,8 +152,10 @@ class CampaignEstimate:
         return self.core_s / max(1, cores)
 
     def describe(self, cores: int) -> str:
-        return (f"{self.trials} trials, {self.simulated_s:.0f} simulated s, ~{self.core_s / 3600:.2f} CPU-h "
-                f"(~{self.wall_s(cores) / 60:.0f} min on {cores} core(s))")
+        return (
+            f"{self.trials} trials, {self.simulated_s:.0f} simulated s, ~{self.core_s / 3600:.2f} CPU-h "
+            f"(~{self.wall_s(cores) / 60:.0f} min on {cores} core(s))"
+        )
 
 
 def estimate_campaign(specs: list[TrialSpec]) -> CampaignEstimate:

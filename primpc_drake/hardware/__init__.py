@@ -21,7 +21,22 @@ from primpc_drake.hardware.franka_adapter import FrankaAdapter, FrankaConfig
 from primpc_drake.hardware.mocap_source import MocapConfig, MocapSource, MocapStats
 
 __all__ = [
-    "AllegroDriverConfig", "AllegroHandDriver", "AllegroHandFault", "ArmBackend", "CanBusConfig",
-    "DriverState", "DriverStats", "DriverStatus", "FakeArmBackend", "FrankaAdapter", "FrankaConfig",
-    "JitterStats", "ManualClock", "MocapConfig", "MocapSource", "MocapStats", "PdGainsConfig", "SafetyConfig",
+    "AllegroDriverConfig",
+    "AllegroHandDriver",
+    "AllegroHandFault",
+    "ArmBackend",
+    "CanBusConfig",
+    "DriverState",
+    "DriverStats",
+    "DriverStatus",
+    "FakeArmBackend",
+    "FrankaAdapter",
+    "FrankaConfig",
+    "JitterStats",
+    "ManualClock",
+    "MocapConfig",
+    "MocapSource",
+    "MocapStats",
+    "PdGainsConfig",
+    "SafetyConfig",
 ]

@@ -58,7 +58,9 @@ class CanBusConfig:
         if not 0 <= self.hand_id <= MAX_HAND_ID:
             raise ValueError(f"CanBusConfig.hand_id must be 0..{MAX_HAND_ID}, got {self.hand_id}")
         if self.bitrate_bps != BITRATE_BPS:
-            raise ValueError(f"CanBusConfig.bitrate_bps: the Allegro v4 bus runs at {BITRATE_BPS}, got {self.bitrate_bps}")
+            raise ValueError(
+                f"CanBusConfig.bitrate_bps: the Allegro v4 bus runs at {BITRATE_BPS}, got {self.bitrate_bps}"
+            )
 
     def open(self) -> can.BusABC:
         """Open the bus. Standard ids only; the hand never uses extended frames."""
@@ -84,8 +86,10 @@ class PdGainsConfig:
         if np.any(kp < 0) or np.any(kd < 0):
             raise ValueError("PdGainsConfig gains must be >= 0 (a negative gain pushes away from the target)")
         if np.any(limit <= 0) or np.any(limit > TORQUE_LIMIT_NM + 1e-12):
-            raise ValueError("PdGainsConfig.torque_limit_nm must be in (0, hardware limit] per joint "
-                             f"(hardware: {np.round(TORQUE_LIMIT_NM, 4).tolist()}), got {list(self.torque_limit_nm)}")
+            raise ValueError(
+                "PdGainsConfig.torque_limit_nm must be in (0, hardware limit] per joint "
+                f"(hardware: {np.round(TORQUE_LIMIT_NM, 4).tolist()}), got {list(self.torque_limit_nm)}"
+            )
         _finite_positive("PdGainsConfig", "velocity_cutoff_hz", self.velocity_cutoff_hz)
 
 
@@ -107,8 +111,13 @@ class SafetyConfig:
     joint_upper_rad: tuple[float, ...] = tuple(float(v) for v in JOINT_UPPER_RAD)
 
     def __post_init__(self) -> None:
-        for name in ("control_period_s", "command_timeout_periods", "position_timeout_s",
-                     "startup_timeout_s", "info_request_period_s"):
+        for name in (
+            "control_period_s",
+            "command_timeout_periods",
+            "position_timeout_s",
+            "startup_timeout_s",
+            "info_request_period_s",
+        ):
             _finite_positive("SafetyConfig", name, getattr(self, name))
         lower = _vector16("SafetyConfig", "joint_lower_rad", self.joint_lower_rad)
         upper = _vector16("SafetyConfig", "joint_upper_rad", self.joint_upper_rad)
@@ -140,5 +149,7 @@ class AllegroDriverConfig:
         if self.jitter_window < 2:
             raise ValueError("AllegroDriverConfig.jitter_window must be >= 2")
         if abs(self.position_period_ms / 1000.0 - self.safety.control_period_s) > 1e-9:
-            raise ValueError("AllegroDriverConfig.position_period_ms must equal SafetyConfig.control_period_s "
-                             f"({self.position_period_ms} ms vs {self.safety.control_period_s} s)")
+            raise ValueError(
+                "AllegroDriverConfig.position_period_ms must equal SafetyConfig.control_period_s "
+                f"({self.position_period_ms} ms vs {self.safety.control_period_s} s)"
+            )

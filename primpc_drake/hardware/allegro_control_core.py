@@ -69,8 +69,13 @@ class AllegroControlCore:
         self._lower = np.asarray(safety.joint_lower_rad, dtype=float)
         self._upper = np.asarray(safety.joint_upper_rad, dtype=float)
         self._torque_limit = np.asarray(config.gains.torque_limit_nm, dtype=float)
-        self._pd = JointPd(config.gains.kp_nm_per_rad, config.gains.kd_nms_per_rad, self._torque_limit,
-                           safety.control_period_s, config.gains.velocity_cutoff_hz)
+        self._pd = JointPd(
+            config.gains.kp_nm_per_rad,
+            config.gains.kd_nms_per_rad,
+            self._torque_limit,
+            safety.control_period_s,
+            config.gains.velocity_cutoff_hz,
+        )
 
         self._q = np.zeros(NUM_JOINTS)
         self._q_stamp_s = math.nan
@@ -130,8 +135,10 @@ class AllegroControlCore:
 
     def shutdown_frames(self) -> list[can.Message]:
         """Zero torque, servo off, stop streaming (the ROS 1 destructor sends set_period(0))."""
-        return zero_torque_frames(self.hand_id) + [encode_system_off(self.hand_id),
-                                                   encode_set_period(0, 0, 0, hand_id=self.hand_id)]
+        return zero_torque_frames(self.hand_id) + [
+            encode_system_off(self.hand_id),
+            encode_set_period(0, 0, 0, hand_id=self.hand_id),
+        ]
 
     def begin(self, now_s: float) -> None:
         self._started_s = now_s
@@ -149,7 +156,10 @@ class AllegroControlCore:
         """Decode one received frame. Never raises for bad input: counts it instead."""
         self._frames_received += 1
         if msg.is_error_frame:
-            self.fault(f"CAN bus error: error frame received (id 0x{msg.arbitration_id:x}, data {bytes(msg.data).hex()})", now_s)
+            self.fault(
+                f"CAN bus error: error frame received (id 0x{msg.arbitration_id:x}, data {bytes(msg.data).hex()})",
+                now_s,
+            )
             return
         if msg.is_extended_id:
             self._malformed["extended_id"] += 1
@@ -174,7 +184,7 @@ class AllegroControlCore:
                 self.serial = decode_serial(msg)
             elif Req.TEMPERATURE <= message_id < Req.TEMPERATURE + NUM_FINGERS:
                 finger, temps = decode_temperature(msg)
-                self.temperatures_c[finger * JOINTS_PER_FINGER:(finger + 1) * JOINTS_PER_FINGER] = temps
+                self.temperatures_c[finger * JOINTS_PER_FINGER : (finger + 1) * JOINTS_PER_FINGER] = temps
             elif message_id == Req.IMU:
                 self.imu_raw = decode_imu(msg)
             else:
@@ -267,14 +277,20 @@ class AllegroControlCore:
         if self._seen_mask != _ALL_FINGERS:
             if now_s - self._started_s > safety.startup_timeout_s + _EPS_S:
                 missing = [FINGER_NAMES[f] for f in range(NUM_FINGERS) if not self._seen_mask >> f & 1]
-                self.fault(f"no position frames from the hand ({', '.join(missing)}) within "
-                           f"{safety.startup_timeout_s * 1e3:.0f} ms of start: check power, cable and CAN id", now_s)
+                self.fault(
+                    f"no position frames from the hand ({', '.join(missing)}) within "
+                    f"{safety.startup_timeout_s * 1e3:.0f} ms of start: check power, cable and CAN id",
+                    now_s,
+                )
             return
         silent_s = now_s - self._finger_rx_s
         worst = int(np.argmax(silent_s))
         if silent_s[worst] > safety.position_timeout_s + _EPS_S:
-            self.fault(f"no position frames from the {FINGER_NAMES[worst]} finger for {silent_s[worst] * 1e3:.2f} ms "
-                       f"(limit {safety.position_timeout_s * 1e3:.1f} ms)", now_s)
+            self.fault(
+                f"no position frames from the {FINGER_NAMES[worst]} finger for {silent_s[worst] * 1e3:.2f} ms "
+                f"(limit {safety.position_timeout_s * 1e3:.1f} ms)",
+                now_s,
+            )
 
     def _on_finger_pose(self, finger: int, q: np.ndarray, now_s: float) -> None:
         bit = 1 << finger
@@ -282,7 +298,7 @@ class AllegroControlCore:
             # A finger repeats before the set completed: a frame was lost. Run the cycle on
             # what we have rather than stalling the loop on one dropped frame.
             self._complete_cycle(now_s, incomplete=True)
-        self._q[finger * JOINTS_PER_FINGER:(finger + 1) * JOINTS_PER_FINGER] = q
+        self._q[finger * JOINTS_PER_FINGER : (finger + 1) * JOINTS_PER_FINGER] = q
         self._finger_rx_s[finger] = now_s
         self._q_stamp_s = now_s
         self._seen_mask |= bit
@@ -293,13 +309,17 @@ class AllegroControlCore:
     def _on_hand_info(self, info: HandInfo, now_s: float) -> None:
         self.hand_info = info
         if info.faults:
-            self.fault(f"hand reports a fault in its info frame: {info.fault_text()} (status 0x{int(info.status):02x})",
-                       now_s)
+            self.fault(
+                f"hand reports a fault in its info frame: {info.fault_text()} (status 0x{int(info.status):02x})", now_s
+            )
             return
         required = self.config.safety.require_hand_version
         if required is not None and info.hand_version != required:
-            self.fault(f"unsupported hand version {info.hand_version} (hardware 0x{info.hardware_version:04x}); this "
-                       f"driver's PWM scaling is for v{required}", now_s)
+            self.fault(
+                f"unsupported hand version {info.hand_version} (hardware 0x{info.hardware_version:04x}); this "
+                f"driver's PWM scaling is for v{required}",
+                now_s,
+            )
 
     def _complete_cycle(self, now_s: float, incomplete: bool) -> None:
         self._cycle_mask = 0
@@ -329,8 +349,11 @@ class AllegroControlCore:
         if age_s > timeout_s + _EPS_S:
             if self._hold_q is None or self._state is not DriverState.HOLDING:
                 self._hold_q = np.clip(self._q, self._lower, self._upper)
-            self._set_state(DriverState.HOLDING, f"holding position: no fresh target for {age_s * 1e3:.1f} ms "
-                                                 f"(limit {timeout_s * 1e3:.1f} ms)", now_s)
+            self._set_state(
+                DriverState.HOLDING,
+                f"holding position: no fresh target for {age_s * 1e3:.1f} ms (limit {timeout_s * 1e3:.1f} ms)",
+                now_s,
+            )
             return self._hold_q
         self._hold_q = None
         self._set_state(DriverState.OK, "tracking targets", now_s)
@@ -360,12 +383,18 @@ class AllegroControlCore:
 
     def stats(self) -> DriverStats:
         return DriverStats(
-            frames_sent=self._frames_sent, frames_received=self._frames_received,
-            malformed_frames=sum(self._malformed.values()), malformed_by_reason=dict(self._malformed),
-            other_hand_frames=self._other_hand, control_cycles=self._cycles,
-            incomplete_cycles=self._incomplete, targets_accepted=self._accepted,
-            targets_rejected=self._rejected, targets_clamped=self._clamped,
-            nonfinite_torques=self._nonfinite_torques, send_errors=self._send_errors,
+            frames_sent=self._frames_sent,
+            frames_received=self._frames_received,
+            malformed_frames=sum(self._malformed.values()),
+            malformed_by_reason=dict(self._malformed),
+            other_hand_frames=self._other_hand,
+            control_cycles=self._cycles,
+            incomplete_cycles=self._incomplete,
+            targets_accepted=self._accepted,
+            targets_rejected=self._rejected,
+            targets_clamped=self._clamped,
+            nonfinite_torques=self._nonfinite_torques,
+            send_errors=self._send_errors,
             last_rejection=self.last_rejection,
             command_period_jitter=self._command_jitter.stats(),
             target_period_jitter=self._target_jitter.stats(),

@@ -36,8 +36,9 @@ _MAX_FRAMES_PER_POLL = 256  # bounds one loop iteration under a frame flood
 class AllegroHandDriver:
     """Allegro Hand v4 over CAN: host-side PD at the hand's 333 Hz, with safety latches."""
 
-    def __init__(self, config: AllegroDriverConfig | None = None, bus: can.BusABC | None = None,
-                 clock: Clock = monotonic_clock):
+    def __init__(
+        self, config: AllegroDriverConfig | None = None, bus: can.BusABC | None = None, clock: Clock = monotonic_clock
+    ):
         self.config = config or AllegroDriverConfig()
         self._clock = clock
         self._bus = bus
@@ -93,7 +94,7 @@ class AllegroHandDriver:
         self._close_bus()
         self._started = False
 
-    def __enter__(self) -> "AllegroHandDriver":
+    def __enter__(self) -> AllegroHandDriver:
         self.start()
         return self
 

@@ -68,7 +68,8 @@ DEFAULT_PERIOD_S = 0.003
 @dataclasses.dataclass(frozen=True)
 class EmulatorConfig:
     bus: CanBusConfig = dataclasses.field(
-        default_factory=lambda: CanBusConfig(interface="virtual", channel="allegro-emulator"))
+        default_factory=lambda: CanBusConfig(interface="virtual", channel="allegro-emulator")
+    )
     model: EmulatorModelConfig = dataclasses.field(default_factory=EmulatorModelConfig)
     initial_q_rad: tuple[float, ...] | None = None  # None: zero pose clipped into the limits
     hardware_version: int = 0x0400  # high byte 4 = v4 (AllegroHandDrv.cpp reads data[1])
@@ -92,8 +93,9 @@ class ReceivedFrame:
 class AllegroHandEmulator:
     """MuJoCo-backed stand-in for the hand, speaking the v4 CAN protocol."""
 
-    def __init__(self, config: EmulatorConfig | None = None, bus: can.BusABC | None = None,
-                 clock: Clock = monotonic_clock):
+    def __init__(
+        self, config: EmulatorConfig | None = None, bus: can.BusABC | None = None, clock: Clock = monotonic_clock
+    ):
         self.config = config or EmulatorConfig()
         self.hand_id = self.config.bus.hand_id
         self._clock = clock
@@ -154,8 +156,9 @@ class AllegroHandEmulator:
 
     # ------------------------------------------------------------------ fault injection
 
-    def drop_position_frames(self, count: int = 0, probability: float = 0.0,
-                             fingers: "tuple[int, ...] | None" = None, forever: bool = False) -> None:
+    def drop_position_frames(
+        self, count: int = 0, probability: float = 0.0, fingers: tuple[int, ...] | None = None, forever: bool = False
+    ) -> None:
         """Drop the next ``count`` position frames, or each with ``probability``, or all
         (``forever``), of the given fingers (default all)."""
         with self._lock:
@@ -187,8 +190,11 @@ class AllegroHandEmulator:
     def send_garbage(self, kind: str) -> None:
         """One bad frame: 'wrong_dlc' (5-byte position frame), 'unknown_id', 'extended_id'."""
         if kind == "wrong_dlc":
-            msg = can.Message(arbitration_id=wire_id(Req.FINGER_POSE, self.hand_id), is_extended_id=False,
-                              data=b"\x01\x02\x03\x04\x05")
+            msg = can.Message(
+                arbitration_id=wire_id(Req.FINGER_POSE, self.hand_id),
+                is_extended_id=False,
+                data=b"\x01\x02\x03\x04\x05",
+            )
         elif kind == "unknown_id":
             msg = can.Message(arbitration_id=wire_id(0x7B, self.hand_id), is_extended_id=False, data=bytes(8))
         elif kind == "extended_id":
@@ -203,8 +209,7 @@ class AllegroHandEmulator:
 
     def inject_bus_error(self) -> None:
         """An error frame, as a bus-off / stuff-error would produce on a real adapter."""
-        self._bus.send(can.Message(is_error_frame=True, arbitration_id=0x004, is_extended_id=False,
-                                   data=bytes(8)))
+        self._bus.send(can.Message(is_error_frame=True, arbitration_id=0x004, is_extended_id=False, data=bytes(8)))
 
     # ------------------------------------------------------------------ lock-step API
 
@@ -251,7 +256,7 @@ class AllegroHandEmulator:
         if self._owns_bus:
             self._bus.shutdown()
 
-    def __enter__(self) -> "AllegroHandEmulator":
+    def __enter__(self) -> AllegroHandEmulator:
         return self
 
     def __exit__(self, *exc_info: object) -> None:
@@ -301,8 +306,11 @@ class AllegroHandEmulator:
             if self._should_drop(finger):
                 self.position_frames_dropped += 1
                 continue
-            self._bus.send(encode_finger_pose(finger, q[finger * JOINTS_PER_FINGER:(finger + 1) * JOINTS_PER_FINGER],
-                                              self.hand_id))
+            self._bus.send(
+                encode_finger_pose(
+                    finger, q[finger * JOINTS_PER_FINGER : (finger + 1) * JOINTS_PER_FINGER], self.hand_id
+                )
+            )
             self.position_frames_sent += 1
 
     def _should_drop(self, finger: int) -> bool:
@@ -347,10 +355,10 @@ class AllegroHandEmulator:
         elif Cmd.SET_TORQUE <= message_id < Cmd.SET_TORQUE + NUM_FINGERS:
             finger, pwm = decode_set_torque(msg)
             self.torque_frames_received += 1
-            limit = PWM_LIMIT[finger * JOINTS_PER_FINGER:(finger + 1) * JOINTS_PER_FINGER]
+            limit = PWM_LIMIT[finger * JOINTS_PER_FINGER : (finger + 1) * JOINTS_PER_FINGER]
             if np.any(np.abs(pwm.astype(int)) > limit):
                 self.pwm_limit_violations += 1
-            self.pwm[finger * JOINTS_PER_FINGER:(finger + 1) * JOINTS_PER_FINGER] = pwm
+            self.pwm[finger * JOINTS_PER_FINGER : (finger + 1) * JOINTS_PER_FINGER] = pwm
         elif message_id == Cmd.SET_PERIOD:
             self.period_ms = decode_set_period(msg)
         elif message_id == Cmd.CONFIG:
@@ -363,19 +371,25 @@ class AllegroHandEmulator:
             return
         if message_id == Req.HAND_INFO:
             status = self._fault_bits | (StatusBit.SERVO_ON if self.servo_on else StatusBit(0))
-            info = HandInfo(self.config.hardware_version, self.config.firmware_version, self.config.is_left,
-                            self.config.temperature_c, status)
+            info = HandInfo(
+                self.config.hardware_version,
+                self.config.firmware_version,
+                self.config.is_left,
+                self.config.temperature_c,
+                status,
+            )
             self._bus.send(encode_hand_info(info, self.hand_id))
         elif message_id == Req.SERIAL:
             self._bus.send(encode_serial(self.config.serial_bytes, self.hand_id))
         elif Req.FINGER_POSE <= message_id < Req.FINGER_POSE + NUM_FINGERS:
             finger = message_id - Req.FINGER_POSE
-            q = self.data.qpos[self._qpos_index][finger * JOINTS_PER_FINGER:(finger + 1) * JOINTS_PER_FINGER]
+            q = self.data.qpos[self._qpos_index][finger * JOINTS_PER_FINGER : (finger + 1) * JOINTS_PER_FINGER]
             self._bus.send(encode_finger_pose(finger, q, self.hand_id))
         elif message_id == Req.IMU:
             self._bus.send(encode_imu((0, 0, 0), self.hand_id))
         elif Req.TEMPERATURE <= message_id < Req.TEMPERATURE + NUM_FINGERS:
-            self._bus.send(encode_temperature(message_id - Req.TEMPERATURE, (self.config.temperature_c,) * 4,
-                                              self.hand_id))
+            self._bus.send(
+                encode_temperature(message_id - Req.TEMPERATURE, (self.config.temperature_c,) * 4, self.hand_id)
+            )
         else:
             self.malformed_received += 1

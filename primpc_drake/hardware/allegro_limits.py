@@ -54,8 +54,9 @@ DEFAULT_KD_NMS_PER_RAD = tuple(k / TORQUE_TO_PWM_V4 for k in _KD_PWM_S_PER_RAD)
 assert JOINT_LOWER_RAD.shape == JOINT_UPPER_RAD.shape == PWM_LIMIT.shape == (NUM_JOINTS,)
 
 
-def clamp_to_joint_limits(q_rad: np.ndarray, lower: np.ndarray = JOINT_LOWER_RAD,
-                          upper: np.ndarray = JOINT_UPPER_RAD) -> tuple[np.ndarray, bool]:
+def clamp_to_joint_limits(
+    q_rad: np.ndarray, lower: np.ndarray = JOINT_LOWER_RAD, upper: np.ndarray = JOINT_UPPER_RAD
+) -> tuple[np.ndarray, bool]:
     """Targets clipped into [lower, upper] and whether any entry moved."""
     clipped = np.clip(q_rad, lower, upper)
     return clipped, bool(np.any(clipped != q_rad))

@@ -119,13 +119,11 @@ def _check_finger(finger: int) -> None:
 
 
 def _data_frame(message_id: int, data: bytes, hand_id: int) -> can.Message:
-    return can.Message(arbitration_id=wire_id(message_id, hand_id), is_extended_id=False,
-                       data=data, dlc=len(data))
+    return can.Message(arbitration_id=wire_id(message_id, hand_id), is_extended_id=False, data=data, dlc=len(data))
 
 
 def _request_frame(message_id: int, hand_id: int) -> can.Message:
-    return can.Message(arbitration_id=wire_id(message_id, hand_id), is_extended_id=False,
-                       is_remote_frame=True, dlc=0)
+    return can.Message(arbitration_id=wire_id(message_id, hand_id), is_extended_id=False, is_remote_frame=True, dlc=0)
 
 
 # ---------------------------------------------------------------- host -> hand commands
@@ -141,7 +139,7 @@ def encode_system_off(hand_id: int = 0) -> can.Message:
     return _data_frame(Cmd.SYSTEM_OFF, b"", hand_id)
 
 
-def encode_set_torque(finger: int, pwm: "np.ndarray | tuple[int, ...]", hand_id: int = 0) -> can.Message:
+def encode_set_torque(finger: int, pwm: np.ndarray | tuple[int, ...], hand_id: int = 0) -> can.Message:
     """Four LE int16 PWM counts for one finger's joints 0..3.
 
     Refuses anything that is not four integers in int16 range; limit clipping happens
@@ -158,8 +156,7 @@ def encode_set_torque(finger: int, pwm: "np.ndarray | tuple[int, ...]", hand_id:
     return _data_frame(Cmd.SET_TORQUE + finger, _LE_4xI16.pack(*(int(v) for v in values)), hand_id)
 
 
-def encode_set_period(position_ms: int, imu_ms: int = 0, temperature_ms: int = 0,
-                      hand_id: int = 0) -> can.Message:
+def encode_set_period(position_ms: int, imu_ms: int = 0, temperature_ms: int = 0, hand_id: int = 0) -> can.Message:
     """Streaming periods in ms {position, imu, temperature}; zeros stop streaming (DLC 6)."""
     for name, value in (("position_ms", position_ms), ("imu_ms", imu_ms), ("temperature_ms", temperature_ms)):
         if not (isinstance(value, (int, np.integer)) and 0 <= value <= 0xFFFF):
@@ -237,7 +234,7 @@ def decode_finger_pose(msg: can.Message) -> tuple[int, np.ndarray]:
     return finger, np.asarray(_LE_4xI16.unpack(data), dtype=float) * RAD_PER_COUNT
 
 
-def encode_finger_pose(finger: int, q_rad: "np.ndarray | tuple[float, ...]", hand_id: int = 0) -> can.Message:
+def encode_finger_pose(finger: int, q_rad: np.ndarray | tuple[float, ...], hand_id: int = 0) -> can.Message:
     """The hand's position frame (used by the emulator): rad -> counts, rounded, saturated."""
     _check_finger(finger)
     q = np.asarray(q_rad, dtype=float)
@@ -261,9 +258,18 @@ def decode_hand_info(msg: can.Message) -> HandInfo:
 
 def encode_hand_info(info: HandInfo, hand_id: int = 0) -> can.Message:
     """The hand's info answer (emulator side), 8 bytes with a zero reserved byte."""
-    data = bytes([info.hardware_version & 0xFF, info.hardware_version >> 8 & 0xFF,
-                  info.firmware_version & 0xFF, info.firmware_version >> 8 & 0xFF,
-                  1 if info.is_left else 0, info.temperature_c & 0xFF, int(info.status) & 0xFF, 0])
+    data = bytes(
+        [
+            info.hardware_version & 0xFF,
+            info.hardware_version >> 8 & 0xFF,
+            info.firmware_version & 0xFF,
+            info.firmware_version >> 8 & 0xFF,
+            1 if info.is_left else 0,
+            info.temperature_c & 0xFF,
+            int(info.status) & 0xFF,
+            0,
+        ]
+    )
     return _data_frame(Req.HAND_INFO, data, hand_id)
 
 
@@ -288,7 +294,7 @@ def decode_temperature(msg: can.Message) -> tuple[int, np.ndarray]:
     return finger, np.frombuffer(data[:4], dtype=np.uint8).astype(float)
 
 
-def encode_temperature(finger: int, temps_c: "tuple[int, int, int, int]", hand_id: int = 0) -> can.Message:
+def encode_temperature(finger: int, temps_c: tuple[int, int, int, int], hand_id: int = 0) -> can.Message:
     _check_finger(finger)
     return _data_frame(Req.TEMPERATURE + finger, bytes(int(t) & 0xFF for t in temps_c), hand_id)
 
@@ -299,7 +305,7 @@ def decode_imu(msg: can.Message) -> tuple[int, int, int]:
     return _LE_3xU16.unpack(data[:6])
 
 
-def encode_imu(rpy_raw: "tuple[int, int, int]", hand_id: int = 0) -> can.Message:
+def encode_imu(rpy_raw: tuple[int, int, int], hand_id: int = 0) -> can.Message:
     return _data_frame(Req.IMU, _LE_3xU16.pack(*(int(v) & 0xFFFF for v in rpy_raw)), hand_id)
 
 

@@ -34,7 +34,9 @@ class FakeArmBackend:
     """Records commands; the "robot" jumps to each target. ``fail_with`` raises on the next call."""
 
     def __init__(self, q0_rad: np.ndarray | None = None, ee_pos_m: np.ndarray | None = None):
-        self.q_rad = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]) if q0_rad is None else np.array(q0_rad, float)
+        self.q_rad = (
+            np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]) if q0_rad is None else np.array(q0_rad, float)
+        )
         self.ee_pos_m = np.array([0.307, 0.0, 0.487]) if ee_pos_m is None else np.array(ee_pos_m, float)
         self.ee_quat_wxyz = np.array([0.0, 1.0, 0.0, 0.0])
         self.connected = False

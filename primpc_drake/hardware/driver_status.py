@@ -65,9 +65,13 @@ class JitterTracker:
             return JitterStats()
         periods = np.fromiter(self._periods, dtype=float)
         jitter = np.abs(periods - self.nominal_period_s)
-        return JitterStats(p50_s=float(np.percentile(jitter, 50)), p99_s=float(np.percentile(jitter, 99)),
-                           max_s=float(jitter.max()), mean_period_s=float(periods.mean()),
-                           samples=int(periods.size))
+        return JitterStats(
+            p50_s=float(np.percentile(jitter, 50)),
+            p99_s=float(np.percentile(jitter, 99)),
+            max_s=float(jitter.max()),
+            mean_period_s=float(periods.mean()),
+            samples=int(periods.size),
+        )
 
 
 @dataclasses.dataclass(frozen=True)

@@ -46,7 +46,11 @@ class FrankaConfig:
         if self.mode not in ("ee", "joint"):
             raise ValueError(f"FrankaConfig.mode must be 'ee' or 'joint', got {self.mode!r}")
         lower, upper = np.asarray(self.joint_lower_rad), np.asarray(self.joint_upper_rad)
-        if lower.shape != (PANDA_DOF,) or upper.shape != (PANDA_DOF,) or np.any(lower + 2 * self.joint_margin_rad >= upper):
+        if (
+            lower.shape != (PANDA_DOF,)
+            or upper.shape != (PANDA_DOF,)
+            or np.any(lower + 2 * self.joint_margin_rad >= upper)
+        ):
             raise ValueError("FrankaConfig joint limits need 7 entries with lower + 2 margin < upper")
         if np.any(np.asarray(self.workspace_min_m) >= np.asarray(self.workspace_max_m)):
             raise ValueError("FrankaConfig.workspace_min_m must be below workspace_max_m on every axis")
@@ -59,11 +63,13 @@ class FrankaConfig:
 
 
 class FrankaAdapter:
-    def __init__(self, config: FrankaConfig | None = None, backend: ArmBackend | None = None,
-                 clock: Clock = monotonic_clock):
+    def __init__(
+        self, config: FrankaConfig | None = None, backend: ArmBackend | None = None, clock: Clock = monotonic_clock
+    ):
         self.config = config or FrankaConfig()
         if backend is None:
             from primpc_drake.hardware.franky_backend import FrankyBackend  # optional extra
+
             backend = FrankyBackend(self.config.fci_ip, self.config.relative_dynamics_factor)
         self._backend = backend
         self._clock = clock
@@ -109,8 +115,10 @@ class FrankaAdapter:
                 return False
             step = float(np.max(np.abs(clipped - measured)))
             if step > self.config.max_joint_step_rad:
-                return self._reject(f"joint target {step:.3f} rad from the measured position "
-                                    f"(limit {self.config.max_joint_step_rad} rad)")
+                return self._reject(
+                    f"joint target {step:.3f} rad from the measured position "
+                    f"(limit {self.config.max_joint_step_rad} rad)"
+                )
             self.targets_clamped += int(np.any(clipped != q))
             return self._send(lambda: self._backend.send_joint_target(clipped), time_s)
 
@@ -134,8 +142,10 @@ class FrankaAdapter:
             rel = quat_mul(quat, measured[1] * np.array([1, -1, -1, -1]))
             step_rad = 2.0 * math.acos(min(1.0, abs(float(rel[0]))))
             if step_m > self.config.max_ee_step_m or step_rad > self.config.max_ee_step_rad:
-                return self._reject(f"EE target {step_m:.3f} m / {step_rad:.3f} rad from the measured pose "
-                                    f"(limits {self.config.max_ee_step_m} m / {self.config.max_ee_step_rad} rad)")
+                return self._reject(
+                    f"EE target {step_m:.3f} m / {step_rad:.3f} rad from the measured pose "
+                    f"(limits {self.config.max_ee_step_m} m / {self.config.max_ee_step_rad} rad)"
+                )
             self.targets_clamped += int(np.any(clipped != pos))
             return self._send(lambda: self._backend.send_ee_target(clipped, quat), time_s)
 
@@ -172,8 +182,11 @@ class FrankaAdapter:
             return False
         self._last_time_s = time_s
         self.targets_sent += 1
-        self._status = DriverStatus(DriverState.OK, "tracking targets", self._status.since_s
-                                    if self._status.state is DriverState.OK else self._clock())
+        self._status = DriverStatus(
+            DriverState.OK,
+            "tracking targets",
+            self._status.since_s if self._status.state is DriverState.OK else self._clock(),
+        )
         return True
 
     def _guard(self, action, want_result: bool = True):
@@ -181,8 +194,9 @@ class FrankaAdapter:
         try:
             result = action()
         except Exception as exc:  # noqa: BLE001 - any backend error means the arm is not under control
-            self._status = DriverStatus(DriverState.FAULTED, f"Franka backend error: {type(exc).__name__}: {exc}",
-                                        self._clock())
+            self._status = DriverStatus(
+                DriverState.FAULTED, f"Franka backend error: {type(exc).__name__}: {exc}", self._clock()
+            )
             try:
                 self._backend.stop_motion()
             except Exception:  # noqa: BLE001 - already faulted; keep the first error

@@ -18,8 +18,10 @@ def _import_franky():
     try:
         import franky  # noqa: PLC0415 - optional dependency
     except ImportError as exc:
-        raise ImportError("The Franka backend needs franky: pip install 'primpc-drake[franka]' "
-                          "(package franky-control, built for your libfranka / robot firmware)") from exc
+        raise ImportError(
+            "The Franka backend needs franky: pip install 'primpc-drake[franka]' "
+            "(package franky-control, built for your libfranka / robot firmware)"
+        ) from exc
     return franky
 
 

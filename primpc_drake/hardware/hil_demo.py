@@ -26,7 +26,7 @@ def wave_targets(t_s: float, amplitude_rad: float) -> np.ndarray:
     mid = np.clip(np.zeros(16) + 0.4, JOINT_LOWER_RAD, JOINT_UPPER_RAD)
     wave = np.zeros(16)
     for finger in range(3):
-        wave[4 * finger + 1:4 * finger + 4] = amplitude_rad * np.sin(2 * np.pi * 0.5 * t_s + finger)
+        wave[4 * finger + 1 : 4 * finger + 4] = amplitude_rad * np.sin(2 * np.pi * 0.5 * t_s + finger)
     return np.clip(mid + wave, JOINT_LOWER_RAD, JOINT_UPPER_RAD)
 
 
@@ -36,6 +36,7 @@ def run(seconds: float, interface: str, channel: str, position_timeout_s: float)
     emulator = None
     if interface == "virtual":
         from primpc_drake.hardware.allegro_emulator import AllegroHandEmulator, EmulatorConfig
+
         emulator = AllegroHandEmulator(EmulatorConfig(bus=bus))
         emulator.start()
     driver = AllegroHandDriver(config)
@@ -55,8 +56,10 @@ def run(seconds: float, interface: str, channel: str, position_timeout_s: float)
             if driver.status().faulted:
                 print(f"driver faulted: {driver.status().message}")
                 if emulator is not None:
-                    print("(the emulator shares this Python process and its GIL; on a loaded host "
-                          "try --position-timeout-ms 50)")
+                    print(
+                        "(the emulator shares this Python process and its GIL; on a loaded host "
+                        "try --position-timeout-ms 50)"
+                    )
                 break
             next_s += config.safety.control_period_s
             time.sleep(max(0.0, next_s - time.monotonic()))
@@ -65,7 +68,7 @@ def run(seconds: float, interface: str, channel: str, position_timeout_s: float)
         if emulator is not None:
             emulator.close()
     stats = driver.stats()
-    err = np.array(errors[len(errors) // 3:]) if len(errors) >= 3 else np.zeros((1, 16))
+    err = np.array(errors[len(errors) // 3 :]) if len(errors) >= 3 else np.zeros((1, 16))
     print(f"status: {driver.status().state.value} ({driver.status().message})")
     print(f"serial: {driver.serial}  info: {driver.hand_info}")
     print(f"tracking |error| p50 {np.median(err):.4f} rad, max {err.max():.4f} rad")
@@ -79,8 +82,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=3.0)
     parser.add_argument("--interface", default="virtual")
     parser.add_argument("--channel", default="allegro-hil-demo")
-    parser.add_argument("--position-timeout-ms", type=float, default=10.0,
-                        help="position watchdog (raise on a loaded machine)")
+    parser.add_argument(
+        "--position-timeout-ms", type=float, default=10.0, help="position watchdog (raise on a loaded machine)"
+    )
     args = parser.parse_args(argv)
     return run(args.seconds, args.interface, args.channel, args.position_timeout_ms / 1000.0)
 

@@ -23,8 +23,14 @@ from primpc_drake.hardware.allegro_protocol import NUM_JOINTS
 class JointPd:
     """Stateful PD with a first-order low-pass on the differentiated velocity."""
 
-    def __init__(self, kp_nm_per_rad: np.ndarray, kd_nms_per_rad: np.ndarray,
-                 torque_limit_nm: np.ndarray, sample_period_s: float, velocity_cutoff_hz: float):
+    def __init__(
+        self,
+        kp_nm_per_rad: np.ndarray,
+        kd_nms_per_rad: np.ndarray,
+        torque_limit_nm: np.ndarray,
+        sample_period_s: float,
+        velocity_cutoff_hz: float,
+    ):
         self.kp = np.asarray(kp_nm_per_rad, dtype=float).reshape(NUM_JOINTS)
         self.kd = np.asarray(kd_nms_per_rad, dtype=float).reshape(NUM_JOINTS)
         self.torque_limit = np.asarray(torque_limit_nm, dtype=float).reshape(NUM_JOINTS)

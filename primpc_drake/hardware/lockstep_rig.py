@@ -18,17 +18,25 @@ from primpc_drake.hardware.clock import ManualClock
 
 
 class LockstepRig:
-    def __init__(self, driver_config: AllegroDriverConfig | None = None,
-                 emulator_config: EmulatorConfig | None = None, start: bool = True):
+    def __init__(
+        self,
+        driver_config: AllegroDriverConfig | None = None,
+        emulator_config: EmulatorConfig | None = None,
+        start: bool = True,
+    ):
         channel = f"allegro-lockstep-{uuid.uuid4().hex[:12]}"  # private channel per rig
         driver_config = driver_config or AllegroDriverConfig()
         emulator_config = emulator_config or EmulatorConfig()
         bus = dataclasses.replace(driver_config.bus, interface="virtual", channel=channel)
         self.clock = ManualClock()
         self.period_s = driver_config.safety.control_period_s
-        self.emulator = AllegroHandEmulator(dataclasses.replace(
-            emulator_config, bus=CanBusConfig(interface="virtual", channel=channel, hand_id=emulator_config.bus.hand_id)),
-            clock=self.clock)
+        self.emulator = AllegroHandEmulator(
+            dataclasses.replace(
+                emulator_config,
+                bus=CanBusConfig(interface="virtual", channel=channel, hand_id=emulator_config.bus.hand_id),
+            ),
+            clock=self.clock,
+        )
         self.driver = AllegroHandDriver(dataclasses.replace(driver_config, bus=bus), clock=self.clock)
         if start:
             self.driver.start(threaded=False)
@@ -44,7 +52,7 @@ class LockstepRig:
         self.emulator.process_incoming()  # let the emulator see the shutdown frames
         self.emulator.close()
 
-    def __enter__(self) -> "LockstepRig":
+    def __enter__(self) -> LockstepRig:
         return self
 
     def __exit__(self, *exc_info: object) -> None:

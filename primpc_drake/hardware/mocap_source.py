@@ -88,8 +88,7 @@ class MocapSource:
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         sock.bind((self.config.bind_address, self.config.port))
         if self.config.multicast_group:
-            membership = struct.pack("4s4s", socket.inet_aton(self.config.multicast_group),
-                                     socket.inet_aton("0.0.0.0"))
+            membership = struct.pack("4s4s", socket.inet_aton(self.config.multicast_group), socket.inet_aton("0.0.0.0"))
             sock.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP, membership)
         sock.settimeout(self.config.recv_timeout_s)
         self._socket = sock
@@ -106,7 +105,7 @@ class MocapSource:
             self._socket.close()
             self._socket = None
 
-    def __enter__(self) -> "MocapSource":
+    def __enter__(self) -> MocapSource:
         self.start()
         return self
 
@@ -180,7 +179,7 @@ class MocapSource:
         while not self._stop.is_set():
             try:
                 datagram, _ = self._socket.recvfrom(65536)
-            except socket.timeout:
+            except TimeoutError:
                 continue
             except OSError:
                 return  # socket closed by stop()

@@ -80,7 +80,7 @@ class _Reader:
     def take(self, n: int) -> memoryview:
         if n < 0 or self.offset + n > len(self.data):
             raise NatNetParseError(f"truncated packet: need {n} bytes at offset {self.offset}, have {len(self.data)}")
-        chunk = self.data[self.offset:self.offset + n]
+        chunk = self.data[self.offset : self.offset + n]
         self.offset += n
         return chunk
 
@@ -94,7 +94,7 @@ class _Reader:
         return value
 
     def cstring(self) -> bytes:
-        end = bytes(self.data[self.offset:]).find(b"\0")
+        end = bytes(self.data[self.offset :]).find(b"\0")
         if end < 0:
             raise NatNetParseError("unterminated name")
         return bytes(self.take(end + 1)[:-1])
@@ -110,7 +110,7 @@ def parse_natnet_packet(packet: bytes, version: tuple[int, int] = (3, 1)) -> Nat
         return None
     if len(packet) < _HEADER.size + payload_size:
         raise NatNetParseError(f"payload size {payload_size} exceeds the {len(packet) - _HEADER.size} bytes received")
-    reader = _Reader(memoryview(packet)[_HEADER.size:_HEADER.size + payload_size])
+    reader = _Reader(memoryview(packet)[_HEADER.size : _HEADER.size + payload_size])
     sized = _has_size_prefix(version)
     frame_number = reader.i32()
 
@@ -136,9 +136,14 @@ def parse_natnet_packet(packet: bytes, version: tuple[int, int] = (3, 1)) -> Nat
     return NatNetFrame(frame_number, tuple(bodies))
 
 
-def build_natnet_frame(frame_number: int, bodies: "list[NatNetRigidBody]", version: tuple[int, int] = (3, 1),
-                       marker_sets: "tuple[tuple[bytes, np.ndarray], ...]" = (),
-                       legacy_markers: "np.ndarray | None" = None, trailer: bytes = bytes(32)) -> bytes:
+def build_natnet_frame(
+    frame_number: int,
+    bodies: list[NatNetRigidBody],
+    version: tuple[int, int] = (3, 1),
+    marker_sets: tuple[tuple[bytes, np.ndarray], ...] = (),
+    legacy_markers: np.ndarray | None = None,
+    trailer: bytes = bytes(32),
+) -> bytes:
     """A frame-of-data packet as Motive would send it (for fake senders in tests).
 
     ``trailer`` stands in for the sections after the rigid bodies, which the parser skips.
@@ -149,13 +154,28 @@ def build_natnet_frame(frame_number: int, bodies: "list[NatNetRigidBody]", versi
     def section(count: int, body: bytes) -> bytes:
         return _I32.pack(count) + (_I32.pack(len(body)) if sized else b"") + body
 
-    sets = b"".join(name + b"\0" + _I32.pack(len(points)) + np.asarray(points, "<f4").tobytes()
-                    for name, points in marker_sets)
+    sets = b"".join(
+        name + b"\0" + _I32.pack(len(points)) + np.asarray(points, "<f4").tobytes() for name, points in marker_sets
+    )
     legacy = np.zeros((0, 3)) if legacy_markers is None else np.asarray(legacy_markers)
     rigid = b"".join(
-        _RIGID_BODY_3.pack(b.body_id, *b.position_m, b.quat_wxyz[1], b.quat_wxyz[2], b.quat_wxyz[3], b.quat_wxyz[0],
-                           b.mean_error_m, 0x01 if b.tracking_valid else 0x00)
-        for b in bodies)
-    payload = (_I32.pack(frame_number) + section(len(marker_sets), sets)
-               + section(len(legacy), legacy.astype("<f4").tobytes()) + section(len(bodies), rigid) + trailer)
+        _RIGID_BODY_3.pack(
+            b.body_id,
+            *b.position_m,
+            b.quat_wxyz[1],
+            b.quat_wxyz[2],
+            b.quat_wxyz[3],
+            b.quat_wxyz[0],
+            b.mean_error_m,
+            0x01 if b.tracking_valid else 0x00,
+        )
+        for b in bodies
+    )
+    payload = (
+        _I32.pack(frame_number)
+        + section(len(marker_sets), sets)
+        + section(len(legacy), legacy.astype("<f4").tobytes())
+        + section(len(bodies), rigid)
+        + trailer
+    )
     return _HEADER.pack(NAT_FRAMEOFDATA, len(payload)) + payload

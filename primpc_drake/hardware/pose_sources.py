@@ -54,8 +54,14 @@ class FixedPoseUdpStreamer:
     thread, so a ``MocapSource(protocol="pose_udp")`` receives it through the real
     socket/parse path."""
 
-    def __init__(self, pose_wxyz: tuple[float, ...] | np.ndarray, port: int, host: str = "127.0.0.1",
-                 rate_hz: float = 100.0, body_id: int = 1):
+    def __init__(
+        self,
+        pose_wxyz: tuple[float, ...] | np.ndarray,
+        port: int,
+        host: str = "127.0.0.1",
+        rate_hz: float = 100.0,
+        body_id: int = 1,
+    ):
         if not (math.isfinite(rate_hz) and rate_hz > 0):
             raise ValueError(f"FixedPoseUdpStreamer rate_hz must be > 0, got {rate_hz!r}")
         self._pose = pose7(pose_wxyz)
@@ -117,8 +123,9 @@ class StreamedPoseSource:
     def start(self) -> None:
         self.mocap.start()
         if self.streamer is None:
-            self.streamer = FixedPoseUdpStreamer(self._pose, self.mocap.bound_port, rate_hz=self._rate_hz,
-                                                 body_id=self.mocap.config.rigid_body_id)
+            self.streamer = FixedPoseUdpStreamer(
+                self._pose, self.mocap.bound_port, rate_hz=self._rate_hz, body_id=self.mocap.config.rigid_body_id
+            )
         self.streamer.start()
 
     def stop(self) -> None:

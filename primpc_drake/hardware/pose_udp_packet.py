@@ -38,8 +38,9 @@ class PoseDatagram:
 
 
 def encode_pose_datagram(pose: PoseDatagram) -> bytes:
-    return _BINARY.pack(MAGIC, FORMAT_VERSION, pose.body_id, pose.sequence, pose.sender_time_s,
-                        *pose.position_m, *pose.quat_wxyz)
+    return _BINARY.pack(
+        MAGIC, FORMAT_VERSION, pose.body_id, pose.sequence, pose.sender_time_s, *pose.position_m, *pose.quat_wxyz
+    )
 
 
 def parse_pose_datagram(datagram: bytes) -> PoseDatagram:

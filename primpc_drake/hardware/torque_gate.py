@@ -21,8 +21,9 @@ from primpc_drake.hardware.allegro_protocol import (
 )
 
 
-def torque_to_pwm(torque_nm: np.ndarray, torque_limit_nm: np.ndarray,
-                  pwm_limit: np.ndarray = PWM_LIMIT) -> tuple[np.ndarray, int]:
+def torque_to_pwm(
+    torque_nm: np.ndarray, torque_limit_nm: np.ndarray, pwm_limit: np.ndarray = PWM_LIMIT
+) -> tuple[np.ndarray, int]:
     """In-limit int16 PWM for 16 torques, and how many entries were non-finite (sent as 0).
 
     Torques are first clamped to ``torque_limit_nm`` (the configured, possibly softer,

@@ -45,11 +45,19 @@ class ArmHandSceneConfig:
     ee_weld_active: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("object_af_m", "object_length_m", "object_mass_kg", "object_friction",
-                     "timestep_s", "table_top_z_m"):
+        for name in (
+            "object_af_m",
+            "object_length_m",
+            "object_mass_kg",
+            "object_friction",
+            "timestep_s",
+            "table_top_z_m",
+        ):
             check_positive(f"ArmHandSceneConfig.{name}", getattr(self, name))
         if self.integrator not in _INTEGRATORS:
-            raise ValueError(f"ArmHandSceneConfig.integrator must be one of {sorted(_INTEGRATORS)}, got {self.integrator!r}")
+            raise ValueError(
+                f"ArmHandSceneConfig.integrator must be one of {sorted(_INTEGRATORS)}, got {self.integrator!r}"
+            )
 
 
 def build_arm_hand_spec(config: ArmHandSceneConfig) -> mujoco.MjSpec:
@@ -59,12 +67,24 @@ def build_arm_hand_spec(config: ArmHandSceneConfig) -> mujoco.MjSpec:
     spec.compiler.autolimits = True
     spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=(2, 2, 0.05))
     half = (0.2, 0.3, config.table_top_z_m / 2)
-    spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=half,
-                            pos=(*config.table_center_m, half[2]), rgba=(0.55, 0.45, 0.35, 1))
+    spec.worldbody.add_geom(
+        name="table",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=half,
+        pos=(*config.table_center_m, half[2]),
+        rgba=(0.55, 0.45, 0.35, 1),
+    )
     spec.worldbody.add_light(pos=(0.5, 0, 2.0), dir=(0, 0, -1))
 
-    add_prism_body(spec, (*config.object_xy_m, config.table_top_z_m + config.object_length_m / 2), (1, 0, 0, 0),
-                   config.object_af_m, config.object_length_m, config.object_mass_kg, config.object_friction)
+    add_prism_body(
+        spec,
+        (*config.object_xy_m, config.table_top_z_m + config.object_length_m / 2),
+        (1, 0, 0, 0),
+        config.object_af_m,
+        config.object_length_m,
+        config.object_mass_kg,
+        config.object_friction,
+    )
 
     arm = load_spec(*PANDA)
     arm_frame = spec.worldbody.add_frame()
@@ -80,8 +100,14 @@ def build_arm_hand_spec(config: ArmHandSceneConfig) -> mujoco.MjSpec:
 
     target = spec.worldbody.add_body(name="ee_target", mocap=True)
     target.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=(0.01, 0, 0), contype=0, conaffinity=0, rgba=(0, 1, 0, 0.3))
-    weld = spec.add_equality(name="ee_weld", type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
-                             name1="ee_target", name2=f"{HAND_PREFIX}palm", active=config.ee_weld_active)
+    weld = spec.add_equality(
+        name="ee_weld",
+        type=mujoco.mjtEq.mjEQ_WELD,
+        objtype=mujoco.mjtObj.mjOBJ_BODY,
+        name1="ee_target",
+        name2=f"{HAND_PREFIX}palm",
+        active=config.ee_weld_active,
+    )
     # Explicit identity relative pose: the palm frame sits exactly on the mocap frame.
     # (Left unset, MuJoCo would take the offset the two bodies have at qpos0.)
     weld_data = np.zeros(len(weld.data))
@@ -96,13 +122,28 @@ def build_arm_hand_spec(config: ArmHandSceneConfig) -> mujoco.MjSpec:
     # XBODY: the palm *body* frame (mjOBJ_BODY would read its centre-of-mass frame, 4 cm
     # off and turned ~56 deg).
     xbody = mujoco.mjtObj.mjOBJ_XBODY
-    spec.add_sensor(name="wrist_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=xbody, objname=f"{HAND_PREFIX}palm")
-    spec.add_sensor(name="wrist_quat", type=mujoco.mjtSensor.mjSENS_FRAMEQUAT, objtype=xbody, objname=f"{HAND_PREFIX}palm")
+    spec.add_sensor(
+        name="wrist_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=xbody, objname=f"{HAND_PREFIX}palm"
+    )
+    spec.add_sensor(
+        name="wrist_quat", type=mujoco.mjtSensor.mjSENS_FRAMEQUAT, objtype=xbody, objname=f"{HAND_PREFIX}palm"
+    )
     for finger in FINGERS:
-        spec.add_sensor(name=f"{finger}_tip_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
-                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=f"{finger}_tip")
-    spec.add_sensor(name="object_floor_contact", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=geom,
-                    objname="object", reftype=geom, refname="floor", intprm=[1, 0, 1])
+        spec.add_sensor(
+            name=f"{finger}_tip_pos",
+            type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname=f"{finger}_tip",
+        )
+    spec.add_sensor(
+        name="object_floor_contact",
+        type=mujoco.mjtSensor.mjSENS_CONTACT,
+        objtype=geom,
+        objname="object",
+        reftype=geom,
+        refname="floor",
+        intprm=[1, 0, 1],
+    )
     return spec
 
 

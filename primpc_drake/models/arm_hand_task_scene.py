@@ -56,7 +56,9 @@ class ArmHandTaskSceneConfig:
 
     def __post_init__(self) -> None:
         if not isinstance(self.scene, ArmHandSceneConfig):
-            raise ValueError(f"ArmHandTaskSceneConfig.scene must be an ArmHandSceneConfig, got {type(self.scene).__name__}")
+            raise ValueError(
+                f"ArmHandTaskSceneConfig.scene must be an ArmHandSceneConfig, got {type(self.scene).__name__}"
+            )
         if isinstance(self.object_yaw_deg, bool) or not math.isfinite(self.object_yaw_deg):
             raise ValueError(f"ArmHandTaskSceneConfig.object_yaw_deg must be finite, got {self.object_yaw_deg!r}")
 
@@ -77,9 +79,15 @@ def build_arm_hand_task_scene(config: ArmHandTaskSceneConfig = ArmHandTaskSceneC
         if body.name.startswith(ARM_PREFIX):
             body.gravcomp = 1.0
     spec.body("object").quat = _yaw_quat(config.object_yaw_deg)
-    spec.add_sensor(name="object_table_contact", type=mujoco.mjtSensor.mjSENS_CONTACT,
-                    objtype=mujoco.mjtObj.mjOBJ_GEOM, objname="object",
-                    reftype=mujoco.mjtObj.mjOBJ_GEOM, refname="table", intprm=[1, 0, 1])
+    spec.add_sensor(
+        name="object_table_contact",
+        type=mujoco.mjtSensor.mjSENS_CONTACT,
+        objtype=mujoco.mjtObj.mjOBJ_GEOM,
+        objname="object",
+        reftype=mujoco.mjtObj.mjOBJ_GEOM,
+        refname="table",
+        intprm=[1, 0, 1],
+    )
     model = spec.compile()
 
     qpos, ctrl = model.qpos0.copy(), np.zeros(model.nu)
@@ -96,8 +104,9 @@ def build_arm_hand_task_scene(config: ArmHandTaskSceneConfig = ArmHandTaskSceneC
     palm = scratch.body(f"{HAND_PREFIX}palm")
     target = spec.body("ee_target")
     target.pos, target.quat = palm.xpos.copy(), palm.xquat.copy()
-    spec.add_key(name="home", qpos=qpos.tolist(), ctrl=ctrl.tolist(),
-                 mpos=palm.xpos.tolist(), mquat=palm.xquat.tolist())
+    spec.add_key(
+        name="home", qpos=qpos.tolist(), ctrl=ctrl.tolist(), mpos=palm.xpos.tolist(), mquat=palm.xquat.tolist()
+    )
     return spec.compile()
 
 

@@ -153,7 +153,7 @@ def contact_posture(model: mujoco.MjModel, config: HandSceneConfig, standoff_m: 
 def sensor(model: mujoco.MjModel, data: mujoco.MjData, name: str) -> np.ndarray | float:
     """Value of a named sensor (a float for 1-D sensors)."""
     s = model.sensor(name)
-    value = data.sensordata[s.adr[0]: s.adr[0] + s.dim[0]]
+    value = data.sensordata[s.adr[0] : s.adr[0] + s.dim[0]]
     return float(value[0]) if s.dim[0] == 1 else value.copy()
 
 

@@ -39,10 +39,7 @@ from primpc_drake.models.hand_scene import HAND_PREFIX, HandSceneConfig, build_h
 from primpc_drake.models.hex_prism import check_positive
 
 # Actuator order (ff, mf, rf: joints 0-3; thumb 0-3), rad.
-OPEN_POSTURE = (0.0, 0.0, 0.0, 0.0,
-                0.0, 0.0, 0.0, 0.0,
-                0.0, 0.0, 0.0, 0.0,
-                1.1, 0.65, 0.0, 0.0)
+OPEN_POSTURE = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.1, 0.65, 0.0, 0.0)
 _DROP_M = 0.001
 
 
@@ -63,27 +60,46 @@ class GraspSceneConfig:
     gains: PdGains = dataclasses.field(default_factory=PdGains)
 
     def __post_init__(self) -> None:
-        for name in ("object_af_m", "object_length_m", "object_mass_kg", "object_friction", "hand_height_m",
-                     "settle_s", "timestep_s"):
+        for name in (
+            "object_af_m",
+            "object_length_m",
+            "object_mass_kg",
+            "object_friction",
+            "hand_height_m",
+            "settle_s",
+            "timestep_s",
+        ):
             check_positive(f"GraspSceneConfig.{name}", getattr(self, name))
         xy = np.asarray(self.object_xy_in_mount_m, dtype=float)
         if xy.shape != (2,) or not np.all(np.isfinite(xy)):
-            raise ValueError(f"GraspSceneConfig.object_xy_in_mount_m must be 2 finite numbers, got {self.object_xy_in_mount_m!r}")
+            raise ValueError(
+                f"GraspSceneConfig.object_xy_in_mount_m must be 2 finite numbers, got {self.object_xy_in_mount_m!r}"
+            )
         posture = np.asarray(self.open_posture_rad, dtype=float)
         if posture.shape != (16,) or not np.all(np.isfinite(posture)):
-            raise ValueError(f"GraspSceneConfig.open_posture_rad must be 16 finite joint angles, got {self.open_posture_rad!r}")
+            raise ValueError(
+                f"GraspSceneConfig.open_posture_rad must be 16 finite joint angles, got {self.open_posture_rad!r}"
+            )
         if self.object_length_m + _DROP_M >= self.hand_height_m:
-            raise ValueError(f"GraspSceneConfig.hand_height_m={self.hand_height_m} leaves no room above a "
-                             f"{self.object_length_m} m prism")
+            raise ValueError(
+                f"GraspSceneConfig.hand_height_m={self.hand_height_m} leaves no room above a "
+                f"{self.object_length_m} m prism"
+            )
 
     def hand_config(self) -> HandSceneConfig:
         """The hand-scene config placing the prism 1 mm above the table under the hand."""
         depth = self.hand_height_m - self.object_length_m / 2 - _DROP_M  # mount frame z points down
         return HandSceneConfig(
-            object_af_m=self.object_af_m, object_length_m=self.object_length_m, object_mass_kg=self.object_mass_kg,
+            object_af_m=self.object_af_m,
+            object_length_m=self.object_length_m,
+            object_mass_kg=self.object_mass_kg,
             object_friction=self.object_friction,
-            object_offset_m=(*self.object_xy_in_mount_m, depth), hand_pos_m=(0.0, 0.0, self.hand_height_m),
-            timestep_s=self.timestep_s, integrator=self.integrator, gains=self.gains)
+            object_offset_m=(*self.object_xy_in_mount_m, depth),
+            hand_pos_m=(0.0, 0.0, self.hand_height_m),
+            timestep_s=self.timestep_s,
+            integrator=self.integrator,
+            gains=self.gains,
+        )
 
 
 class GraspSceneError(RuntimeError):

@@ -47,8 +47,7 @@ class HandSceneConfig:
     gains: PdGains = dataclasses.field(default_factory=PdGains)
 
     def __post_init__(self) -> None:
-        for name in ("object_af_m", "object_length_m", "object_mass_kg", "object_friction",
-                     "timestep_s"):
+        for name in ("object_af_m", "object_length_m", "object_mass_kg", "object_friction", "timestep_s"):
             check_positive(f"HandSceneConfig.{name}", getattr(self, name))
         for name, size in (("object_offset_m", 3), ("hand_pos_m", 3), ("hand_quat_wxyz", 4)):
             value = np.asarray(getattr(self, name), dtype=float)
@@ -57,7 +56,9 @@ class HandSceneConfig:
         if np.linalg.norm(self.hand_quat_wxyz) < 1e-9:
             raise ValueError("HandSceneConfig.hand_quat_wxyz must be a nonzero quaternion")
         if self.integrator not in _INTEGRATORS:
-            raise ValueError(f"HandSceneConfig.integrator must be one of {sorted(_INTEGRATORS)}, got {self.integrator!r}")
+            raise ValueError(
+                f"HandSceneConfig.integrator must be one of {sorted(_INTEGRATORS)}, got {self.integrator!r}"
+            )
 
     def object_start_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """World position (m) and wxyz quaternion of the object, axis along the palm normal."""
@@ -85,15 +86,19 @@ def build_hand_spec(config: HandSceneConfig) -> mujoco.MjSpec:
 
     table_half = 0.25, 0.25, 0.02
     spec.worldbody.add_geom(
-        name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=table_half,
-        pos=(0.0, 0.0, config.table_top_z_m - table_half[2]), rgba=(0.55, 0.45, 0.35, 1),
+        name="table",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=table_half,
+        pos=(0.0, 0.0, config.table_top_z_m - table_half[2]),
+        rgba=(0.55, 0.45, 0.35, 1),
     )
     spec.worldbody.add_light(pos=(0, 0, 1.5), dir=(0, 0, -1))
 
     # The object goes first so its free joint is qpos[0:7] / qvel[0:6] in every scene.
     pos, quat = config.object_start_pose()
-    add_prism_body(spec, pos, quat, config.object_af_m, config.object_length_m,
-                   config.object_mass_kg, config.object_friction)
+    add_prism_body(
+        spec, pos, quat, config.object_af_m, config.object_length_m, config.object_mass_kg, config.object_friction
+    )
 
     hand = load_spec(*ALLEGRO)
     mount = spec.worldbody.add_frame(pos=config.hand_pos_m, quat=config.hand_quat_wxyz)
@@ -131,10 +136,21 @@ def _add_sensors(spec: mujoco.MjSpec) -> None:
     spec.add_sensor(name="object_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=xbody, objname="object")
     spec.add_sensor(name="object_quat", type=mujoco.mjtSensor.mjSENS_FRAMEQUAT, objtype=xbody, objname="object")
     for finger in FINGERS:
-        spec.add_sensor(name=f"{finger}_tip_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
-                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=f"{finger}_tip")
+        spec.add_sensor(
+            name=f"{finger}_tip_pos",
+            type=mujoco.mjtSensor.mjSENS_FRAMEPOS,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname=f"{finger}_tip",
+        )
     # "found" data, no reduction, up to 1 contact: the sensor reads how many object-table
     # (object-palm) contacts exist, which is what the drop constraint needs per step.
     for name, other in (("object_table_contact", "table"), ("object_palm_contact", f"{HAND_PREFIX}palm")):
-        spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=geom, objname="object",
-                        reftype=body if other.endswith("palm") else geom, refname=other, intprm=[1, 0, 1])
+        spec.add_sensor(
+            name=name,
+            type=mujoco.mjtSensor.mjSENS_CONTACT,
+            objtype=geom,
+            objname="object",
+            reftype=body if other.endswith("palm") else geom,
+            refname=other,
+            intprm=[1, 0, 1],
+        )

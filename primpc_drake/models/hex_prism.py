@@ -30,8 +30,9 @@ def check_positive(name: str, value: float) -> None:
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
 
 
-def add_prism_body(spec: mujoco.MjSpec, pos, quat, across_flats_m: float, length_m: float,
-                   mass_kg: float, friction: float) -> mujoco.MjsBody:
+def add_prism_body(
+    spec: mujoco.MjSpec, pos, quat, across_flats_m: float, length_m: float, mass_kg: float, friction: float
+) -> mujoco.MjsBody:
     """Add body ``object`` on free joint ``object_free`` with the prism geom ``object``.
 
     The geom gets contact priority 1, so its own friction coefficient is the one MuJoCo
@@ -41,7 +42,15 @@ def add_prism_body(spec: mujoco.MjSpec, pos, quat, across_flats_m: float, length
     body = spec.worldbody.add_body(name="object", pos=pos, quat=quat)
     body.add_freejoint(name="object_free")
     spec.add_mesh(name="hex_prism", uservert=hex_prism_vertices(across_flats_m, length_m).ravel().tolist())
-    body.add_geom(name="object", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="hex_prism", mass=mass_kg,
-                  friction=(friction, 0.005, 0.0001), condim=4, priority=1, rgba=(0.9, 0.5, 0.1, 1))
+    body.add_geom(
+        name="object",
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname="hex_prism",
+        mass=mass_kg,
+        friction=(friction, 0.005, 0.0001),
+        condim=4,
+        priority=1,
+        rgba=(0.9, 0.5, 0.1, 1),
+    )
     body.add_site(name="object_center")
     return body

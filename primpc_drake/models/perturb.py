@@ -49,7 +49,9 @@ def perturb_object(
     return perturbed
 
 
-def with_solver(model: mujoco.MjModel, timestep_s: float | None = None, iterations: int | None = None) -> mujoco.MjModel:
+def with_solver(
+    model: mujoco.MjModel, timestep_s: float | None = None, iterations: int | None = None
+) -> mujoco.MjModel:
     """A copy of ``model`` with its own timestep (s) and/or solver iteration count."""
     changed = copy.copy(model)
     if timestep_s is not None:

@@ -19,7 +19,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from primpc_drake.planning.action_space import ActionSpace
+from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.rollout import FULLPHYSICS, state_slices
 
 
@@ -71,8 +71,9 @@ class TunablePlanner:
         of the object's free joint (None: no prediction is kept).
     """
 
-    def __init__(self, planner, task, values: Mapping[str, float], model=None,
-                 object_qpos_address: int | None = None) -> None:
+    def __init__(
+        self, planner, task, values: Mapping[str, float], model=None, object_qpos_address: int | None = None
+    ) -> None:
         self._planner = planner
         self._task = task
         self._lock = threading.Lock()
@@ -125,6 +126,12 @@ class TunablePlanner:
     def reset(self, time_s: float, control: np.ndarray):
         return self._planner.reset(time_s, control)
 
+    def snapshot(self):
+        return self._planner.snapshot()
+
+    def restore(self, snapshot) -> None:
+        self._planner.restore(snapshot)
+
     def update(self, time_s: float, state: np.ndarray):
         with self._lock:
             pending, self._pending = self._pending, None
@@ -138,9 +145,15 @@ class TunablePlanner:
             if pending is not None:
                 self._values = dict(pending.values)
             # Read back from the planner and the task: what this update ran with.
-            self._history.append(UpdateRecord(float(time_s), int(self._planner.config.num_samples),
-                                              getattr(self._task, "config", None), plan.action_space,
-                                              dict(self._values)))
+            self._history.append(
+                UpdateRecord(
+                    float(time_s),
+                    int(self._planner.config.num_samples),
+                    getattr(self._task, "config", None),
+                    plan.action_space,
+                    dict(self._values),
+                )
+            )
             if prediction is not None:
                 self._prediction = prediction
         return plan
@@ -154,8 +167,8 @@ class TunablePlanner:
             return None
         best = int(np.argmin(costs))
         c = self._object_columns
-        path = np.vstack([state[c:c + 3][None], result.state[best, :, c:c + 3]])
-        quat = np.array(result.state[best, -1, c + 3:c + 7], dtype=float)
+        path = np.vstack([state[c : c + 3][None], result.state[best, :, c : c + 3]])
+        quat = np.array(result.state[best, -1, c + 3 : c + 7], dtype=float)
         if not (np.all(np.isfinite(path)) and np.all(np.isfinite(quat))):
             return None
         cost = float(costs[best])

@@ -17,7 +17,7 @@ import dataclasses
 
 import numpy as np
 
-from primpc_drake.planning.action_space import ActionSpace
+from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.spline import Interpolation, knot_times
 from primpc_drake.planning.validation import (
     as_finite_scalar,

@@ -23,6 +23,7 @@ identical for a given seed whatever the thread count.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import os
 import time
@@ -30,7 +31,7 @@ import time
 import mujoco
 import numpy as np
 
-from primpc_drake.planning.action_space import ActionSpace
+from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.optimizers import CemConfig, OptimizerConfig, SamplingState, make_optimizer
 from primpc_drake.planning.plan import Plan, shift_plan
 from primpc_drake.planning.rollout import FULLPHYSICS, RolloutEngine, RolloutResult
@@ -86,6 +87,23 @@ class PlannerConfig:
             raise ValueError(f"PlannerConfig.chunk_steps must be None or an integer >= 1, got {self.chunk_steps!r}")
         if int(self.seed) != self.seed:
             raise ValueError(f"PlannerConfig.seed must be an integer, got {self.seed!r}")
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class PlannerSnapshot:
+    """Everything an update depends on besides its inputs: the plan, the sampling
+    distribution (mean, std and the generator's state) and the task's reference. Restoring
+    one makes the next update exactly what it would have been (``SamplingMpc`` keeps it in
+    its Context, so a cloned context plans on its own)."""
+
+    plan: Plan
+    mean: np.ndarray
+    std: np.ndarray
+    rng_state: dict
+    task_state: object
+
+    def __deepcopy__(self, memo: dict) -> PlannerSnapshot:
+        return self  # immutable: arrays are copies owned by the snapshot
 
 
 @dataclasses.dataclass(frozen=True)
@@ -175,10 +193,16 @@ class SamplingPlanner:
             self._optimizer = make_optimizer(self._config.optimizer, self._config.num_samples)
         if action_space is not None:
             old = self._space
-            if (not isinstance(action_space, ActionSpace) or action_space.dim != old.dim
-                    or action_space.ncontrol != old.ncontrol or action_space.control_spec != old.control_spec):
-                raise ValueError("retune: the new action space must have the old one's latent size, control "
-                                 f"vector and control_spec (dim {old.dim}, ncontrol {old.ncontrol})")
+            if (
+                not isinstance(action_space, ActionSpace)
+                or action_space.dim != old.dim
+                or action_space.ncontrol != old.ncontrol
+                or action_space.control_spec != old.control_spec
+            ):
+                raise ValueError(
+                    "retune: the new action space must have the old one's latent size, control "
+                    f"vector and control_spec (dim {old.dim}, ncontrol {old.ncontrol})"
+                )
             self._space = action_space
 
     def __enter__(self) -> SamplingPlanner:
@@ -197,6 +221,24 @@ class SamplingPlanner:
         # Zero std: until a fit exists, the sampling spread is exactly the two floors.
         self._dist = SamplingState(mean=knots, std=np.zeros_like(knots), rng=np.random.default_rng(self._config.seed))
         return self._plan
+
+    def snapshot(self) -> PlannerSnapshot:
+        """The state the next :meth:`update` starts from (see :class:`PlannerSnapshot`)."""
+        if self._plan is None or self._dist is None:
+            raise RuntimeError("SamplingPlanner.snapshot called before reset()")
+        mean, std = self._dist.mean.copy(), self._dist.std.copy()
+        mean.flags.writeable = std.flags.writeable = False
+        return PlannerSnapshot(
+            self._plan, mean, std, copy.deepcopy(self._dist.rng.bit_generator.state), self._task.reference_state()
+        )
+
+    def restore(self, snapshot: PlannerSnapshot) -> None:
+        """Continue from ``snapshot`` (taken from this planner or one configured alike)."""
+        rng = self._dist.rng if self._dist is not None else np.random.default_rng(self._config.seed)
+        rng.bit_generator.state = copy.deepcopy(snapshot.rng_state)
+        self._dist = SamplingState(mean=snapshot.mean.copy(), std=snapshot.std.copy(), rng=rng)
+        self._plan = snapshot.plan
+        self._task.set_reference_state(snapshot.task_state)
 
     def update(self, time_s: float, state: np.ndarray) -> Plan:
         """One receding-horizon update from the measured full-physics ``state`` at ``time_s``."""
@@ -226,7 +268,8 @@ class SamplingPlanner:
             costs = np.asarray(task.running_cost(result.state, result.sensordata, controls), dtype=np.float64)
             if costs.shape != (cfg.num_samples,):
                 raise ValueError(
-                    f"{type(task).__name__}.running_cost must return shape ({cfg.num_samples},), got {costs.shape}")
+                    f"{type(task).__name__}.running_cost must return shape ({cfg.num_samples},), got {costs.shape}"
+                )
             feasible = ~result.violated & np.isfinite(costs)
             costs = np.where(feasible, costs, cfg.failure_cost)
             dist = optimizer.update(dist, samples, costs, feasible)

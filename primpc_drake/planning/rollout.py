@@ -149,7 +149,9 @@ class RolloutEngine:
             raise ValueError(f"chunk_steps must be None or an integer >= 1, got {chunk_steps!r}")
         state_spec = int(state_spec)
         if state_spec == 0 or state_spec & ~FULLPHYSICS:
-            raise ValueError(f"state_spec must be a nonzero subset of mjSTATE_FULLPHYSICS ({FULLPHYSICS}), got {state_spec}")
+            raise ValueError(
+                f"state_spec must be a nonzero subset of mjSTATE_FULLPHYSICS ({FULLPHYSICS}), got {state_spec}"
+            )
         self._model = model
         self._nthread = int(nthread)
         self._chunk_steps = DEFAULT_CHUNK_STEPS if chunk_steps is None else int(chunk_steps)
@@ -157,14 +159,17 @@ class RolloutEngine:
         self._nstate_full = mujoco.mj_stateSize(model, FULLPHYSICS)
         full = state_slices(model, FULLPHYSICS)
         self._columns = (
-            None if state_spec == FULLPHYSICS
-            else np.concatenate([np.arange(full[name].start, full[name].stop)
-                                 for name in state_slices(model, state_spec)])
+            None
+            if state_spec == FULLPHYSICS
+            else np.concatenate(
+                [np.arange(full[name].start, full[name].stop) for name in state_slices(model, state_spec)]
+            )
         )
         self._time_column = full["time"].start
         # mujoco.rollout: nthread=0 runs on the calling thread with a single MjData.
         self._pool: mujoco.rollout.Rollout | None = mujoco.rollout.Rollout(
-            nthread=0 if self._nthread == 1 else self._nthread)
+            nthread=0 if self._nthread == 1 else self._nthread
+        )
         self._datas = [mujoco.MjData(model) for _ in range(self._nthread)]
         self._batch: mujoco.batch.Batch | None = None  # made on the first chunked run
         self._scratch = mujoco.MjData(model)  # builds batch state rows
@@ -238,8 +243,9 @@ class RolloutEngine:
         num, horizon = u.shape[:2]
         if num < 1 or horizon < 1:
             raise ValueError(f"controls must hold at least one rollout of one step, got shape {u.shape}")
-        warm = None if initial_warmstart is None else as_float_array(
-            "initial_warmstart", initial_warmstart, (model.nv,))
+        warm = (
+            None if initial_warmstart is None else as_float_array("initial_warmstart", initial_warmstart, (model.nv,))
+        )
         if constraint is None or self._chunk_steps >= horizon:
             return self._run_whole(x0, u, control_spec, constraint, warm)
         return self._run_chunked(x0, u, control_spec, constraint, warm)
@@ -249,8 +255,15 @@ class RolloutEngine:
         full = np.empty((num, horizon, self._nstate_full))
         sensors = np.empty((num, horizon, self._model.nsensordata))
         self._pool.rollout(
-            self._model, self._datas, x0[None], u, control_spec=control_spec,
-            initial_warmstart=None if warm is None else warm[None], state=full, sensordata=sensors)
+            self._model,
+            self._datas,
+            x0[None],
+            u,
+            control_spec=control_spec,
+            initial_warmstart=None if warm is None else warm[None],
+            state=full,
+            sensordata=sensors,
+        )
         states = full if self._columns is None else full[..., self._columns]
         bad = self._diverged_steps(full, np.full(num, x0[self._time_column]))
         diverged = bad.any(axis=1)
@@ -274,8 +287,8 @@ class RolloutEngine:
         for start in range(0, horizon, self._chunk_steps):
             stop = min(horizon, start + self._chunk_steps)
             out = batch.rollout(
-                stop - start, u[active, start:stop], control_spec,
-                record=(FULLPHYSICS, "sensordata"), ids=active)
+                stop - start, u[active, start:stop], control_spec, record=(FULLPHYSICS, "sensordata"), ids=active
+            )
             full, sens = out[FULLPHYSICS], out["sensordata"]
             chunk = full if self._columns is None else full[..., self._columns]
             states[active, start:stop] = chunk
@@ -289,8 +302,8 @@ class RolloutEngine:
                 step[dropped] = start + bad[hit].argmax(axis=1)
                 diverged[dropped] = unstable[hit].any(axis=1)
                 # Repeat the last simulated step, as MuJoCo does for diverged rollouts.
-                states[dropped, stop:] = states[dropped, stop - 1:stop]
-                sensors[dropped, stop:] = sensors[dropped, stop - 1:stop]
+                states[dropped, stop:] = states[dropped, stop - 1 : stop]
+                sensors[dropped, stop:] = sensors[dropped, stop - 1 : stop]
             last_time[active] = full[:, -1, self._time_column]
             active = active[~hit]
             if active.size == 0:

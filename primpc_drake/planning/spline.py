@@ -56,9 +56,7 @@ def knot_times(horizon_s: float, num_knots: int) -> np.ndarray:
     return np.linspace(0.0, horizon_s, int(num_knots))
 
 
-def interpolation_weights(
-    knot_times_s: np.ndarray, query_times_s: np.ndarray, kind: Interpolation | str
-) -> np.ndarray:
+def interpolation_weights(knot_times_s: np.ndarray, query_times_s: np.ndarray, kind: Interpolation | str) -> np.ndarray:
     """(T, K) read-only matrix W with ``value(t_i) = sum_k W[i, k] * knot_k``."""
     kind = Interpolation(kind)
     knots_t = as_float_array("knot_times_s", knot_times_s, (None,))
@@ -145,9 +143,7 @@ def slerp_knots(quats: np.ndarray, knot_times_s: np.ndarray, query_times_s: np.n
     check_increasing("knot_times_s", knots_t)
     q = np.asarray(quats, dtype=np.float64)
     if q.ndim not in (2, 3) or q.shape[-2:] != (knots_t.size, 4):
-        raise ValueError(
-            f"quats must have shape (N, {knots_t.size}, 4) or ({knots_t.size}, 4), got {q.shape}"
-        )
+        raise ValueError(f"quats must have shape (N, {knots_t.size}, 4) or ({knots_t.size}, 4), got {q.shape}")
     norms = np.linalg.norm(q, axis=-1, keepdims=True)
     if not np.all(np.isfinite(q)) or np.any(norms < 1e-12):
         raise ValueError("quats must be finite and nonzero")

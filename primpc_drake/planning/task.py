@@ -48,7 +48,16 @@ class Task(abc.ABC):
             return None
         return any_contact(sensordata, list(self.violating_contacts))
 
-    def update_reference(self, time_s: float, state: np.ndarray) -> None:
+    def update_reference(self, time_s: float, state: np.ndarray) -> None:  # noqa: B027 -- optional hook
         """Hook called at each replanning with the plan time (s) and the measured
         full-physics state, before any rollout; e.g. to keep a heading target one
         revolution ahead of the object. Default: a fixed reference, nothing to do."""
+
+    def reference_state(self) -> object:
+        """What :meth:`update_reference` keeps between updates (None: nothing), so the
+        planner's state can live in a Drake Context and be cloned or resumed; a task
+        whose reference moves returns an immutable value here."""
+        return None
+
+    def set_reference_state(self, state: object) -> None:  # noqa: B027 -- optional hook
+        """Restore what :meth:`reference_state` returned."""

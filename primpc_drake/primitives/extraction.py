@@ -30,7 +30,9 @@ class ExtractionConfig:
     def __post_init__(self) -> None:
         if not (0.0 < self.gamma <= 1.0):
             raise ValueError(f"ExtractionConfig.gamma must be in (0, 1], got {self.gamma!r}")
-        if self.num_components is not None and (int(self.num_components) != self.num_components or self.num_components < 1):
+        if self.num_components is not None and (
+            int(self.num_components) != self.num_components or self.num_components < 1
+        ):
             raise ValueError(f"ExtractionConfig.num_components must be an integer >= 1, got {self.num_components!r}")
 
 
@@ -90,11 +92,15 @@ def extract_primitive(
         "num_samples": int(data.shape[0]),
         "num_trajectories": len(trajectories),
         "explained_variance_all": fraction.round(8).tolist(),
-        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
     info.update(metadata or {})
     return Primitive(
-        joint_names=tuple(joint_names), q_bar=q_bar, basis=basis,
-        coef_min=coefficients.min(axis=0), coef_max=coefficients.max(axis=0),
-        explained_variance=fraction[:d], metadata=info,
+        joint_names=tuple(joint_names),
+        q_bar=q_bar,
+        basis=basis,
+        coef_min=coefficients.min(axis=0),
+        coef_max=coefficients.max(axis=0),
+        explained_variance=fraction[:d],
+        metadata=info,
     )

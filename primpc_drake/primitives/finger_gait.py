@@ -83,9 +83,16 @@ def fingertip_targets(config: GaitConfig, scene: HandSceneConfig) -> tuple[np.nd
         # starts its swing at prism angle offset * cycle.
         phase = ((theta / cycle) - offset + (1.0 - config.swing_fraction)) % 1.0
         stance = phase < 1.0 - config.swing_fraction
-        s = np.where(stance, phase / (1.0 - config.swing_fraction), (phase - (1.0 - config.swing_fraction)) / config.swing_fraction)
-        polar = np.where(stance, nominal - config.window_deg + 2.0 * config.window_deg * s,
-                         nominal + config.window_deg - 2.0 * config.window_deg * _smoothstep((s - 0.25) / 0.5))
+        s = np.where(
+            stance,
+            phase / (1.0 - config.swing_fraction),
+            (phase - (1.0 - config.swing_fraction)) / config.swing_fraction,
+        )
+        polar = np.where(
+            stance,
+            nominal - config.window_deg + 2.0 * config.window_deg * s,
+            nominal + config.window_deg - 2.0 * config.window_deg * _smoothstep((s - 0.25) / 0.5),
+        )
         surface, face = hexagon_radius(polar, theta, apothem)
         face_normal = np.radians(face)
         # Swing: lift off in the first quarter, travel back, set down in the last quarter.
@@ -98,8 +105,9 @@ def fingertip_targets(config: GaitConfig, scene: HandSceneConfig) -> tuple[np.nd
     return times, targets
 
 
-def gait_trajectory(model: mujoco.MjModel, config: GaitConfig, scene: HandSceneConfig,
-                    start_qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+def gait_trajectory(
+    model: mujoco.MjModel, config: GaitConfig, scene: HandSceneConfig, start_qpos: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, float]:
     """Joint targets (T, 16) in rad tracing the gait, their times (T,) and the worst IK error (m)."""
     times, targets = fingertip_targets(config, scene)
     data = mujoco.MjData(model)
@@ -109,8 +117,10 @@ def gait_trajectory(model: mujoco.MjModel, config: GaitConfig, scene: HandSceneC
     worst = 0.0
     for k in range(times.size):
         for i, finger in enumerate(FINGERS):
-            joints = hand_joints[4 * i: 4 * i + 4]
-            q[k, 4 * i: 4 * i + 4] = site_position_ik(model, data, f"{finger}_tip", targets[k, i], joints, iterations=30)
+            joints = hand_joints[4 * i : 4 * i + 4]
+            q[k, 4 * i : 4 * i + 4] = site_position_ik(
+                model, data, f"{finger}_tip", targets[k, i], joints, iterations=30
+            )
             worst = max(worst, float(np.linalg.norm(data.site(f"{finger}_tip").xpos - targets[k, i])))
     return times, q, worst
 
@@ -129,12 +139,15 @@ def cycle_period_deg(config: GaitConfig, max_multiple: int = 12) -> float:
         cycles = multiple * 60.0 / finger_cycle
         if abs(cycles - round(cycles)) < 1e-6 and round(cycles) >= 1:
             return multiple * 60.0
-    raise ValueError(f"gait finger cycle {finger_cycle:.6g} deg and the hexagon's 60 deg have no common multiple "
-                     f"up to {max_multiple * 60} deg; choose window_deg = k * 30 * (1 - swing_fraction) / n")
+    raise ValueError(
+        f"gait finger cycle {finger_cycle:.6g} deg and the hexagon's 60 deg have no common multiple "
+        f"up to {max_multiple * 60} deg; choose window_deg = k * 30 * (1 - swing_fraction) / n"
+    )
 
 
-def gait_cycle(model: mujoco.MjModel, config: GaitConfig, scene: HandSceneConfig, start_qpos: np.ndarray,
-               step_deg: float = 0.5) -> tuple[GaitCycle, float]:
+def gait_cycle(
+    model: mujoco.MjModel, config: GaitConfig, scene: HandSceneConfig, start_qpos: np.ndarray, step_deg: float = 0.5
+) -> tuple[GaitCycle, float]:
     """One period of the gait's joint targets against prism angle, every ``step_deg``,
     with the gait's speed as its nominal rate; and the worst IK error (m). The period
     taken is the second one, so the IK's warm start from ``start_qpos`` has settled."""
@@ -145,4 +158,4 @@ def gait_cycle(model: mujoco.MjModel, config: GaitConfig, scene: HandSceneConfig
     rate = 100.0
     sampled = dataclasses.replace(config, speed_deg_s=step_deg * rate, rate_hz=rate, duration_s=2.0 * rows / rate)
     _, q, worst = gait_trajectory(model, sampled, scene, start_qpos)
-    return GaitCycle(q[rows:2 * rows], math.radians(period), math.radians(config.speed_deg_s)), worst
+    return GaitCycle(q[rows : 2 * rows], math.radians(period), math.radians(config.speed_deg_s)), worst

@@ -52,8 +52,10 @@ class GaitCycle:
         steps = np.abs(np.diff(q, axis=0)).max()
         closure = np.abs(q[0] - q[-1]).max()
         if closure > _CLOSURE_FACTOR * max(steps, 1e-12):
-            raise ValueError(f"GaitCycle.q does not close: last row to first {closure:.3g} rad, "
-                             f"largest step between rows {steps:.3g} rad")
+            raise ValueError(
+                f"GaitCycle.q does not close: last row to first {closure:.3g} rad, "
+                f"largest step between rows {steps:.3g} rad"
+            )
         object.__setattr__(self, "q", frozen_copy(q))
         object.__setattr__(self, "period_rad", period)
         object.__setattr__(self, "rate_rad_s", rate)

@@ -86,17 +86,27 @@ def replay_targets(model: mujoco.MjModel, targets: np.ndarray, rate_hz: float) -
     poses = np.array(poses)
     quat = poses[:, 3:7] / np.linalg.norm(poses[:, 3:7], axis=-1, keepdims=True)
     swing = twist_swing_z(quat_mul(quat_conj(quat[0]), quat[1:]))[1]
-    return GaitReplay(math.degrees(float(unwrapped_heading(quat)[-1])), float(data.time), drop,
-                      float(np.median(np.linalg.norm(poses[1:, 0:3] - start[0:3], axis=-1))),
-                      float(np.median(np.degrees(np.linalg.norm(swing, axis=-1)))), float(palm_steps) / max(steps, 1))
+    return GaitReplay(
+        math.degrees(float(unwrapped_heading(quat)[-1])),
+        float(data.time),
+        drop,
+        float(np.median(np.linalg.norm(poses[1:, 0:3] - start[0:3], axis=-1))),
+        float(np.median(np.degrees(np.linalg.norm(swing, axis=-1)))),
+        float(palm_steps) / max(steps, 1),
+    )
 
 
 def random_gait(rng: np.random.Generator, duration_s: float = 12.0) -> GaitConfig:
     """A gait with parameters drawn uniformly from the ranges the search covers."""
-    return GaitConfig(speed_deg_s=float(rng.uniform(15.0, 90.0)), window_deg=float(rng.uniform(8.0, 25.0)),
-                      swing_fraction=float(rng.uniform(0.12, 0.4)), lift_m=float(rng.uniform(0.005, 0.025)),
-                      press_m=float(rng.uniform(0.002, 0.010)), phase_order=PHASE_ORDERS[rng.integers(len(PHASE_ORDERS))],
-                      duration_s=duration_s)
+    return GaitConfig(
+        speed_deg_s=float(rng.uniform(15.0, 90.0)),
+        window_deg=float(rng.uniform(8.0, 25.0)),
+        swing_fraction=float(rng.uniform(0.12, 0.4)),
+        lift_m=float(rng.uniform(0.005, 0.025)),
+        press_m=float(rng.uniform(0.002, 0.010)),
+        phase_order=PHASE_ORDERS[rng.integers(len(PHASE_ORDERS))],
+        duration_s=duration_s,
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -114,7 +124,10 @@ class SearchConfig:
     # the prism's width) disqualifies.
     max_median_drift_m: float = 0.02
     variations: tuple[tuple[tuple[str, float], ...], ...] = (
-        (("object_friction", 0.7),), (("object_friction", 1.3),), (("object_mass_kg", 0.075),))
+        (("object_friction", 0.7),),
+        (("object_friction", 1.3),),
+        (("object_mass_kg", 0.075),),
+    )
 
     def __post_init__(self) -> None:
         for name in ("num_gaits", "num_validated"):
@@ -150,8 +163,7 @@ class RankedGait:
         return min(r.rate_deg_s for r in self.validation) if self.qualified else -math.inf
 
 
-def search_gaits(scene: HandSceneConfig, config: SearchConfig = SearchConfig(),
-                 progress=None) -> list[RankedGait]:
+def search_gaits(scene: HandSceneConfig, config: SearchConfig = SearchConfig(), progress=None) -> list[RankedGait]:
     """Screen, validate and rank random gaits; best (highest robust rate) first.
 
     Deterministic given ``config.seed``. A gait is disqualified (robust rate -inf) by a
@@ -171,7 +183,7 @@ def search_gaits(scene: HandSceneConfig, config: SearchConfig = SearchConfig(),
     scenes = [scene] + [dataclasses.replace(scene, **dict(v)) for v in config.variations]
     models = [nominal] + [hand_scene_with_grasp(s) for s in scenes[1:]]
     ranked = []
-    for gait, screen in keep[:config.num_validated]:
+    for gait, screen in keep[: config.num_validated]:
         long = dataclasses.replace(gait, duration_s=config.validate_s)
         validation = tuple(replay_gait(m, long, s) for m, s in zip(models, scenes))
         ranked.append(RankedGait(gait, screen, validation, config.max_median_drift_m))
@@ -181,8 +193,10 @@ def search_gaits(scene: HandSceneConfig, config: SearchConfig = SearchConfig(),
 
 def gait_literal(gait: GaitConfig, digits: int = 4) -> str:
     """``GaitConfig(...)`` source text with rounded values (for the primitive script)."""
-    fields = ", ".join(f"{f}={round(getattr(gait, f), digits)!r}" for f in
-                       ("speed_deg_s", "window_deg", "swing_fraction", "lift_m", "press_m"))
+    fields = ", ".join(
+        f"{f}={round(getattr(gait, f), digits)!r}"
+        for f in ("speed_deg_s", "window_deg", "swing_fraction", "lift_m", "press_m")
+    )
     return f"GaitConfig({fields}, phase_order={gait.phase_order!r})"
 
 
@@ -191,5 +205,14 @@ def project_gait(targets: np.ndarray, q_bar: np.ndarray, basis: np.ndarray) -> n
     return q_bar + (np.asarray(targets) - q_bar) @ basis @ basis.T
 
 
-__all__ = ("GaitReplay", "RankedGait", "SearchConfig", "gait_literal", "project_gait", "random_gait", "replay_gait",
-           "replay_targets", "search_gaits")
+__all__ = (
+    "GaitReplay",
+    "RankedGait",
+    "SearchConfig",
+    "gait_literal",
+    "project_gait",
+    "random_gait",
+    "replay_gait",
+    "replay_targets",
+    "search_gaits",
+)

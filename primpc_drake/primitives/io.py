@@ -30,12 +30,19 @@ def save_primitive(primitive: Primitive, path: str | pathlib.Path) -> pathlib.Pa
     if path.suffix != ".npz":
         path = path.with_suffix(path.suffix + ".npz")
     path.parent.mkdir(parents=True, exist_ok=True)
-    meta = {"format": "primpc-primitive", "format_version": FORMAT_VERSION,
-            "joint_names": list(primitive.joint_names), **dict(primitive.metadata)}
+    meta = {
+        "format": "primpc-primitive",
+        "format_version": FORMAT_VERSION,
+        "joint_names": list(primitive.joint_names),
+        **dict(primitive.metadata),
+    }
     arrays = {name: getattr(primitive, name) for name in _ARRAYS}
     if primitive.cycle is not None:
-        arrays.update(cycle_q=primitive.cycle.q, cycle_period_rad=np.array(primitive.cycle.period_rad),
-                      cycle_rate_rad_s=np.array(primitive.cycle.rate_rad_s))
+        arrays.update(
+            cycle_q=primitive.cycle.q,
+            cycle_period_rad=np.array(primitive.cycle.period_rad),
+            cycle_rate_rad_s=np.array(primitive.cycle.rate_rad_s),
+        )
     np.savez(path, metadata_json=np.array(json.dumps(meta, sort_keys=True)), **arrays)
     return path
 
@@ -44,8 +51,9 @@ def load_primitive(path: str | pathlib.Path) -> Primitive:
     """Read and validate a primitive file; ValueError naming the file on any problem."""
     path = pathlib.Path(path)
     if not path.is_file():
-        raise ValueError(f"primitive file {path} does not exist" if not path.exists()
-                         else f"primitive file {path} is not a file")
+        raise ValueError(
+            f"primitive file {path} does not exist" if not path.exists() else f"primitive file {path} is not a file"
+        )
     if not zipfile.is_zipfile(path):  # numpy would blame "pickled data" for any foreign bytes
         raise ValueError(f"primitive file {path} is not a .npz archive (see primpc primitives extract)")
     try:
@@ -61,8 +69,10 @@ def load_primitive(path: str | pathlib.Path) -> Primitive:
     except json.JSONDecodeError as exc:
         raise ValueError(f"primitive file {path}: metadata_json is not JSON ({exc})") from None
     if meta.get("format") != "primpc-primitive" or meta.get("format_version") != FORMAT_VERSION:
-        raise ValueError(f"primitive file {path}: format {meta.get('format')!r} version "
-                         f"{meta.get('format_version')!r}, expected primpc-primitive version {FORMAT_VERSION}")
+        raise ValueError(
+            f"primitive file {path}: format {meta.get('format')!r} version "
+            f"{meta.get('format_version')!r}, expected primpc-primitive version {FORMAT_VERSION}"
+        )
     names = meta.pop("joint_names", None)
     for key in ("format", "format_version"):
         meta.pop(key)
@@ -71,9 +81,11 @@ def load_primitive(path: str | pathlib.Path) -> Primitive:
     try:
         cycle = None
         if "cycle_q" in contents:
-            cycle = GaitCycle(contents["cycle_q"], float(contents["cycle_period_rad"]),
-                              float(contents.get("cycle_rate_rad_s", 0.0)))
-        return Primitive(joint_names=tuple(names or ()), metadata=meta, cycle=cycle,
-                         **{name: contents[name] for name in _ARRAYS})
+            cycle = GaitCycle(
+                contents["cycle_q"], float(contents["cycle_period_rad"]), float(contents.get("cycle_rate_rad_s", 0.0))
+            )
+        return Primitive(
+            joint_names=tuple(names or ()), metadata=meta, cycle=cycle, **{name: contents[name] for name in _ARRAYS}
+        )
     except ValueError as exc:
         raise ValueError(f"primitive file {path}: {exc}") from None

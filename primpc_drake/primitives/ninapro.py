@@ -69,24 +69,57 @@ from primpc_drake.primitives.io import save_primitive
 from primpc_drake.primitives.primitive import Primitive
 
 CYBERGLOVE_SENSORS = (
-    "thumb_rotation", "thumb_inner", "thumb_outer", "thumb_index_abduction",
-    "index_inner", "index_middle", "index_outer",
-    "middle_inner", "middle_middle", "middle_outer", "middle_index_abduction",
-    "ring_inner", "ring_middle", "ring_outer", "ring_middle_abduction",
-    "little_inner", "little_middle", "little_outer", "little_ring_abduction",
-    "palm_arch", "wrist_pitch", "wrist_yaw",
+    "thumb_rotation",
+    "thumb_inner",
+    "thumb_outer",
+    "thumb_index_abduction",
+    "index_inner",
+    "index_middle",
+    "index_outer",
+    "middle_inner",
+    "middle_middle",
+    "middle_outer",
+    "middle_index_abduction",
+    "ring_inner",
+    "ring_middle",
+    "ring_outer",
+    "ring_middle_abduction",
+    "little_inner",
+    "little_middle",
+    "little_outer",
+    "little_ring_abduction",
+    "palm_arch",
+    "wrist_pitch",
+    "wrist_yaw",
 )
 NUM_SENSORS = len(CYBERGLOVE_SENSORS)
 
 # Allegro (menagerie right hand) actuator names in the scenes (prefix "hand/") and the
 # joint limits in rad, actuator order (checked against the model in tests).
 ALLEGRO_ACTUATORS = tuple(f"hand/{finger}a{j}" for finger in ("ff", "mf", "rf", "th") for j in range(4))
-ALLEGRO_LIMITS_RAD = dict(zip(ALLEGRO_ACTUATORS, (
-    (-0.47, 0.47), (-0.196, 1.61), (-0.174, 1.709), (-0.227, 1.618),
-    (-0.47, 0.47), (-0.196, 1.61), (-0.174, 1.709), (-0.227, 1.618),
-    (-0.47, 0.47), (-0.196, 1.61), (-0.174, 1.709), (-0.227, 1.618),
-    (0.263, 1.396), (-0.105, 1.163), (-0.189, 1.644), (-0.162, 1.719),
-)))
+ALLEGRO_LIMITS_RAD = dict(
+    zip(
+        ALLEGRO_ACTUATORS,
+        (
+            (-0.47, 0.47),
+            (-0.196, 1.61),
+            (-0.174, 1.709),
+            (-0.227, 1.618),
+            (-0.47, 0.47),
+            (-0.196, 1.61),
+            (-0.174, 1.709),
+            (-0.227, 1.618),
+            (-0.47, 0.47),
+            (-0.196, 1.61),
+            (-0.174, 1.709),
+            (-0.227, 1.618),
+            (0.263, 1.396),
+            (-0.105, 1.163),
+            (-0.189, 1.644),
+            (-0.162, 1.719),
+        ),
+    )
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -104,7 +137,9 @@ class GloveJoint:
 
     def __post_init__(self) -> None:
         if self.actuator not in ALLEGRO_LIMITS_RAD:
-            raise ValueError(f"GloveJoint.actuator must be an Allegro actuator {ALLEGRO_ACTUATORS}, got {self.actuator!r}")
+            raise ValueError(
+                f"GloveJoint.actuator must be an Allegro actuator {ALLEGRO_ACTUATORS}, got {self.actuator!r}"
+            )
         if isinstance(self.channel, bool) or int(self.channel) != self.channel or not 0 <= self.channel < NUM_SENSORS:
             raise ValueError(f"GloveJoint.channel must be an integer in [0, {NUM_SENSORS}), got {self.channel!r}")
         if self.sign not in (1, -1):
@@ -115,13 +150,17 @@ class GloveJoint:
 
 def _finger(prefix: str, inner: int) -> tuple[GloveJoint, ...]:
     # MCP, PIP, DIP active ranges ~90, 100, 80 deg (typical adult values).
-    return (GloveJoint(f"hand/{prefix}a1", inner, rom_deg=90.0),
-            GloveJoint(f"hand/{prefix}a2", inner + 1, rom_deg=100.0),
-            GloveJoint(f"hand/{prefix}a3", inner + 2, rom_deg=80.0))
+    return (
+        GloveJoint(f"hand/{prefix}a1", inner, rom_deg=90.0),
+        GloveJoint(f"hand/{prefix}a2", inner + 1, rom_deg=100.0),
+        GloveJoint(f"hand/{prefix}a3", inner + 2, rom_deg=80.0),
+    )
 
 
 DEFAULT_MAPPING: tuple[GloveJoint, ...] = (
-    *_finger("ff", 4), *_finger("mf", 7), *_finger("rf", 11),
+    *_finger("ff", 4),
+    *_finger("mf", 7),
+    *_finger("rf", 11),
     GloveJoint("hand/tha2", 1, rom_deg=60.0),  # thumb MCP
     GloveJoint("hand/tha3", 2, rom_deg=80.0),  # thumb IP
 )
@@ -130,8 +169,10 @@ FLEXION_ACTUATORS = tuple(a for a in ALLEGRO_ACTUATORS if a in {j.actuator for j
 
 # database -> (grasp exercise, its 20 grasp labels in restimulus, glove rate Hz)
 DATABASES = {"db1": (3, tuple(range(1, 21)), 100.0), "db2": (2, tuple(range(18, 38)), 2000.0)}
-_NAME_PATTERNS = (re.compile(r"^S(\d+)_A1_E(\d+)\.mat$", re.IGNORECASE),   # DB1
-                  re.compile(r"^S(\d+)_E(\d+)_A1\.mat$", re.IGNORECASE))   # DB2 and later
+_NAME_PATTERNS = (
+    re.compile(r"^S(\d+)_A1_E(\d+)\.mat$", re.IGNORECASE),  # DB1
+    re.compile(r"^S(\d+)_E(\d+)_A1\.mat$", re.IGNORECASE),
+)  # DB2 and later
 
 
 @dataclasses.dataclass(frozen=True)
@@ -176,10 +217,14 @@ class NinaproConfig:
             for name in ("raw_gain_deg", "raw_offset_deg"):
                 value = getattr(self, name)
                 if value is None or len(value) != NUM_SENSORS or not all(math.isfinite(v) for v in value):
-                    raise ValueError(f"NinaproConfig.{name} must be {NUM_SENSORS} finite numbers for linear calibration")
+                    raise ValueError(
+                        f"NinaproConfig.{name} must be {NUM_SENSORS} finite numbers for linear calibration"
+                    )
         low, high = self.range_percentiles
         if not 0.0 <= low < high <= 100.0:
-            raise ValueError(f"NinaproConfig.range_percentiles must satisfy 0 <= low < high <= 100, got {self.range_percentiles!r}")
+            raise ValueError(
+                f"NinaproConfig.range_percentiles must satisfy 0 <= low < high <= 100, got {self.range_percentiles!r}"
+            )
         if self.source_rate_hz is not None and not (math.isfinite(self.source_rate_hz) and self.source_rate_hz > 0):
             raise ValueError(f"NinaproConfig.source_rate_hz must be None or > 0, got {self.source_rate_hz!r}")
         for name in ("rate_hz",):
@@ -256,7 +301,9 @@ def _scalar(path: pathlib.Path, contents: dict, name: str) -> int:
 def _labels(path: pathlib.Path, contents: dict, name: str, length: int) -> np.ndarray:
     value = np.asarray(contents[name])
     if value.ndim not in (1, 2) or (value.ndim == 2 and 1 not in value.shape) or value.size != length:
-        raise ValueError(f"NinaPro file {path}: {name!r} must be a ({length}, 1) column like glove, got shape {value.shape}")
+        raise ValueError(
+            f"NinaPro file {path}: {name!r} must be a ({length}, 1) column like glove, got shape {value.shape}"
+        )
     value = value.astype(float).ravel()
     if not np.all(np.isfinite(value)) or np.any(value != np.round(value)) or np.any(value < 0):
         raise ValueError(f"NinaPro file {path}: {name!r} must hold non-negative integers")
@@ -278,16 +325,25 @@ def load_ninapro_file(path: str | pathlib.Path, config: NinaproConfig = NinaproC
     try:
         contents = scipy.io.loadmat(path)
     except NotImplementedError:
-        raise ValueError(f"NinaPro file {path} is a MATLAB v7.3 (HDF5) file, which scipy cannot read; "
-                         "re-save it with MATLAB's save -v7") from None
+        raise ValueError(
+            f"NinaPro file {path} is a MATLAB v7.3 (HDF5) file, which scipy cannot read; "
+            "re-save it with MATLAB's save -v7"
+        ) from None
     except Exception as exc:  # noqa: BLE001 -- scipy raises several types for garbage input
         raise ValueError(f"NinaPro file {path} is not a readable .mat file ({type(exc).__name__}: {exc})") from None
     missing = [name for name in ("glove", "restimulus", "rerepetition", "subject", "exercise") if name not in contents]
     if missing:
         raise ValueError(f"NinaPro file {path} lacks variable(s) {missing}")
     glove = np.asarray(contents["glove"])
-    if glove.ndim != 2 or glove.shape[1] != NUM_SENSORS or glove.shape[0] < 2 or not np.issubdtype(glove.dtype, np.number):
-        raise ValueError(f"NinaPro file {path}: 'glove' must be (T, {NUM_SENSORS}) numbers (CyberGlove II), got shape {glove.shape}")
+    if (
+        glove.ndim != 2
+        or glove.shape[1] != NUM_SENSORS
+        or glove.shape[0] < 2
+        or not np.issubdtype(glove.dtype, np.number)
+    ):
+        raise ValueError(
+            f"NinaPro file {path}: 'glove' must be (T, {NUM_SENSORS}) numbers (CyberGlove II), got shape {glove.shape}"
+        )
     glove = glove.astype(float)
     if not np.all(np.isfinite(glove)):
         raise ValueError(f"NinaPro file {path}: 'glove' contains NaN or inf")
@@ -296,8 +352,10 @@ def load_ninapro_file(path: str | pathlib.Path, config: NinaproConfig = NinaproC
     subject, exercise = _scalar(path, contents, "subject"), _scalar(path, contents, "exercise")
     named = parse_file_name(path)
     if named is not None and named != (subject, exercise):
-        raise ValueError(f"NinaPro file {path}: its variables say subject {subject}, exercise {exercise}, "
-                         f"its name says subject {named[0]}, exercise {named[1]}")
+        raise ValueError(
+            f"NinaPro file {path}: its variables say subject {subject}, exercise {exercise}, "
+            f"its name says subject {named[0]}, exercise {named[1]}"
+        )
     rate = config.source_rate_hz
     if rate is None:
         rate = float(_scalar(path, contents, "frequency")) if "frequency" in contents else DATABASES[config.database][2]
@@ -307,8 +365,9 @@ def load_ninapro_file(path: str | pathlib.Path, config: NinaproConfig = NinaproC
     return NinaproRecording(path, subject, exercise, config.rate_hz, glove, restimulus, rerepetition)
 
 
-def _resample(glove: np.ndarray, labels: np.ndarray, reps: np.ndarray, source_hz: float,
-              target_hz: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _resample(
+    glove: np.ndarray, labels: np.ndarray, reps: np.ndarray, source_hz: float, target_hz: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Glove linearly interpolated at the target times after a boxcar of one output period
     (anti-aliasing when decimating, e.g. DB2's 2 kHz -> 100 Hz); labels: the sample at or
     before each target time (labels must stay integers)."""
@@ -326,8 +385,9 @@ def _resample(glove: np.ndarray, labels: np.ndarray, reps: np.ndarray, source_hz
     return out, labels[index], reps[index]
 
 
-def movement_segments(recording: NinaproRecording, movements: Sequence[int], pad_s: float = 0.0,
-                      min_segment_s: float = 0.0) -> list[tuple[int, int, slice]]:
+def movement_segments(
+    recording: NinaproRecording, movements: Sequence[int], pad_s: float = 0.0, min_segment_s: float = 0.0
+) -> list[tuple[int, int, slice]]:
     """(label, repetition, sample slice) of each contiguous run of a selected movement
     (``restimulus`` in ``movements``, ``rerepetition`` >= 1), padded by ``pad_s`` of the
     surrounding rest and clipped to the recording."""
@@ -343,8 +403,7 @@ def movement_segments(recording: NinaproRecording, movements: Sequence[int], pad
     for start, stop in zip(starts, stops):
         if key[start] < 0 or stop - start < minimum:
             continue
-        segments.append((int(labels[start]), int(reps[start]),
-                         slice(max(0, start - pad), min(key.size, stop + pad))))
+        segments.append((int(labels[start]), int(reps[start]), slice(max(0, start - pad), min(key.size, stop + pad))))
     return segments
 
 
@@ -398,7 +457,9 @@ def ninapro_trajectories(directory: str | pathlib.Path, config: NinaproConfig = 
     """Every selected movement segment of every selected file under ``directory``."""
     files = find_ninapro_files(directory)
     if not files:
-        raise ValueError(f"no NinaPro files in {directory} (expected names like S1_A1_E3.mat (DB1) or S1_E2_A1.mat (DB2))")
+        raise ValueError(
+            f"no NinaPro files in {directory} (expected names like S1_A1_E3.mat (DB1) or S1_E2_A1.mat (DB2))"
+        )
     trajectories, used, subjects, skipped = [], [], set(), []
     counts: dict[int, int] = {}
     movements = config.grasp_movements
@@ -425,8 +486,14 @@ def ninapro_trajectories(directory: str | pathlib.Path, config: NinaproConfig = 
         subjects.add(subject)
     if not trajectories:
         raise ValueError(f"no selected movement found in {directory}: " + "; ".join(skipped))
-    return NinaproTrajectories(tuple(trajectories), config.joint_names, tuple(used), tuple(sorted(subjects)),
-                               dict(sorted(counts.items())), tuple(skipped))
+    return NinaproTrajectories(
+        tuple(trajectories),
+        config.joint_names,
+        tuple(used),
+        tuple(sorted(subjects)),
+        dict(sorted(counts.items())),
+        tuple(skipped),
+    )
 
 
 def extract_ninapro_primitive(
@@ -442,21 +509,28 @@ def extract_ninapro_primitive(
     excluded joints their zero rows.
     """
     data = ninapro_trajectories(directory, config)
-    primitive = extract_primitive(data.trajectories, data.joint_names, extraction, metadata={
-        "name": name,
-        "source": "NinaPro CyberGlove recordings (human grasps)",
-        "how": (f"{config.database} exercise {config.grasp_exercise} movements {list(config.grasp_movements)}, "
+    primitive = extract_primitive(
+        data.trajectories,
+        data.joint_names,
+        extraction,
+        metadata={
+            "name": name,
+            "source": "NinaPro CyberGlove recordings (human grasps)",
+            "how": (
+                f"{config.database} exercise {config.grasp_exercise} movements {list(config.grasp_movements)}, "
                 f"glove -> Allegro flexion joints, units {config.units}"
                 + (f" ({config.raw_calibration} calibration)" if config.units == "raw" else "")
-                + f", {config.rate_hz:g} Hz, PCA"),
-        "ninapro_directory": str(directory),
-        "ninapro_files": list(data.files),
-        "subjects": list(data.subjects),
-        "left_handed_excluded": list(config.left_handed_subjects),
-        "segments_per_movement": {str(k): v for k, v in data.segments_per_movement.items()},
-        "mapping": [dataclasses.asdict(j) for j in config.mapping],
-        "excluded_actuators": [a for a in ALLEGRO_ACTUATORS if a not in data.joint_names],
-    })
+                + f", {config.rate_hz:g} Hz, PCA"
+            ),
+            "ninapro_directory": str(directory),
+            "ninapro_files": list(data.files),
+            "subjects": list(data.subjects),
+            "left_handed_excluded": list(config.left_handed_subjects),
+            "segments_per_movement": {str(k): v for k, v in data.segments_per_movement.items()},
+            "mapping": [dataclasses.asdict(j) for j in config.mapping],
+            "excluded_actuators": [a for a in ALLEGRO_ACTUATORS if a not in data.joint_names],
+        },
+    )
     if out is not None:
         save_primitive(primitive, out)
     return primitive
@@ -478,22 +552,54 @@ def add_ninapro_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``--ninapro DIR`` and its ``--ninapro-*`` options (the parser keeps its own
     ``--out``/``--gamma``/``--components``); read them back with :func:`ninapro_config_from_args`."""
     group = parser.add_argument_group("NinaPro glove data (human grasp primitive)")
-    group.add_argument("--ninapro", metavar="DIR", default=None,
-                       help="directory of NinaPro .mat files (S{n}_A1_E{k}.mat or S{n}_E{k}_A1.mat)")
-    group.add_argument("--ninapro-db", choices=sorted(DATABASES), default="db1",
-                       help="which database's numbering (grasp exercise, labels, rate); default db1")
-    group.add_argument("--ninapro-exercise", type=int, default=None, help="exercise to read (default: the grasp exercise)")
-    group.add_argument("--ninapro-movements", type=_ints, default=None, metavar="LIST",
-                       help="restimulus labels, e.g. 1-20 (default: the 20 grasps of exercise C)")
-    group.add_argument("--ninapro-subjects", type=_ints, default=None, metavar="LIST", help="subjects to use (default all)")
-    group.add_argument("--ninapro-left-handed", type=_ints, default=(), metavar="LIST",
-                       help="left-handed subjects to skip (the files do not record handedness)")
-    group.add_argument("--ninapro-units", choices=("raw", "deg", "rad"), default="raw",
-                       help="glove values: raw sensor readings (DB1/DB2), or calibrated angles")
-    group.add_argument("--ninapro-calibration", default="range", metavar="range|FILE.json",
-                       help="raw -> angle: 'range' (per-file percentiles onto typical joint ranges) or a JSON "
-                            "file {\"gain_deg\": [22], \"offset_deg\": [22]}")
-    group.add_argument("--ninapro-rate-hz", type=float, default=None, help="glove sampling rate (default: file/database)")
+    group.add_argument(
+        "--ninapro",
+        metavar="DIR",
+        default=None,
+        help="directory of NinaPro .mat files (S{n}_A1_E{k}.mat or S{n}_E{k}_A1.mat)",
+    )
+    group.add_argument(
+        "--ninapro-db",
+        choices=sorted(DATABASES),
+        default="db1",
+        help="which database's numbering (grasp exercise, labels, rate); default db1",
+    )
+    group.add_argument(
+        "--ninapro-exercise", type=int, default=None, help="exercise to read (default: the grasp exercise)"
+    )
+    group.add_argument(
+        "--ninapro-movements",
+        type=_ints,
+        default=None,
+        metavar="LIST",
+        help="restimulus labels, e.g. 1-20 (default: the 20 grasps of exercise C)",
+    )
+    group.add_argument(
+        "--ninapro-subjects", type=_ints, default=None, metavar="LIST", help="subjects to use (default all)"
+    )
+    group.add_argument(
+        "--ninapro-left-handed",
+        type=_ints,
+        default=(),
+        metavar="LIST",
+        help="left-handed subjects to skip (the files do not record handedness)",
+    )
+    group.add_argument(
+        "--ninapro-units",
+        choices=("raw", "deg", "rad"),
+        default="raw",
+        help="glove values: raw sensor readings (DB1/DB2), or calibrated angles",
+    )
+    group.add_argument(
+        "--ninapro-calibration",
+        default="range",
+        metavar="range|FILE.json",
+        help="raw -> angle: 'range' (per-file percentiles onto typical joint ranges) or a JSON "
+        'file {"gain_deg": [22], "offset_deg": [22]}',
+    )
+    group.add_argument(
+        "--ninapro-rate-hz", type=float, default=None, help="glove sampling rate (default: file/database)"
+    )
     group.add_argument("--ninapro-pad-s", type=float, default=0.0, help="rest kept around each movement, s")
 
 
@@ -509,14 +615,24 @@ def ninapro_config_from_args(args: argparse.Namespace) -> NinaproConfig:
             table = json.loads(path.read_text())
             gain, offset = tuple(table["gain_deg"]), tuple(table["offset_deg"])
         except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise ValueError(f"--ninapro-calibration {calibration}: need 'range' or a JSON file with "
-                             f"'gain_deg' and 'offset_deg' lists ({exc})") from None
+            raise ValueError(
+                f"--ninapro-calibration {calibration}: need 'range' or a JSON file with "
+                f"'gain_deg' and 'offset_deg' lists ({exc})"
+            ) from None
         calibration = "linear"
     return NinaproConfig(
-        database=args.ninapro_db, exercise=args.ninapro_exercise, movements=args.ninapro_movements,
-        subjects=args.ninapro_subjects, left_handed_subjects=tuple(args.ninapro_left_handed),
-        units=args.ninapro_units, raw_calibration=calibration, raw_gain_deg=gain, raw_offset_deg=offset,
-        source_rate_hz=args.ninapro_rate_hz, pad_s=args.ninapro_pad_s)
+        database=args.ninapro_db,
+        exercise=args.ninapro_exercise,
+        movements=args.ninapro_movements,
+        subjects=args.ninapro_subjects,
+        left_handed_subjects=tuple(args.ninapro_left_handed),
+        units=args.ninapro_units,
+        raw_calibration=calibration,
+        raw_gain_deg=gain,
+        raw_offset_deg=offset,
+        source_rate_hz=args.ninapro_rate_hz,
+        pad_s=args.ninapro_pad_s,
+    )
 
 
 def extract_from_args(args: argparse.Namespace) -> Primitive:
@@ -524,6 +640,9 @@ def extract_from_args(args: argparse.Namespace) -> Primitive:
     the human primitive the options describe, written to ``args.out``."""
     name = getattr(args, "name", None)
     return extract_ninapro_primitive(
-        args.ninapro, args.out, ninapro_config_from_args(args),
+        args.ninapro,
+        args.out,
+        ninapro_config_from_args(args),
         ExtractionConfig(getattr(args, "gamma", 0.9), getattr(args, "components", None)),
-        name="grasp-ninapro" if name in (None, "custom") else name)
+        name="grasp-ninapro" if name in (None, "custom") else name,
+    )

@@ -12,13 +12,17 @@ from primpc_drake.primitives.primitive import Primitive
 def primitive_summary(primitive: Primitive) -> str:
     d = primitive.basis.shape[1]
     meta = primitive.metadata
-    lines = [f"primitive: {len(primitive.joint_names)} joints, d = {d} components"
-             f" (gamma = {meta.get('gamma', '?')}), source: {meta.get('source', 'unknown')}",
-             "component  explained  cumulative  coef range [rad]"]
+    lines = [
+        f"primitive: {len(primitive.joint_names)} joints, d = {d} components"
+        f" (gamma = {meta.get('gamma', '?')}), source: {meta.get('source', 'unknown')}",
+        "component  explained  cumulative  coef range [rad]",
+    ]
     cumulative = np.cumsum(primitive.explained_variance)
     for j in range(d):
-        lines.append(f"  phi_{j + 1:<5} {primitive.explained_variance[j]:9.3f}  {cumulative[j]:10.3f}"
-                     f"  [{primitive.coef_min[j]:+.3f}, {primitive.coef_max[j]:+.3f}]")
+        lines.append(
+            f"  phi_{j + 1:<5} {primitive.explained_variance[j]:9.3f}  {cumulative[j]:10.3f}"
+            f"  [{primitive.coef_min[j]:+.3f}, {primitive.coef_max[j]:+.3f}]"
+        )
     for key in ("how", "created", "script"):
         if key in meta:
             lines.append(f"{key}: {meta[key]}")

@@ -20,8 +20,9 @@ def load_trajectory_file(path: str | pathlib.Path, num_joints: int) -> np.ndarra
     """
     path = pathlib.Path(path)
     if not path.is_file():
-        raise ValueError(f"trajectory file {path} does not exist" if not path.exists()
-                         else f"trajectory file {path} is not a file")
+        raise ValueError(
+            f"trajectory file {path} does not exist" if not path.exists() else f"trajectory file {path} is not a file"
+        )
     if path.suffix == ".npy":
         with open(path, "rb") as f:
             magic = f.read(6)
@@ -32,8 +33,9 @@ def load_trajectory_file(path: str | pathlib.Path, num_joints: int) -> np.ndarra
         except (OSError, ValueError, EOFError) as exc:
             raise ValueError(f"trajectory file {path} is not a readable .npy array ({exc})") from None
         if not (np.issubdtype(data.dtype, np.number) or data.dtype == np.bool_):
-            raise ValueError(f"trajectory file {path}: expected numbers (joint angles in rad), "
-                             f"got an array of dtype {data.dtype}")
+            raise ValueError(
+                f"trajectory file {path}: expected numbers (joint angles in rad), got an array of dtype {data.dtype}"
+            )
     elif path.suffix == ".csv":
         text = read_text_file(path, "trajectory file")
         lines = [line for line in text.splitlines() if line.strip()]

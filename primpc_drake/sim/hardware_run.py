@@ -56,8 +56,12 @@ def _percentiles(values: np.ndarray) -> dict:
     values = values[np.isfinite(values)]
     if values.size == 0:
         return {"p50": None, "p99": None, "max": None, "samples": 0}
-    return {"p50": float(np.percentile(values, 50)), "p99": float(np.percentile(values, 99)),
-            "max": float(values.max()), "samples": int(values.size)}
+    return {
+        "p50": float(np.percentile(values, 50)),
+        "p99": float(np.percentile(values, 99)),
+        "max": float(values.max()),
+        "samples": int(values.size),
+    }
 
 
 def hardware_metrics(hw, root_context, wall_s: float, emulator=None) -> dict:
@@ -77,7 +81,8 @@ def hardware_metrics(hw, root_context, wall_s: float, emulator=None) -> dict:
     span = float(stamps[-1] - stamps[0]) if stamps.size > 1 else math.nan
     gaps = periods[periods >= 1.5 * period]
     commands = {
-        "sent": int(status["targets_sent"]), "rejected": int(status["targets_rejected"]),
+        "sent": int(status["targets_sent"]),
+        "rejected": int(status["targets_rejected"]),
         "updates": int(stamps.size),
         "rate_hz": float((stamps.size - 1) / span) if stamps.size > 1 and span > 0 else None,
         "nominal_rate_hz": 1.0 / period,
@@ -90,39 +95,55 @@ def hardware_metrics(hw, root_context, wall_s: float, emulator=None) -> dict:
 
     driver_stats = hw.driver.stats()
     loop = driver_stats.command_period_jitter
-    frames = {"driver_control_cycles": driver_stats.control_cycles,
-              "driver_incomplete_cycles": driver_stats.incomplete_cycles,
-              "driver_malformed_frames": driver_stats.malformed_frames,
-              "driver_frames_sent": driver_stats.frames_sent,
-              "driver_send_errors": driver_stats.send_errors}
+    frames = {
+        "driver_control_cycles": driver_stats.control_cycles,
+        "driver_incomplete_cycles": driver_stats.incomplete_cycles,
+        "driver_malformed_frames": driver_stats.malformed_frames,
+        "driver_frames_sent": driver_stats.frames_sent,
+        "driver_send_errors": driver_stats.send_errors,
+    }
     if emulator is not None:
         sets_streamed = emulator.position_frames_sent // 4
-        frames.update({
-            "hand_position_sets_streamed": sets_streamed,
-            "hand_position_frames_dropped_injected": emulator.position_frames_dropped,
-            "position_sets_lost": max(0, sets_streamed - driver_stats.control_cycles),
-            "hand_frames_received": len(emulator.received),
-            "driver_to_hand_frames_lost": max(0, driver_stats.frames_sent - len(emulator.received)),
-            "hand_pwm_limit_violations": emulator.pwm_limit_violations,
-        })
+        frames.update(
+            {
+                "hand_position_sets_streamed": sets_streamed,
+                "hand_position_frames_dropped_injected": emulator.position_frames_dropped,
+                "position_sets_lost": max(0, sets_streamed - driver_stats.control_cycles),
+                "hand_frames_received": len(emulator.received),
+                "driver_to_hand_frames_lost": max(0, driver_stats.frames_sent - len(emulator.received)),
+                "hand_pwm_limit_violations": emulator.pwm_limit_violations,
+            }
+        )
 
     metrics = {
-        "task": config.task, "timing": config.controller.mpc.timing,
-        "num_samples": config.controller.planner.num_samples, "nthread": config.controller.planner.nthread,
-        "requested_s": config.duration_s, "simulated_s": simulated, "wall_s": wall_s,
+        "task": config.task,
+        "timing": config.controller.mpc.timing,
+        "num_samples": config.controller.planner.num_samples,
+        "nthread": config.controller.planner.nthread,
+        "requested_s": config.duration_s,
+        "simulated_s": simulated,
+        "wall_s": wall_s,
         "real_time_factor": simulated / wall_s if wall_s > 0 else None,
         "position_timeout_s": config.driver.safety.position_timeout_s,
         "commands": commands,
-        "driver_loop": {"mean_period_s": loop.mean_period_s, "jitter_s": {
-            "p50": loop.p50_s, "p99": loop.p99_s, "max": loop.max_s, "samples": loop.samples}},
+        "driver_loop": {
+            "mean_period_s": loop.mean_period_s,
+            "jitter_s": {"p50": loop.p50_s, "p99": loop.p99_s, "max": loop.max_s, "samples": loop.samples},
+        },
         "frames": frames,
-        "driver": {"state": hw.driver.status().state.value, "message": hw.driver.status().message,
-                   "state_at_end_of_run": status["driver_state"], "holding_updates": int(status["holding_updates"]),
-                   "faulted": bool(status["faulted"]), "fault_message": hardware.status_message(context)
-                   if status["faulted"] else None},
-        "object_pose": {"source": config.object_pose.source,
-                        "description": getattr(hw.pose_source, "describe", lambda: "motion capture")(),
-                        "pose": [float(v) for v in hw.fixed_pose] if config.object_pose.source != "mocap" else None},
+        "driver": {
+            "state": hw.driver.status().state.value,
+            "message": hw.driver.status().message,
+            "state_at_end_of_run": status["driver_state"],
+            "holding_updates": int(status["holding_updates"]),
+            "faulted": bool(status["faulted"]),
+            "fault_message": hardware.status_message(context) if status["faulted"] else None,
+        },
+        "object_pose": {
+            "source": config.object_pose.source,
+            "description": getattr(hw.pose_source, "describe", lambda: "motion capture")(),
+            "pose": [float(v) for v in hw.fixed_pose] if config.object_pose.source != "mocap" else None,
+        },
     }
     stats = getattr(hw.pose_source, "stats", None)
     if stats is not None:
@@ -138,9 +159,11 @@ def hardware_metrics(hw, root_context, wall_s: float, emulator=None) -> dict:
         ramp_end = config.interface.command_ramp_s
         window = (t >= ramp_end + 1e-9) & np.isfinite(measured[:, 0])
         error = np.abs(measured[window, 1:] - sent[window])
-        metrics["tracking_error_rad"] = {**_percentiles(error.ravel()),
-                                         "rms": float(np.sqrt(np.mean(error ** 2))) if error.size else None,
-                                         "from_s": ramp_end}
+        metrics["tracking_error_rad"] = {
+            **_percentiles(error.ravel()),
+            "rms": float(np.sqrt(np.mean(error**2))) if error.size else None,
+            "from_s": ramp_end,
+        }
         captures = measured[np.isfinite(measured[:, 0]), 0]
         seen = int(np.unique(captures).size)
         frames["position_sets_seen_by_diagram"] = seen
@@ -150,15 +173,25 @@ def hardware_metrics(hw, root_context, wall_s: float, emulator=None) -> dict:
         _, info = hw.log(root_context, "plan_info")
         _, estimate = hw.log(root_context, "estimate")
         computed = info[np.isfinite(info[:, 3]), 3]
-        metrics["planner"] = {"plans_published": int(info[:, 0].max()) if info.size else 0,
-                              "planner_updates_run": hw.controller.mpc.update_count,
-                              "mean_update_wall_s": float(np.unique(computed).mean()) if computed.size else None,
-                              "estimate_valid_fraction": float(estimate[:, 0].mean()) if estimate.size else None}
+        metrics["planner"] = {
+            "plans_published": int(info[:, 0].max()) if info.size else 0,
+            "planner_updates_run": hw.controller.mpc.update_count,
+            "mean_update_wall_s": float(np.unique(computed).mean()) if computed.size else None,
+            "estimate_valid_fraction": float(estimate[:, 0].mean()) if estimate.size else None,
+        }
     return metrics
 
 
-def run_hardware(config, *, emulate: bool, chunk_s: float = 0.1, planner_factory=None,
-                 emulator_initial_q=None, on_started=None, meshcat=None) -> HardwareRunResult:
+def run_hardware(
+    config,
+    *,
+    emulate: bool,
+    chunk_s: float = 0.1,
+    planner_factory=None,
+    emulator_initial_q=None,
+    on_started=None,
+    meshcat=None,
+) -> HardwareRunResult:
     """Build the hardware diagram of ``config``, run it ``config.duration_s`` at real-time
     rate 1 (against a fresh emulator when ``emulate``; ``config`` must then already be an
     ``emulation_config``) and measure it. ``on_started(hw, emulator)`` is called once the
@@ -209,9 +242,11 @@ def _ms(value) -> str:
 def format_report(metrics: dict, emulate: bool) -> str:
     c, f, d = metrics["commands"], metrics["frames"], metrics["driver"]
     j, loop = c["jitter_s"], metrics["driver_loop"]
-    header = (f"primpc hardware{' --emulate' if emulate else ''}: task {metrics['task']}, MPC timing "
-              f"{metrics['timing']}, N = {metrics['num_samples']}, position watchdog "
-              f"{1e3 * metrics['position_timeout_s']:.0f} ms")
+    header = (
+        f"primpc hardware{' --emulate' if emulate else ''}: task {metrics['task']}, MPC timing "
+        f"{metrics['timing']}, N = {metrics['num_samples']}, position watchdog "
+        f"{1e3 * metrics['position_timeout_s']:.0f} ms"
+    )
     if c["updates"] == 0:  # never got going: the start-up error is all there is to say
         return f"{header}\nFAULT: {metrics.get('error')}"
     lines = [
@@ -231,23 +266,30 @@ def format_report(metrics: dict, emulate: bool) -> str:
             f"frames lost: {f['position_sets_lost']} of {f['hand_position_sets_streamed']} position sets (hand -> "
             f"driver; {f['driver_incomplete_cycles']} incomplete PD cycles), {f['driver_to_hand_frames_lost']} of "
             f"{f['driver_frames_sent']} frames driver -> hand; {f.get('position_sets_skipped_by_diagram', 'n/a')} of "
-            f"{f['driver_control_cycles']} position sets never read by the diagram")
+            f"{f['driver_control_cycles']} position sets never read by the diagram"
+        )
     else:
-        lines.append(f"frames: {f['driver_control_cycles']} PD cycles, {f['driver_incomplete_cycles']} incomplete, "
-                     f"{f['driver_malformed_frames']} malformed, {f['driver_send_errors']} send errors; "
-                     f"{f.get('position_sets_skipped_by_diagram', 'n/a')} position sets never read by the diagram")
+        lines.append(
+            f"frames: {f['driver_control_cycles']} PD cycles, {f['driver_incomplete_cycles']} incomplete, "
+            f"{f['driver_malformed_frames']} malformed, {f['driver_send_errors']} send errors; "
+            f"{f.get('position_sets_skipped_by_diagram', 'n/a')} position sets never read by the diagram"
+        )
     if "tracking_error_rad" in metrics:
         e = metrics["tracking_error_rad"]
         fmt = lambda v: "n/a" if v is None else f"{v:.4f}"  # noqa: E731
-        lines.append(f"tracking error |q_measured - q_sent| after the {e['from_s']:g} s ramp: p50 {fmt(e['p50'])} rad, "
-                     f"p99 {fmt(e['p99'])} rad, max {fmt(e['max'])} rad, rms {fmt(e['rms'])} rad "
-                     f"({e['samples']} joint samples)")
+        lines.append(
+            f"tracking error |q_measured - q_sent| after the {e['from_s']:g} s ramp: p50 {fmt(e['p50'])} rad, "
+            f"p99 {fmt(e['p99'])} rad, max {fmt(e['max'])} rad, rms {fmt(e['rms'])} rad "
+            f"({e['samples']} joint samples)"
+        )
     if "planner" in metrics:
         p, lag = metrics["planner"], metrics["realtime_lag_s"]
         valid = p["estimate_valid_fraction"]
-        lines.append(f"planner: {p['plans_published']} plans published, mean update {_ms(p['mean_update_wall_s'])}; "
-                     f"estimate valid {100 * (valid or 0):.1f}% of estimator updates; real-time lag p99 "
-                     f"{_ms(lag['p99'])}, max {_ms(lag['max'])}")
+        lines.append(
+            f"planner: {p['plans_published']} plans published, mean update {_ms(p['mean_update_wall_s'])}; "
+            f"estimate valid {100 * (valid or 0):.1f}% of estimator updates; real-time lag p99 "
+            f"{_ms(lag['p99'])}, max {_ms(lag['max'])}"
+        )
     pose = metrics["object_pose"]
     extra = f", {pose['poses_received']} poses received" if "poses_received" in pose else ""
     if "datagrams_sent" in pose:
@@ -257,5 +299,3 @@ def format_report(metrics: dict, emulate: bool) -> str:
     if metrics.get("status") == "faulted":
         lines.append(f"FAULT: {metrics['error']}")
     return "\n".join(lines)
-
-

@@ -39,11 +39,19 @@ def start_meshcat(port: int | None = None, *, announce: bool = True):
 
 def add_meshcat_arguments(parser) -> None:
     """``--meshcat`` and ``--meshcat-port`` on a ``primpc sim`` / ``primpc hardware`` parser."""
-    parser.add_argument("--meshcat", action="store_true",
-                        help="show the run live in Meshcat (localhost; URL printed) with sliders for N, the task's "
-                             "cost weights and std floors, and a Stop button; config.yaml gets the final values")
-    parser.add_argument("--meshcat-port", type=int, default=None, metavar="PORT",
-                        help="port of the --meshcat server (implies --meshcat; default: first free from 7000)")
+    parser.add_argument(
+        "--meshcat",
+        action="store_true",
+        help="show the run live in Meshcat (localhost; URL printed) with sliders for N, the task's "
+        "cost weights and std floors, and a Stop button; config.yaml gets the final values",
+    )
+    parser.add_argument(
+        "--meshcat-port",
+        type=int,
+        default=None,
+        metavar="PORT",
+        help="port of the --meshcat server (implies --meshcat; default: first free from 7000)",
+    )
 
 
 def live_meshcat_from_args(args):
@@ -52,8 +60,10 @@ def live_meshcat_from_args(args):
     if not getattr(args, "meshcat", False) and port is None:
         return None
     if getattr(args, "timing", None) == "off":
-        print("live view: --timing off plans nothing, so it shows the plant without sliders or a prediction",
-              file=sys.stderr)
+        print(
+            "live view: --timing off plans nothing, so it shows the plant without sliders or a prediction",
+            file=sys.stderr,
+        )
     return start_meshcat(port)
 
 
@@ -61,8 +71,12 @@ def stopped_by_view(live_view, status) -> bool:
     """Whether ``Simulator.AdvanceTo``'s ``status`` is the live view's Stop button."""
     from pydrake.systems.analysis import SimulatorStatus
 
-    return (live_view is not None and live_view.system is not None and live_view.system.stop_requested
-            and status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition)
+    return (
+        live_view is not None
+        and live_view.system is not None
+        and live_view.system.stop_requested
+        and status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
+    )
 
 
 def final_config(live_view, config):
@@ -82,12 +96,14 @@ def final_config(live_view, config):
 def live_tuning_record(live_view) -> dict:
     """The ``live_tuning`` section of ``metrics.json``."""
     tuning = live_view.tuning
-    return {"url": live_view.meshcat.web_url(),
-            "knobs": [] if tuning is None else [k.name for k in tuning.knobs],
-            "initial": {} if tuning is None else dict(tuning.initial_values),
-            "final": live_view.final_values(),
-            "changes": live_view.changes(),
-            "stopped": bool(live_view.system is not None and live_view.system.stop_requested)}
+    return {
+        "url": live_view.meshcat.web_url(),
+        "knobs": [] if tuning is None else [k.name for k in tuning.knobs],
+        "initial": {} if tuning is None else dict(tuning.initial_values),
+        "final": live_view.final_values(),
+        "changes": live_view.changes(),
+        "stopped": bool(live_view.system is not None and live_view.system.stop_requested),
+    }
 
 
 def add_live_tuning(live_view, config, metrics: dict) -> object:

@@ -25,8 +25,8 @@ def object_trajectory(model: mujoco.MjModel, qpos: np.ndarray, joint: str = "obj
     ``object_table_contact`` sensor)."""
     qpos = np.asarray(qpos, dtype=float)
     adr = int(model.joint(joint).qposadr[0])
-    pos = qpos[:, adr:adr + 3]
-    quat = qpos[:, adr + 3:adr + 7]
+    pos = qpos[:, adr : adr + 3]
+    quat = qpos[:, adr + 3 : adr + 7]
     quat = quat / np.linalg.norm(quat, axis=1, keepdims=True)
     if qpos.shape[0] == 0:
         empty = np.zeros(0)
@@ -62,8 +62,13 @@ def plan_updates(plan_info: tuple[np.ndarray, np.ndarray]) -> dict[str, np.ndarr
     first = np.unique(index, return_index=True)[1]
     rows = data[np.sort(first)]
     rows = rows[rows[:, 0] >= 1]
-    return {"index": rows[:, 0], "state_time_s": rows[:, 1], "release_time_s": rows[:, 2],
-            "compute_wall_s": rows[:, 3], "best_cost": rows[:, 4]}
+    return {
+        "index": rows[:, 0],
+        "state_time_s": rows[:, 1],
+        "release_time_s": rows[:, 2],
+        "compute_wall_s": rows[:, 3],
+        "best_cost": rows[:, 4],
+    }
 
 
 def _stat(values: np.ndarray, fn) -> float | None:
@@ -72,13 +77,18 @@ def _stat(values: np.ndarray, fn) -> float | None:
     return float(fn(values)) if values.size else None
 
 
-def compute_metrics(signals: Signals, plant_model: mujoco.MjModel, ctrl_low: np.ndarray, ctrl_high: np.ndarray,
-                    object_joint: str = "object_free") -> dict:
+def compute_metrics(
+    signals: Signals,
+    plant_model: mujoco.MjModel,
+    ctrl_low: np.ndarray,
+    ctrl_high: np.ndarray,
+    object_joint: str = "object_free",
+) -> dict:
     """The generic metrics of ``metrics.json`` (see ``sim/README`` in the run folder)."""
     out: dict = {}
     t_state, state = signals.get("true_state", (np.zeros(0), np.zeros((0, 1 + plant_model.nq + plant_model.nv))))
     nq = plant_model.nq
-    qpos = state[:, 1:1 + nq]
+    qpos = state[:, 1 : 1 + nq]
     out["logged_samples"] = int(t_state.size)
     out["logged_until_s"] = float(t_state[-1]) if t_state.size else 0.0
     if t_state.size:
@@ -109,9 +119,12 @@ def compute_metrics(signals: Signals, plant_model: mujoco.MjModel, ctrl_low: np.
         }
     t_status, status = signals.get("source_status", (np.zeros(0), np.zeros((0, 3))))
     if t_status.size:
-        out["source"] = {"holding_fraction": float(status[:, 0].mean()),
-                         "first_holding_time_s": float(t_status[np.argmax(status[:, 0] > 0.5)])
-                         if (status[:, 0] > 0.5).any() else None}
+        out["source"] = {
+            "holding_fraction": float(status[:, 0].mean()),
+            "first_holding_time_s": float(t_status[np.argmax(status[:, 0] > 0.5)])
+            if (status[:, 0] > 0.5).any()
+            else None,
+        }
     t_est, est = signals.get("estimate", (np.zeros(0), np.zeros((0, 1))))
     if t_est.size:
         out["estimator"] = {"valid_fraction": float(est[:, 0].mean())}

@@ -19,9 +19,15 @@ def _pyplot():
     return plt
 
 
-def write_plots(signals: Signals, plant_model: mujoco.MjModel, out_dir: str | pathlib.Path,
-                ctrl_low: np.ndarray, ctrl_high: np.ndarray, command_names: list[str] | None = None,
-                object_joint: str = "object_free") -> list[pathlib.Path]:
+def write_plots(
+    signals: Signals,
+    plant_model: mujoco.MjModel,
+    out_dir: str | pathlib.Path,
+    ctrl_low: np.ndarray,
+    ctrl_high: np.ndarray,
+    command_names: list[str] | None = None,
+    object_joint: str = "object_free",
+) -> list[pathlib.Path]:
     """Write object.png, commands.png and plan_updates.png into ``out_dir``."""
     plt = _pyplot()
     out_dir = pathlib.Path(out_dir)
@@ -31,7 +37,7 @@ def write_plots(signals: Signals, plant_model: mujoco.MjModel, out_dir: str | pa
     t, state = signals.get("true_state", (np.zeros(0), np.zeros((0, 1 + plant_model.nq))))
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
     if t.size:
-        obj = object_trajectory(plant_model, state[:, 1:1 + plant_model.nq], object_joint)
+        obj = object_trajectory(plant_model, state[:, 1 : 1 + plant_model.nq], object_joint)
         error_mm = 1e3 * (obj["pos"] - obj["pos"][0])
         for i, axis in enumerate("xyz"):
             axes[0].plot(t, error_mm[:, i], label=axis)

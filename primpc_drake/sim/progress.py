@@ -23,8 +23,9 @@ class SimProgress:
     :meth:`close` once at the end. ``terminal`` forces the choice (default: whether
     ``stream`` is a TTY)."""
 
-    def __init__(self, total_s: float, stream: TextIO | None = None, *, every_percent: float = 5.0,
-                 terminal: bool | None = None) -> None:
+    def __init__(
+        self, total_s: float, stream: TextIO | None = None, *, every_percent: float = 5.0, terminal: bool | None = None
+    ) -> None:
         if not (math.isfinite(total_s) and total_s > 0):
             raise ValueError(f"SimProgress.total_s must be finite and > 0, got {total_s!r}")
         if not 0 < every_percent <= 100:
@@ -43,8 +44,13 @@ class SimProgress:
         if terminal:
             from tqdm import tqdm
 
-            self._bar = tqdm(total=self._total_s, unit="sim s", file=self._stream, dynamic_ncols=True,
-                             bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} sim s [{elapsed}<{remaining}{postfix}]")
+            self._bar = tqdm(
+                total=self._total_s,
+                unit="sim s",
+                file=self._stream,
+                dynamic_ncols=True,
+                bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} sim s [{elapsed}<{remaining}{postfix}]",
+            )
 
     @property
     def terminal(self) -> bool:
@@ -79,7 +85,9 @@ class SimProgress:
 
     def _line(self, percent: float) -> None:
         rtf = self._rtf_text()
-        self._stream.write(f"sim {self._done_s:.2f}/{self._total_s:.2f} s ({percent:.0f}%), "
-                           f"wall {self._wall_s:.1f} s{', ' + rtf if rtf else ''}\n")
+        self._stream.write(
+            f"sim {self._done_s:.2f}/{self._total_s:.2f} s ({percent:.0f}%), "
+            f"wall {self._wall_s:.1f} s{', ' + rtf if rtf else ''}\n"
+        )
         self._stream.flush()
         self._printed_percent = percent

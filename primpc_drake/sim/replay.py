@@ -16,8 +16,14 @@ import numpy as np
 from primpc_drake.systems.meshcat_geometry import draw_bodies, pose_bodies
 
 
-def write_replay_html(model: mujoco.MjModel, times_s: np.ndarray, qpos: np.ndarray,
-                      path: str | pathlib.Path, fps: float = 30.0, meshcat=None) -> pathlib.Path:
+def write_replay_html(
+    model: mujoco.MjModel,
+    times_s: np.ndarray,
+    qpos: np.ndarray,
+    path: str | pathlib.Path,
+    fps: float = 30.0,
+    meshcat=None,
+) -> pathlib.Path:
     """Animate ``qpos`` (T, nq) at ``times_s`` (T,) on ``model`` and save the HTML.
 
     Frames are taken at ``fps`` from the log (the nearest logged sample at or before

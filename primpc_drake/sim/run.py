@@ -52,13 +52,25 @@ def collect_signals(sim: SimulationDiagram, root_context) -> Signals:
 
 def _log_periods(config: SimulationConfig) -> dict[str, float]:
     controller = config.controller
-    return {"true_state": config.logging.period_s, "command": controller.source.period_s,
-            "source_status": controller.source.period_s, "plan_info": controller.source.period_s,
-            "estimate": controller.estimator.period_s, "mocap": config.plant.sensors.mocap_period_s}
+    return {
+        "true_state": config.logging.period_s,
+        "command": controller.source.period_s,
+        "source_status": controller.source.period_s,
+        "plan_info": controller.source.period_s,
+        "estimate": controller.estimator.period_s,
+        "mocap": config.plant.sensors.mocap_period_s,
+    }
 
 
-def run_simulation(config: SimulationConfig, out_dir: str | pathlib.Path, *, progress: bool = True,
-                   planner_factory=None, chunk_s: float = 0.05, meshcat=None) -> RunResult:
+def run_simulation(
+    config: SimulationConfig,
+    out_dir: str | pathlib.Path,
+    *,
+    progress: bool = True,
+    planner_factory=None,
+    chunk_s: float = 0.05,
+    meshcat=None,
+) -> RunResult:
     """Simulate ``config`` and write the run folder ``out_dir`` (created if needed, once
     the diagram is built; an unwritable path fails before any work).
 
@@ -131,7 +143,8 @@ def run_simulation(config: SimulationConfig, out_dir: str | pathlib.Path, *, pro
             if sim.entry.metrics is not None and "true_state" in signals and signals["true_state"][0].size:
                 t, state = signals["true_state"]
                 metrics["task_metrics"] = sim.entry.metrics(
-                    t, state[:, 1:1 + sim.plant_model.nq], sim.plant_model, config.task_options)
+                    t, state[:, 1 : 1 + sim.plant_model.nq], sim.plant_model, config.task_options
+                )
         except Exception as exc:  # noqa: BLE001 -- a broken metric must not lose the log
             artifact_errors["metrics"] = traceback.format_exc(limit=3)
             del exc
@@ -151,8 +164,13 @@ def run_simulation(config: SimulationConfig, out_dir: str | pathlib.Path, *, pro
                 from primpc_drake.sim.replay import write_replay_html
 
                 t, state = signals["true_state"]
-                write_replay_html(sim.plant_model, t, state[:, 1:1 + sim.plant_model.nq], out / "replay.html",
-                                  config.logging.replay_fps)
+                write_replay_html(
+                    sim.plant_model,
+                    t,
+                    state[:, 1 : 1 + sim.plant_model.nq],
+                    out / "replay.html",
+                    config.logging.replay_fps,
+                )
             except Exception:  # noqa: BLE001
                 artifact_errors["replay"] = traceback.format_exc(limit=3)
         metrics["config"] = config_as_dict(config)

@@ -35,7 +35,8 @@ from primpc_drake.sim.metrics import Signals, json_safe, object_trajectory
 FORMAT = "primpc-run/1"
 
 SIGNAL_DESCRIPTIONS = {
-    "true_state": "plant ground truth [mujoco_time_s, qpos, qvel] (rad, m, quaternion wxyz; free-joint angular velocity in the body frame, rad/s)",
+    "true_state": "plant ground truth [mujoco_time_s, qpos, qvel] (rad, m, quaternion wxyz; "
+    "free-joint angular velocity in the body frame, rad/s)",
     "command": "joint commands sent to the plant, rad (clamped to the actuator ranges)",
     "source_status": "trajectory source [holding (1 = holding the last safe command), plan_index, plan_state_time_s]",
     "plan_info": "plan in effect [index, state_time_s, release_time_s, compute_wall_s, best_cost]",
@@ -54,18 +55,33 @@ def _resample(times: np.ndarray, t_other: np.ndarray, data: np.ndarray) -> np.nd
     return data[rows]
 
 
-def main_signal_table(signals: Signals, plant_model: mujoco.MjModel, command_names: list[str],
-                      object_joint: str = "object_free") -> tuple[list[str], np.ndarray]:
+def main_signal_table(
+    signals: Signals, plant_model: mujoco.MjModel, command_names: list[str], object_joint: str = "object_free"
+) -> tuple[list[str], np.ndarray]:
     """(columns, rows) of ``main_signals.csv``."""
     t, state = signals.get("true_state", (np.zeros(0), np.zeros((0, 1 + plant_model.nq + plant_model.nv))))
-    obj = object_trajectory(plant_model, state[:, 1:1 + plant_model.nq], object_joint)
-    columns = ["time_s", "object_x_m", "object_y_m", "object_z_m", "object_position_error_m",
-               "object_twist_deg", "object_tilt_deg", "object_table_contact"]
-    parts = [t[:, None], obj["pos"], obj["pos_error"][:, None], np.degrees(obj["twist"])[:, None],
-             np.degrees(obj["tilt"])[:, None], obj["table_contact"][:, None]]
+    obj = object_trajectory(plant_model, state[:, 1 : 1 + plant_model.nq], object_joint)
+    columns = [
+        "time_s",
+        "object_x_m",
+        "object_y_m",
+        "object_z_m",
+        "object_position_error_m",
+        "object_twist_deg",
+        "object_tilt_deg",
+        "object_table_contact",
+    ]
+    parts = [
+        t[:, None],
+        obj["pos"],
+        obj["pos_error"][:, None],
+        np.degrees(obj["twist"])[:, None],
+        np.degrees(obj["tilt"])[:, None],
+        obj["table_contact"][:, None],
+    ]
     if "command" in signals:
         t_c, cmd = signals["command"]
-        columns += [f"command:{n}" for n in command_names[:cmd.shape[1]]]
+        columns += [f"command:{n}" for n in command_names[: cmd.shape[1]]]
         parts.append(_resample(t, t_c, cmd))
     if "source_status" in signals:
         columns += ["holding", "plan_index"]
@@ -76,8 +92,14 @@ def main_signal_table(signals: Signals, plant_model: mujoco.MjModel, command_nam
     return columns, np.concatenate(parts, axis=1) if t.size else np.zeros((0, len(columns)))
 
 
-def write_signals(out_dir: pathlib.Path, signals: Signals, columns: dict[str, list[str]],
-                  periods_s: dict[str, float], plant_model: mujoco.MjModel, command_names: list[str]) -> None:
+def write_signals(
+    out_dir: pathlib.Path,
+    signals: Signals,
+    columns: dict[str, list[str]],
+    periods_s: dict[str, float],
+    plant_model: mujoco.MjModel,
+    command_names: list[str],
+) -> None:
     """signals.npz, main_signals.csv and schema.json (and README.md)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     arrays = {}
@@ -87,8 +109,9 @@ def write_signals(out_dir: pathlib.Path, signals: Signals, columns: dict[str, li
     np.savez(out_dir / "signals.npz", **arrays)
 
     table_columns, table = main_signal_table(signals, plant_model, command_names)
-    np.savetxt(out_dir / "main_signals.csv", table, delimiter=",", header=",".join(table_columns),
-               comments="", fmt="%.9g")
+    np.savetxt(
+        out_dir / "main_signals.csv", table, delimiter=",", header=",".join(table_columns), comments="", fmt="%.9g"
+    )
     schema = {
         "format": FORMAT,
         "files": {
@@ -109,9 +132,11 @@ def write_signals(out_dir: pathlib.Path, signals: Signals, columns: dict[str, li
             for name in signals
         },
         "main_signals.csv": table_columns,
-        "time": ("simulated seconds from the start of the run (Drake's clock); a row at t holds the value "
-                 "before the updates due at t (Drake publishes first), so a signal changing at t shows "
-                 "the new value from the next row on"),
+        "time": (
+            "simulated seconds from the start of the run (Drake's clock); a row at t holds the value "
+            "before the updates due at t (Drake publishes first), so a signal changing at t shows "
+            "the new value from the next row on"
+        ),
     }
     (out_dir / "schema.json").write_text(json.dumps(json_safe(schema), indent=2))
     (out_dir / "README.md").write_text("# primpc run folder\n\n" + README)

@@ -91,8 +91,7 @@ HARDWARE_STATUS_FIELDS = (
     "targets_rejected",  # targets it refused (non-finite, out of order, faulted)
     "holding_updates",  # updates that found the driver HOLDING (stale targets, or none yet)
 )
-DRIVER_STATE_CODES = {DriverState.STOPPED: 0.0, DriverState.OK: 1.0, DriverState.HOLDING: 2.0,
-                      DriverState.FAULTED: 3.0}
+DRIVER_STATE_CODES = {DriverState.STOPPED: 0.0, DriverState.OK: 1.0, DriverState.HOLDING: 2.0, DriverState.FAULTED: 3.0}
 _STATUS = {name: i for i, name in enumerate(HARDWARE_STATUS_FIELDS)}
 _UPDATE_LOG_LENGTH = 2_000_000
 
@@ -118,6 +117,7 @@ class AllegroHardwareConfig:
 
 # -- the system ---------------------------------------------------------------------------
 
+
 class AllegroHardwareInterface(LeafSystem):
     """Allegro driver + pose source behind ``MujocoPlant``'s ports (module docstring).
 
@@ -135,9 +135,15 @@ class AllegroHardwareInterface(LeafSystem):
       clock: the host clock the driver and pose source stamp with (monotonic).
     """
 
-    def __init__(self, driver, pose_source, config: AllegroHardwareConfig = AllegroHardwareConfig(),
-                 initial_command: np.ndarray | None = None, initial_pose: np.ndarray | None = None,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(
+        self,
+        driver,
+        pose_source,
+        config: AllegroHardwareConfig = AllegroHardwareConfig(),
+        initial_command: np.ndarray | None = None,
+        initial_pose: np.ndarray | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
         super().__init__()
         self._driver = driver
         self._pose_source = pose_source
@@ -215,8 +221,10 @@ class AllegroHardwareInterface(LeafSystem):
             return
         bus = getattr(getattr(self._driver, "config", None), "bus", None)
         where = f" on CAN {bus.interface}:{bus.channel}" if bus is not None else ""
-        for what, start in (("the object-pose source", self._pose_source.start),
-                            (f"the Allegro driver{where}", self._start_driver)):
+        for what, start in (
+            ("the object-pose source", self._pose_source.start),
+            (f"the Allegro driver{where}", self._start_driver),
+        ):
             try:
                 start()
             except AllegroHandFault:
@@ -230,7 +238,8 @@ class AllegroHardwareInterface(LeafSystem):
                 status = self._driver.status()
                 raise AllegroHandFault(
                     f"Allegro hand did not stream positions within {self._config.startup_wait_s:g} s of start "
-                    f"(driver {status.state.value}: {status.message})")
+                    f"(driver {status.state.value}: {status.message})"
+                )
         except BaseException:
             self._shutdown()
             raise
@@ -297,11 +306,14 @@ class AllegroHardwareInterface(LeafSystem):
         discrete = state.get_mutable_discrete_state()
         status = discrete.get_mutable_vector(self._status).get_mutable_value()
         if status[_STATUS["faulted"]] > 0.5:
-            raise AllegroHandFault(f"Allegro hand faulted (at t = {status[_STATUS['fault_time_s']]:.3f} s): "
-                                   f"{self.status_message(context)}")
+            raise AllegroHandFault(
+                f"Allegro hand faulted (at t = {status[_STATUS['fault_time_s']]:.3f} s): {self.status_message(context)}"
+            )
         if not self._running:  # a Context initialised elsewhere, or after close()
-            raise AllegroHandFault("AllegroHardwareInterface is not running (initialize the Simulator first, "
-                                   "and do not advance after close())")
+            raise AllegroHandFault(
+                "AllegroHardwareInterface is not running (initialize the Simulator first, "
+                "and do not advance after close())"
+            )
         offset = self._offset_s
 
         driver_status = self._driver.status()

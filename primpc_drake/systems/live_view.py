@@ -79,9 +79,18 @@ class LiveMeshcatView(LeafSystem):
       config: drawing settings.
     """
 
-    def __init__(self, meshcat, model: mujoco.MjModel, *, object_joint: str | None = None, planner=None,
-                 tuning=None, knob_period_s: float = 0.038, knob_offset_s: float = 0.0,
-                 config: LiveViewConfig = LiveViewConfig()) -> None:
+    def __init__(
+        self,
+        meshcat,
+        model: mujoco.MjModel,
+        *,
+        object_joint: str | None = None,
+        planner=None,
+        tuning=None,
+        knob_period_s: float = 0.038,
+        knob_offset_s: float = 0.0,
+        config: LiveViewConfig = LiveViewConfig(),
+    ) -> None:
         super().__init__()
         self._meshcat = meshcat
         self._model = model
@@ -110,8 +119,10 @@ class LiveMeshcatView(LeafSystem):
         self.DeclarePeriodicPublishEvent(config.draw_period_s, 0.0, self._draw)
         if self._tuning is not None:
             if not knob_period_s > 0 or knob_offset_s < 0:
-                raise ValueError(f"LiveMeshcatView: knob_period_s must be > 0 and knob_offset_s >= 0, got "
-                                 f"{knob_period_s!r}, {knob_offset_s!r}")
+                raise ValueError(
+                    f"LiveMeshcatView: knob_period_s must be > 0 and knob_offset_s >= 0, got "
+                    f"{knob_period_s!r}, {knob_offset_s!r}"
+                )
             self.DeclarePeriodicPublishEvent(knob_period_s, knob_offset_s, self._poll_knobs)
 
         meshcat.Delete(ROOT)
@@ -126,7 +137,8 @@ class LiveMeshcatView(LeafSystem):
         if self._tuning is not None:
             for knob in self._tuning.knobs:
                 self._shown[knob.name] = knob.snap(
-                    meshcat.AddSlider(knob.name, knob.low, knob.high, knob.step, knob.value))
+                    meshcat.AddSlider(knob.name, knob.low, knob.high, knob.step, knob.value)
+                )
             self._applied = dict(self._tuning.initial_values)
         meshcat.AddButton(STOP_BUTTON)
 
@@ -152,7 +164,7 @@ class LiveMeshcatView(LeafSystem):
     def _draw(self, context) -> EventStatus:
         x = self._state.Eval(context)
         nq = self._model.nq
-        self._data.qpos[:] = x[1:1 + nq]
+        self._data.qpos[:] = x[1 : 1 + nq]
         mujoco.mj_kinematics(self._model, self._data)
         pose_bodies(self._meshcat, f"{ROOT}/scene", self._data, self._bodies)
         self._draw_prediction()
@@ -179,18 +191,22 @@ class LiveMeshcatView(LeafSystem):
         if self._object_qpos is not None:
             a = self._object_qpos
             self._ghost_data.qpos[:] = self._data.qpos
-            self._ghost_data.qpos[a:a + 3] = prediction.object_position_m[-1]
-            self._ghost_data.qpos[a + 3:a + 7] = prediction.final_quat_wxyz
+            self._ghost_data.qpos[a : a + 3] = prediction.object_position_m[-1]
+            self._ghost_data.qpos[a + 3 : a + 7] = prediction.final_quat_wxyz
             mujoco.mj_kinematics(self._model, self._ghost_data)
             body = self._object_body
-            self._meshcat.SetTransform(f"{ROOT}/ghost/body{body}",
-                                       rigid_transform(self._ghost_data.xpos[body], self._ghost_data.xquat[body]))
+            self._meshcat.SetTransform(
+                f"{ROOT}/ghost/body{body}", rigid_transform(self._ghost_data.xpos[body], self._ghost_data.xquat[body])
+            )
             self._meshcat.SetProperty(f"{ROOT}/ghost", "visible", True)
 
     def _poll_knobs(self, context) -> EventStatus:
         current = {k.name: k.snap(self._meshcat.GetSliderValue(k.name)) for k in self._tuning.knobs}
-        changed = {k.name: current[k.name] for k in self._tuning.knobs
-                   if abs(current[k.name] - self._shown[k.name]) > 0.5 * k.step}
+        changed = {
+            k.name: current[k.name]
+            for k in self._tuning.knobs
+            if abs(current[k.name] - self._shown[k.name]) > 0.5 * k.step
+        }
         if not changed:
             return EventStatus.DidNothing()
         values = {**self._applied, **changed}  # unchanged knobs keep their exact values

@@ -63,16 +63,17 @@ def draw_geom(meshcat, path: str, model: mujoco.MjModel, geom: int, alpha: float
         mesh = int(model.geom_dataid[geom])
         v0, nv = int(model.mesh_vertadr[mesh]), int(model.mesh_vertnum[mesh])
         f0, nf = int(model.mesh_faceadr[mesh]), int(model.mesh_facenum[mesh])
-        vertices = np.asfortranarray(model.mesh_vert[v0:v0 + nv].T, dtype=np.float64)
-        faces = np.asfortranarray(model.mesh_face[f0:f0 + nf].T, dtype=np.int32)
+        vertices = np.asfortranarray(model.mesh_vert[v0 : v0 + nv].T, dtype=np.float64)
+        faces = np.asfortranarray(model.mesh_face[f0 : f0 + nf].T, dtype=np.int32)
         meshcat.SetTriangleMesh(path, vertices, faces, rgba)
     else:
         return False
     return True
 
 
-def draw_bodies(meshcat, root: str, model: mujoco.MjModel, bodies: set[int] | None = None,
-                alpha: float | None = None) -> list[int]:
+def draw_bodies(
+    meshcat, root: str, model: mujoco.MjModel, bodies: set[int] | None = None, alpha: float | None = None
+) -> list[int]:
     """Draw the visual geoms of ``bodies`` (all when None) under ``root``, each at its
     pose in its body; returns the sorted ids of the bodies that got a geom."""
     drawn = set()

@@ -117,8 +117,10 @@ def command_layout(model: mujoco.MjModel, control_spec: int = CTRL) -> CommandLa
     optionally the mocap bodies' positions and/or quaternions (nothing else)."""
     spec = int(control_spec)
     if not spec & CTRL or spec & ~COMMAND_SPECS_SUPPORTED:
-        raise ValueError(f"control_spec {spec} must hold mjSTATE_CTRL and otherwise only mjSTATE_MOCAP_POS / "
-                         f"mjSTATE_MOCAP_QUAT ({COMMAND_SPECS_SUPPORTED} in all)")
+        raise ValueError(
+            f"control_spec {spec} must hold mjSTATE_CTRL and otherwise only mjSTATE_MOCAP_POS / "
+            f"mjSTATE_MOCAP_QUAT ({COMMAND_SPECS_SUPPORTED} in all)"
+        )
     if spec != CTRL and model.nmocap < 1:
         raise ValueError(f"control_spec {spec} carries mocap controls but the model has no mocap body")
     nu, nm = model.nu, model.nmocap
@@ -136,12 +138,12 @@ def normalise_quaternions(command: np.ndarray, starts: tuple[int, ...], previous
     if any was)."""
     ok = True
     for i in starts:
-        q = command[i:i + 4]
+        q = command[i : i + 4]
         norm = math.sqrt(float(q @ q)) if np.isfinite(q).all() else math.nan
         if norm > _QUAT_MIN_NORM:
             q /= norm
         else:
-            q[:] = previous[i:i + 4]
+            q[:] = previous[i : i + 4]
             ok = False
     return ok
 
@@ -162,8 +164,14 @@ class PlantSensorsConfig:
 
     def __post_init__(self) -> None:
         checks.positive(self, "encoder_period_s", "mocap_period_s")
-        checks.non_negative(self, "encoder_latency_s", "mocap_latency_s", "encoder_noise_rad",
-                            "mocap_position_noise_m", "mocap_orientation_noise_rad")
+        checks.non_negative(
+            self,
+            "encoder_latency_s",
+            "mocap_latency_s",
+            "encoder_noise_rad",
+            "mocap_position_noise_m",
+            "mocap_orientation_noise_rad",
+        )
         checks.probability(self, "encoder_dropout_probability", "mocap_dropout_probability")
 
 
@@ -237,8 +245,13 @@ class MujocoPlant(LeafSystem):
         model's mocap bodies (the arm-hand action space's ``control_spec``).
     """
 
-    def __init__(self, model: mujoco.MjModel, config: MujocoPlantConfig = MujocoPlantConfig(),
-                 keyframe: str = "", control_spec: int = CTRL) -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        config: MujocoPlantConfig = MujocoPlantConfig(),
+        keyframe: str = "",
+        control_spec: int = CTRL,
+    ) -> None:
         super().__init__()
         self._model = model
         self._config = config
@@ -253,7 +266,8 @@ class MujocoPlant(LeafSystem):
         if period < self._dt * (1 - _TOL):
             raise ValueError(
                 f"MujocoPlantConfig.command_period_s={period} is shorter than the model timestep {self._dt}; "
-                "latch commands at most once per step")
+                "latch commands at most once per step"
+            )
         self._period = period
         self._data = mujoco.MjData(model)
         self._qpos_view, self._ctrl = self._data.qpos, self._data.ctrl  # views into the MjData
@@ -278,8 +292,11 @@ class MujocoPlant(LeafSystem):
         self._enc_ring = SampleRing(model.nu, ring_capacity(self._enc_latency, self._enc_period, lookahead))
         self._moc_ring = SampleRing(7, ring_capacity(self._moc_latency, self._moc_period, lookahead))
         self._enc_noisy = sensors.encoder_noise_rad > 0 or sensors.encoder_dropout_probability > 0
-        self._moc_noisy = (sensors.mocap_position_noise_m > 0 or sensors.mocap_orientation_noise_rad > 0
-                           or sensors.mocap_dropout_probability > 0)
+        self._moc_noisy = (
+            sensors.mocap_position_noise_m > 0
+            or sensors.mocap_orientation_noise_rad > 0
+            or sensors.mocap_dropout_probability > 0
+        )
 
         self._command = self.DeclareVectorInputPort("joint_command", ncontrol)
         default_physics = np.concatenate((self.initial_physics_state(), self._initial_ctrl()))
@@ -291,10 +308,14 @@ class MujocoPlant(LeafSystem):
 
         physics_ticket = {self.discrete_state_ticket(self._physics_group)}
         self.DeclareVectorOutputPort(
-            "joint_positions", 1 + model.nu, self._calc_encoders,
-            {self.time_ticket(), self.discrete_state_ticket(self._enc_group)})
+            "joint_positions",
+            1 + model.nu,
+            self._calc_encoders,
+            {self.time_ticket(), self.discrete_state_ticket(self._enc_group)},
+        )
         self.DeclareVectorOutputPort(
-            "object_pose", 8, self._calc_mocap, {self.time_ticket(), self.discrete_state_ticket(self._moc_group)})
+            "object_pose", 8, self._calc_mocap, {self.time_ticket(), self.discrete_state_ticket(self._moc_group)}
+        )
         self.DeclareVectorOutputPort("true_state", 1 + model.nq + model.nv, self._calc_true_state, physics_ticket)
 
     # -- construction helpers ----------------------------------------------------------
@@ -313,7 +334,7 @@ class MujocoPlant(LeafSystem):
     def held_command(self, context) -> np.ndarray:
         """(ncontrol,) the command the plant applies now (clamped; normalised
         quaternions), from its own Context."""
-        return context.get_discrete_state(self._physics_group).get_value()[self._nphys:].copy()
+        return context.get_discrete_state(self._physics_group).get_value()[self._nphys :].copy()
 
     def _reset_data(self, data: mujoco.MjData) -> None:
         if self._keyframe:
@@ -351,8 +372,14 @@ class MujocoPlant(LeafSystem):
         command = np.where(np.isfinite(command), command, held)
         return np.minimum(np.maximum(command, self._low), self._high)
 
-    def set_state(self, context, qpos: np.ndarray, qvel: np.ndarray | None = None,
-                  ctrl: np.ndarray | None = None, time_s: float | None = None) -> None:
+    def set_state(
+        self,
+        context,
+        qpos: np.ndarray,
+        qvel: np.ndarray | None = None,
+        ctrl: np.ndarray | None = None,
+        time_s: float | None = None,
+    ) -> None:
         """Overwrite the plant's state in ``context`` (its own Context): positions,
         velocities (default 0), the held command (default: keep; with mocap controls
         either a whole command or the nu ctrl entries alone, keeping the mocap pose) and
@@ -365,12 +392,12 @@ class MujocoPlant(LeafSystem):
         state = np.empty(self._nphys)
         mujoco.mj_getState(self._model, data, state, _PHYSICS)
         vector = context.get_mutable_discrete_state(self._physics_group)
-        old_ctrl = vector.get_value()[self._nphys:].copy()
+        old_ctrl = vector.get_value()[self._nphys :].copy()
         if ctrl is None:
             new_ctrl = old_ctrl
         elif self._mocap:  # a full command, or ctrl alone (the mocap pose kept)
             ctrl = np.asarray(ctrl, dtype=float)
-            full = np.concatenate((ctrl, old_ctrl[ctrl.size:])) if ctrl.size == self._model.nu else ctrl
+            full = np.concatenate((ctrl, old_ctrl[ctrl.size :])) if ctrl.size == self._model.nu else ctrl
             new_ctrl = self._clean(full, old_ctrl)
         else:
             new_ctrl = np.clip(ctrl, self._low, self._high)
@@ -414,8 +441,10 @@ class MujocoPlant(LeafSystem):
         # stamped with that state's time.
         newest, newest_time = data.time - 1e-9, data.time
         end = now + self._period
-        for period, ring_index, record in ((self._enc_period, 1, self._record_encoder),
-                                           (self._moc_period, 2, self._record_mocap)):
+        for period, ring_index, record in (
+            (self._enc_period, 1, self._record_encoder),
+            (self._moc_period, 2, self._record_mocap),
+        ):
             k = math.ceil(now / period - _TOL)
             if k * period >= end - _TOL * period:
                 continue
@@ -443,7 +472,7 @@ class MujocoPlant(LeafSystem):
 
     def _record_mocap(self, ring: np.ndarray, k: int, tick: float, state_time: float, qpos: np.ndarray) -> None:
         a = self._object_qadr
-        values = qpos[a:a + 7].copy()
+        values = qpos[a : a + 7].copy()
         if self._moc_noisy:
             sensors = self._config.sensors
             rng = self._rng(2, k)
@@ -470,5 +499,5 @@ class MujocoPlant(LeafSystem):
         out = output.get_mutable_value()
         out[0] = physics[self._time_i]
         nq = self._model.nq
-        out[1:1 + nq] = physics[self._qpos]
-        out[1 + nq:] = physics[self._qvel]
+        out[1 : 1 + nq] = physics[self._qpos]
+        out[1 + nq :] = physics[self._qvel]

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from primpc_drake.planning.action_space import ActionSpace
+from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.plan import Plan
 from primpc_drake.planning.spline import Interpolation
 

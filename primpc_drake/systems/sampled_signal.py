@@ -49,7 +49,7 @@ class SampleRing:
         start = 1 + slot * self.row
         buffer[start] = capture_time_s
         buffer[start + 1] = visible_time_s
-        buffer[start + 2:start + self.row] = values
+        buffer[start + 2 : start + self.row] = values
         slot += 1
         buffer[0] = 0.0 if slot == self.capacity else slot
 
@@ -65,7 +65,7 @@ class SampleRing:
             base = 1 + ((slot - i) % capacity) * row
             if buffer[base + 1] <= limit:  # NaN (never written) compares False
                 out[0] = buffer[base]
-                out[1:] = buffer[base + 2:base + row]
+                out[1:] = buffer[base + 2 : base + row]
                 return
         out[0] = _NAN
         out[1:] = 0.0

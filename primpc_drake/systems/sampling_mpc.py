@@ -30,10 +30,13 @@ Timing modes (same ports):
 * ``off`` -- no planning: one plan holding ``initial_command`` for ``hold_duration_s``
   (benchmarks, and a "do nothing" baseline).
 
-State: the plan slots (current, pending) are abstract state. The planner's warm start
-(CEM mean/std, RNG) lives in the planner object, not in the Context -- it is reset by
-this system's initialization event, so each ``Simulator.Initialize`` starts over from
-the same seed, but a Context cannot be rewound mid-run.
+State: abstract state holds the plan slots (current, pending) and the planner's state
+after its last update (``SamplingPlanner.snapshot``: plan, sampling mean, std and RNG
+state, the task's reference). With simulated timing each update first restores the
+Context's own planner state, so a cloned Context (or one saved and restored) plans on
+exactly as the original would; the initialization event resets it to the seed. Real-time
+timing records the state after each finished update but, its worker owning the planner,
+does not restore it. Live-tuning changes (N, floors, weights) are settings, not state.
 """
 
 from __future__ import annotations
@@ -47,7 +50,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
-from primpc_drake.planning.action_space import ActionSpace
+from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.systems import config_checks as checks
 from primpc_drake.systems.plan_message import PLAN_INFO_FIELDS, PlanMessage, hold_plan
 
@@ -73,15 +76,19 @@ class SamplingMpcConfig:
         if self.latency_s > self.update_period_s + _RELEASE_TOL_S:
             raise ValueError(
                 f"SamplingMpcConfig.latency_s={self.latency_s} must be <= update_period_s={self.update_period_s} "
-                "(one planner computes one update at a time)")
+                "(one planner computes one update at a time)"
+            )
 
 
 @dataclasses.dataclass(frozen=True)
 class _Slots:
-    """Abstract state: the plan in effect and the one waiting for its release time."""
+    """Abstract state: the plan in effect, the one waiting for its release time, and the
+    planner's state after the last update (``SamplingPlanner.snapshot``; None without a
+    planner), so a cloned Context plans on from its own state."""
 
     current: PlanMessage
     pending: PlanMessage | None = None
+    planner_state: object = None
 
     def __deepcopy__(self, memo: dict) -> _Slots:
         return self  # immutable
@@ -181,8 +188,14 @@ class SamplingMpc(LeafSystem):
       config: timing.
     """
 
-    def __init__(self, planner, action_space: ActionSpace, initial_command: np.ndarray, nstate: int,
-                 config: SamplingMpcConfig = SamplingMpcConfig()) -> None:
+    def __init__(
+        self,
+        planner,
+        action_space: ActionSpace,
+        initial_command: np.ndarray,
+        nstate: int,
+        config: SamplingMpcConfig = SamplingMpcConfig(),
+    ) -> None:
         super().__init__()
         if planner is None and config.timing != "off":
             raise ValueError(f"SamplingMpc needs a planner for timing {config.timing!r}")
@@ -242,11 +255,16 @@ class SamplingMpc(LeafSystem):
     def _initialize(self, context, state) -> None:
         now = context.get_time()
         self.update_count = 0
-        state.get_mutable_abstract_state(self._slots).set_value(_Slots(self._initial_message(now)))
+        message = self._initial_message(now)
+        state.get_mutable_abstract_state(self._slots).set_value(_Slots(message, None, self._planner_state()))
         if self._config.timing == "realtime":
             if self._worker is not None:
                 self._worker.close()
             self._worker = _PlannerWorker(self._planner)
+
+    def _planner_state(self):
+        snapshot = getattr(self._planner, "snapshot", None)
+        return snapshot() if self._config.timing != "off" and snapshot is not None else None
 
     def _valid_state(self, context) -> np.ndarray | None:
         if self._valid.Eval(context)[0] < 0.5:
@@ -257,16 +275,19 @@ class SamplingMpc(LeafSystem):
         now = context.get_time()
         slots = context.get_abstract_state(self._slots).get_value()
         current = slots.visible(now)
-        pending = None
+        pending, planner_state = None, slots.planner_state
         x = self._valid_state(context)
         if x is not None:
+            if planner_state is not None:
+                self._planner.restore(planner_state)  # the Context's state, not the last context's
             started = time.perf_counter()
             plan = self._planner.update(now, x)
             wall = time.perf_counter() - started
             self.update_count += 1
             cost = float(getattr(self._planner.last_stats, "best_cost", math.nan))
             pending = PlanMessage(plan, current.index + 1, now, now + self._config.latency_s, wall, cost)
-        state.get_mutable_abstract_state(self._slots).set_value(_Slots(current, pending))
+            planner_state = self._planner_state()
+        state.get_mutable_abstract_state(self._slots).set_value(_Slots(current, pending, planner_state))
 
     def _poll(self, context, state) -> None:
         now = context.get_time()
@@ -279,7 +300,8 @@ class SamplingMpc(LeafSystem):
             plan, state_time, wall, cost = result
             self.update_count += 1
             current = PlanMessage(plan, current.index + 1, state_time, now, wall, cost)
-            state.get_mutable_abstract_state(self._slots).set_value(_Slots(current))
+            # The worker is idle until the next submit: its planner state is consistent.
+            state.get_mutable_abstract_state(self._slots).set_value(_Slots(current, None, self._planner_state()))
         if not self._worker.busy:
             x = self._valid_state(context)
             if x is not None:

@@ -81,8 +81,14 @@ class _CommandTable:
 
     WINDOW_TICKS = 256
 
-    def __init__(self, message: PlanMessage, period_s: float, low: np.ndarray, high: np.ndarray,
-                 quaternion_starts: tuple[int, ...] = ()) -> None:
+    def __init__(
+        self,
+        message: PlanMessage,
+        period_s: float,
+        low: np.ndarray,
+        high: np.ndarray,
+        quaternion_starts: tuple[int, ...] = (),
+    ) -> None:
         plan = message.plan
         self.message = message  # keeps the key alive, so its id cannot be reused
         self.period_s = period_s
@@ -117,7 +123,7 @@ def unit_quaternions(values: np.ndarray, starts: tuple[int, ...], usable: np.nda
     values = np.array(values, dtype=float, copy=True)
     usable = usable.copy()
     for i in starts:
-        q = values[:, i:i + 4]
+        q = values[:, i : i + 4]
         with np.errstate(invalid="ignore"):
             norm = np.linalg.norm(q, axis=1)
         ok = norm > _QUAT_MIN_NORM  # False for NaN
@@ -126,24 +132,30 @@ def unit_quaternions(values: np.ndarray, starts: tuple[int, ...], usable: np.nda
     return values, usable
 
 
-def rate_limited(command: np.ndarray, last: np.ndarray, position_starts: tuple[int, ...],
-                 quaternion_starts: tuple[int, ...], max_step_m: float, max_step_rad: float) -> np.ndarray:
+def rate_limited(
+    command: np.ndarray,
+    last: np.ndarray,
+    position_starts: tuple[int, ...],
+    quaternion_starts: tuple[int, ...],
+    max_step_m: float,
+    max_step_rad: float,
+) -> np.ndarray:
     """``command`` with each position moved at most ``max_step_m`` (straight line) and each
     unit quaternion at most ``max_step_rad`` (along the shortest rotation) from ``last``;
     other entries as given."""
     command = np.array(command, dtype=float, copy=True)
     for i in position_starts:
-        step = command[i:i + 3] - last[i:i + 3]
+        step = command[i : i + 3] - last[i : i + 3]
         length = float(np.linalg.norm(step))
         if length > max_step_m:
-            command[i:i + 3] = last[i:i + 3] + step * (max_step_m / length)
+            command[i : i + 3] = last[i : i + 3] + step * (max_step_m / length)
     for i in quaternion_starts:
-        q0 = last[i:i + 4]
-        turn = rotvec_from_quat(quat_mul(command[i:i + 4], quat_conj(q0)))  # world frame, rad
+        q0 = last[i : i + 4]
+        turn = rotvec_from_quat(quat_mul(command[i : i + 4], quat_conj(q0)))  # world frame, rad
         angle = float(np.linalg.norm(turn))
         if angle > max_step_rad:
             q = quat_mul(quat_from_rotvec(turn * (max_step_rad / angle)), q0)
-            command[i:i + 4] = q / np.linalg.norm(q)  # unit to the last bit, as the plant latches it
+            command[i : i + 4] = q / np.linalg.norm(q)  # unit to the last bit, as the plant latches it
     return command
 
 
@@ -165,17 +177,25 @@ class SplineTrajectorySource(LeafSystem):
 
     HOLDING, PLAN_INDEX, PLAN_TIME = 0, 1, 2
 
-    def __init__(self, ctrl_low: np.ndarray, ctrl_high: np.ndarray, initial_command: np.ndarray,
-                 config: SplineTrajectorySourceConfig = SplineTrajectorySourceConfig(),
-                 quaternion_starts: tuple[int, ...] = (), position_starts: tuple[int, ...] = (),
-                 plan_model: PlanMessage | None = None) -> None:
+    def __init__(
+        self,
+        ctrl_low: np.ndarray,
+        ctrl_high: np.ndarray,
+        initial_command: np.ndarray,
+        config: SplineTrajectorySourceConfig = SplineTrajectorySourceConfig(),
+        quaternion_starts: tuple[int, ...] = (),
+        position_starts: tuple[int, ...] = (),
+        plan_model: PlanMessage | None = None,
+    ) -> None:
         super().__init__()
         self._low = np.asarray(ctrl_low, dtype=float).copy()
         self._high = np.asarray(ctrl_high, dtype=float).copy()
         initial = np.asarray(initial_command, dtype=float)
         if self._low.shape != self._high.shape or initial.shape != self._low.shape or self._low.ndim != 1:
-            raise ValueError(f"ctrl_low, ctrl_high, initial_command must be (ncontrol,) alike, got "
-                             f"{self._low.shape}, {self._high.shape}, {initial.shape}")
+            raise ValueError(
+                f"ctrl_low, ctrl_high, initial_command must be (ncontrol,) alike, got "
+                f"{self._low.shape}, {self._high.shape}, {initial.shape}"
+            )
         if not np.all(np.isfinite(initial)):
             raise ValueError("initial_command must be finite")
         self._quat_starts = tuple(int(i) for i in quaternion_starts)
@@ -230,11 +250,12 @@ class SplineTrajectorySource(LeafSystem):
         out = discrete_state.get_mutable_value(self._command_group)
         if self._quat_starts:  # q and -q are one rotation: stay in the last command's hemisphere
             for i in self._quat_starts:
-                if command[i:i + 4] @ out[i:i + 4] < 0.0:
+                if command[i : i + 4] @ out[i : i + 4] < 0.0:
                     command = command.copy()
-                    command[i:i + 4] *= -1.0
+                    command[i : i + 4] *= -1.0
         if self._pos_starts:
-            command = rate_limited(command, out, self._pos_starts, self._quat_starts, self._max_step_m,
-                                   self._max_step_rad)
+            command = rate_limited(
+                command, out, self._pos_starts, self._quat_starts, self._max_step_m, self._max_step_rad
+            )
         out[:] = command
         status[0] = 0.0

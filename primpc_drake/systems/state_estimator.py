@@ -88,8 +88,9 @@ class StateEstimator(LeafSystem):
     # Bookkeeping entries at the front of the discrete state.
     _VALID, _ENC_T, _MOC_T = 0, 1, 2
 
-    def __init__(self, model: mujoco.MjModel, config: StateEstimatorConfig = StateEstimatorConfig(),
-                 keyframe: str = "") -> None:
+    def __init__(
+        self, model: mujoco.MjModel, config: StateEstimatorConfig = StateEstimatorConfig(), keyframe: str = ""
+    ) -> None:
         super().__init__()
         self._model = model
         self._config = config
@@ -121,8 +122,9 @@ class StateEstimator(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(config.period_s, config.offset_s, self._update)
         self.DeclareStateOutputPort("state", self._state_group)
         self.DeclareStateOutputPort("state_valid", self._valid_group)
-        self.DeclareVectorOutputPort("estimate", 1 + model.nq + model.nv, self._calc_estimate,
-                                     {self.discrete_state_ticket(self._group)})
+        self.DeclareVectorOutputPort(
+            "estimate", 1 + model.nq + model.nv, self._calc_estimate, {self.discrete_state_ticket(self._group)}
+        )
 
     @property
     def nstate(self) -> int:
@@ -150,8 +152,8 @@ class StateEstimator(LeafSystem):
         now = context.get_time()
         x = discrete_state.get_mutable_value(self._group)
         nq = self._nq
-        qpos = x[3:3 + nq]
-        qvel = x[3 + nq:]
+        qpos = x[3 : 3 + nq]
+        qvel = x[3 + nq :]
         enc = self._encoders.Eval(context)
         moc = self._mocap.Eval(context)
 
@@ -172,14 +174,14 @@ class StateEstimator(LeafSystem):
             if t_last == t_last:
                 dt = t_moc - t_last
                 raw = self._raw6
-                raw[:3] = (moc[1:4] - qpos[a:a + 3]) / dt
+                raw[:3] = (moc[1:4] - qpos[a : a + 3]) / dt
                 # mj_differentiatePos's free-joint convention: angular velocity in the
                 # body frame of the earlier orientation.
-                mujoco.mju_subQuat(self._omega, quat, qpos[a + 3:a + 7])
+                mujoco.mju_subQuat(self._omega, quat, qpos[a + 3 : a + 7])
                 raw[3:] = self._omega / dt
-                qvel[d:d + 6] += self._alpha(dt) * (raw - qvel[d:d + 6])
-            qpos[a:a + 3] = moc[1:4]
-            qpos[a + 3:a + 7] = quat
+                qvel[d : d + 6] += self._alpha(dt) * (raw - qvel[d : d + 6])
+            qpos[a : a + 3] = moc[1:4]
+            qpos[a + 3 : a + 7] = quat
             x[2] = t_moc
 
         cfg = self._config

@@ -7,22 +7,22 @@ coefficient's range in the extraction data (paper: 1.0 / 0.1 rad and 1.0 / 0.3);
 ``absorb_clamp`` (``PrimitiveResidualSpace.project``): whether the residual absorbs the
 command clamp, so that the CEM mean never rests past a joint limit.
 
-``absorb_clamp`` is on for rotation and off for grasping and arm-hand, by experiment.
-Rotation (60 s, N = 350, seed 0): off, the commands of 7 of 16 joints sat at a limit for
-over half of 15-50 s and the prism rocked at 220-265 deg until a drop at 52.5 s; on, no
-joint sits at a limit more than 3 % of the time and it turns 785 deg, two revolutions,
-without a drop. Grasping (4 s, w_height 100, seeds 0 / 1 / 2): off, 3 / 3 lift (the
-quick campaign); on, 1 / 3 -- in two runs the fingers never touch the prism. Off, a
-closure pushed past the flexion limits stays closed under sampling noise (a latch), and
-the mean's free drift in the clamped directions is what first brings the fingers onto
-the prism; the arm-hand's reach-and-grasp got the same (seed 0, 6 s: off, lifted at
-0.67 s; on, never touched).
+``absorb_clamp`` is on for rotation (off, fingers froze past their limits and the prism
+rocked until it dropped) and off for grasping and arm-hand (on, a closure pushed past the
+flexion limits no longer latches, and the fingers often never reach the prism); the
+runs behind both are in ``docs/experiments.md``.
 """
 
 from __future__ import annotations
 
 import math
 import pathlib
+from collections.abc import Callable, Mapping
+
+import numpy as np
+
+from primpc_drake.planning.action_spaces import ActionSpace, GaitPhaseSpace, JointSpace, PrimitiveResidualSpace
+from primpc_drake.primitives.primitive import Primitive
 
 ACTION_SPACES = ("primitive", "no_residual", "joint")
 
@@ -58,5 +58,32 @@ def check_primitive_file(options: object, default: str | pathlib.Path = "", need
 
     primitive = load_primitive(path)
     if needs_cycle and primitive.cycle is None:
-        raise ValueError(f"primitive file {path} holds no gait cycle; "
-                         "set gait_phase=false or make one with scripts/make_rotation_primitive.py --cycle")
+        raise ValueError(
+            f"primitive file {path} holds no gait cycle; "
+            "set gait_phase=false or make one with scripts/make_rotation_primitive.py --cycle"
+        )
+
+
+def make_hand_space(
+    options: object,
+    ctrl_low: np.ndarray,
+    ctrl_high: np.ndarray,
+    primitive: Callable[[], Primitive],
+    gait: Mapping[str, object] | None = None,
+) -> ActionSpace:
+    """The one factory behind every hand task's ``action_space`` option: joint space, or
+    the primitive ``primitive()`` returns (loaded only then) with or without the
+    residual -- about its gait cycle when ``gait`` gives ``GaitPhaseSpace``'s phase
+    arguments, about its mean posture otherwise."""
+    floors = (options.residual_explore_rad, options.residual_refine_rad)
+    if options.action_space == "joint":
+        return JointSpace(ctrl_low, ctrl_high, sigma_explore=floors[0], sigma_refine=floors[1])
+    common = {
+        "residual": options.action_space == "primitive",
+        "residual_floors": floors,
+        "coef_floor_scale": (options.coef_explore_scale, options.coef_refine_scale),
+        "absorb_clamp": options.absorb_clamp,
+    }
+    if gait is not None:
+        return GaitPhaseSpace(primitive(), ctrl_low, ctrl_high, **common, **gait)
+    return PrimitiveResidualSpace(primitive(), ctrl_low, ctrl_high, **common)

@@ -47,7 +47,7 @@ from primpc_drake.core.quaternions import quat_conj, quat_mul, rotate
 from primpc_drake.models.arm_hand_task_scene import designed_grasp_in_palm
 from primpc_drake.models.grasp_scene import OPEN_POSTURE
 from primpc_drake.models.hand_scene import HAND_PREFIX
-from primpc_drake.planning.action_space import ActuatorSubsetSpace, ArmHandSpace
+from primpc_drake.planning.action_spaces import ActuatorSubsetSpace, ArmHandSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.tasks.action_space_options import check_space_options
 from primpc_drake.tasks.grasp import GraspOptions, grasp_hand_space
@@ -99,7 +99,11 @@ class ArmHandConfig:
     def __post_init__(self) -> None:
         for name in ("w_world_pos", "w_world_rot", "w_ee_pos", "w_ee_rot"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value) and value >= 0):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not (math.isfinite(value) and value >= 0)
+            ):
                 raise ValueError(f"ArmHandConfig.{name} must be a finite number >= 0, got {value!r}")
         for name in ("target_dx_m", "target_dy_m", "target_dz_m"):
             value = getattr(self, name)
@@ -118,8 +122,13 @@ class ArmHandTask(Task):
     the palm frame.
     """
 
-    def __init__(self, model: mujoco.MjModel, config: ArmHandConfig, start_qpos: np.ndarray,
-                 grasp_in_palm: tuple[np.ndarray, np.ndarray]) -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        config: ArmHandConfig,
+        start_qpos: np.ndarray,
+        grasp_in_palm: tuple[np.ndarray, np.ndarray],
+    ) -> None:
         self.config = config
         self._pos = sensor_slice(model, "object_pos")
         self._quat = sensor_slice(model, "object_quat")
@@ -134,7 +143,9 @@ class ArmHandTask(Task):
         self.symmetries = prism_symmetries()
         rel_pos, rel_quat = (np.asarray(a, dtype=float) for a in grasp_in_palm)
         if rel_pos.shape != (3,) or rel_quat.shape != (4,) or not np.linalg.norm(rel_quat) > 0:
-            raise ValueError(f"grasp_in_palm must be (position (3,), nonzero quaternion (4,)), got {rel_pos}, {rel_quat}")
+            raise ValueError(
+                f"grasp_in_palm must be (position (3,), nonzero quaternion (4,)), got {rel_pos}, {rel_quat}"
+            )
         self.grasp_pos = rel_pos
         self.grasp_quat = rel_quat / np.linalg.norm(rel_quat)
         self._rotation_symmetries = self.symmetries if config.symmetric_orientation else None
@@ -164,8 +175,12 @@ class ArmHandTask(Task):
     def stage_costs(self, sensordata: np.ndarray) -> np.ndarray:
         c = self.config
         e = self.error_terms(sensordata)
-        return (c.w_world_pos * e["world_pos"] + c.w_world_rot * e["world_rot"]
-                + c.w_ee_pos * e["ee_pos"] + c.w_ee_rot * e["ee_rot"])
+        return (
+            c.w_world_pos * e["world_pos"]
+            + c.w_world_rot * e["world_rot"]
+            + c.w_ee_pos * e["ee_pos"]
+            + c.w_ee_rot * e["ee_rot"]
+        )
 
     def running_cost(self, state: np.ndarray, sensordata: np.ndarray, control: np.ndarray) -> np.ndarray:
         return self.stage_costs(sensordata).sum(axis=-1)
@@ -213,34 +228,63 @@ class ArmHandOptions:
     def __post_init__(self) -> None:
         check_space_options("ArmHandOptions", self)
         self.task_config()  # validates the cost fields, naming ArmHandConfig's
-        for name in ("success_radius_m", "lift_m", "ee_pos_explore_m", "ee_pos_refine_m", "ee_rot_explore_rad",
-                     "ee_rot_refine_rad", "workspace_above_table_m", "workspace_top_m"):
+        for name in (
+            "success_radius_m",
+            "lift_m",
+            "ee_pos_explore_m",
+            "ee_pos_refine_m",
+            "ee_rot_explore_rad",
+            "ee_rot_refine_rad",
+            "workspace_above_table_m",
+            "workspace_top_m",
+        ):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value) and value > 0):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not (math.isfinite(value) and value > 0)
+            ):
                 raise ValueError(f"ArmHandOptions.{name} must be a finite number > 0, got {value!r}")
         for axis in ("x", "y"):
             low, high = getattr(self, f"workspace_{axis}_min_m"), getattr(self, f"workspace_{axis}_max_m")
-            if not all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in (low, high)) \
-                    or not low < high:
-                raise ValueError(f"ArmHandOptions.workspace_{axis}_min_m must be < workspace_{axis}_max_m "
-                                 f"(finite numbers), got {low!r}, {high!r}")
+            if (
+                not all(
+                    isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in (low, high)
+                )
+                or not low < high
+            ):
+                raise ValueError(
+                    f"ArmHandOptions.workspace_{axis}_min_m must be < workspace_{axis}_max_m "
+                    f"(finite numbers), got {low!r}, {high!r}"
+                )
 
     def task_config(self) -> ArmHandConfig:
         return ArmHandConfig(
-            w_world_pos=self.w_world_pos, w_world_rot=self.w_world_rot, w_ee_pos=self.w_ee_pos,
-            w_ee_rot=self.w_ee_rot, target_dx_m=self.target_dx_m, target_dy_m=self.target_dy_m,
-            target_dz_m=self.target_dz_m, symmetric_orientation=self.symmetric_orientation,
-            floor_constraint=self.floor_constraint)
+            w_world_pos=self.w_world_pos,
+            w_world_rot=self.w_world_rot,
+            w_ee_pos=self.w_ee_pos,
+            w_ee_rot=self.w_ee_rot,
+            target_dx_m=self.target_dx_m,
+            target_dy_m=self.target_dy_m,
+            target_dz_m=self.target_dz_m,
+            symmetric_orientation=self.symmetric_orientation,
+            floor_constraint=self.floor_constraint,
+        )
 
     def check_files(self) -> None:
         """The primitive file these options would load (``registry.check_task_options``)."""
         self.hand_options().check_files()
 
     def hand_options(self) -> GraspOptions:
-        return GraspOptions(action_space=self.action_space, primitive_file=self.primitive_file,
-                            residual_explore_rad=self.residual_explore_rad, residual_refine_rad=self.residual_refine_rad,
-                            coef_explore_scale=self.coef_explore_scale, coef_refine_scale=self.coef_refine_scale,
-                            absorb_clamp=self.absorb_clamp)
+        return GraspOptions(
+            action_space=self.action_space,
+            primitive_file=self.primitive_file,
+            residual_explore_rad=self.residual_explore_rad,
+            residual_refine_rad=self.residual_refine_rad,
+            coef_explore_scale=self.coef_explore_scale,
+            coef_refine_scale=self.coef_refine_scale,
+            absorb_clamp=self.absorb_clamp,
+        )
 
 
 def prism_size_from_model(model: mujoco.MjModel) -> tuple[float, float]:
@@ -250,13 +294,16 @@ def prism_size_from_model(model: mujoco.MjModel) -> tuple[float, float]:
     return float(extent[0]), float(extent[2])
 
 
-def make_arm_hand(model: mujoco.MjModel, options: ArmHandOptions = ArmHandOptions(),
-                  keyframe: str = "home") -> tuple[ArmHandTask, ArmHandSpace]:
+def make_arm_hand(
+    model: mujoco.MjModel, options: ArmHandOptions = ArmHandOptions(), keyframe: str = "home"
+) -> tuple[ArmHandTask, ArmHandSpace]:
     """(ArmHandTask, ArmHandSpace) on the twin ``model`` (``models.arm_hand_task_scene``)."""
     key = model.key(keyframe)
     if model.nmocap != 1:
         raise ValueError(f"the arm-hand twin needs exactly one mocap body (ee_target), the model has {model.nmocap}")
-    task = ArmHandTask(model, options.task_config(), key.qpos.copy(), designed_grasp_in_palm(*prism_size_from_model(model)))
+    task = ArmHandTask(
+        model, options.task_config(), key.qpos.copy(), designed_grasp_in_palm(*prism_size_from_model(model))
+    )
     task.canonicalise_grasp(key.mquat[0:4])
     low, high = actuator_ctrl_range(model)
     names = [model.actuator(i).name for i in range(model.nu)]
@@ -268,8 +315,9 @@ def make_arm_hand(model: mujoco.MjModel, options: ArmHandOptions = ArmHandOption
     table = table_top_z(model)
     space = ArmHandSpace(
         subset,
-        pos_low_m=np.array([options.workspace_x_min_m, options.workspace_y_min_m,
-                            table + options.workspace_above_table_m]),
+        pos_low_m=np.array(
+            [options.workspace_x_min_m, options.workspace_y_min_m, table + options.workspace_above_table_m]
+        ),
         pos_high_m=np.array([options.workspace_x_max_m, options.workspace_y_max_m, options.workspace_top_m]),
         nominal_quat_wxyz=np.array(key.mquat[0:4]),
         pos_floors_m=(options.ee_pos_explore_m, options.ee_pos_refine_m),
@@ -293,9 +341,16 @@ class ArmHandMetrics:
         return dataclasses.asdict(self)
 
 
-def arm_hand_metrics(time_s: np.ndarray, object_pos: np.ndarray, target_pos: np.ndarray, clearance_m: np.ndarray,
-                     on_floor: np.ndarray, success_radius_m: float = 0.03, lift_m: float = 0.02,
-                     contact_m: float = 0.002) -> ArmHandMetrics:
+def arm_hand_metrics(
+    time_s: np.ndarray,
+    object_pos: np.ndarray,
+    target_pos: np.ndarray,
+    clearance_m: np.ndarray,
+    on_floor: np.ndarray,
+    success_radius_m: float = 0.03,
+    lift_m: float = 0.02,
+    contact_m: float = 0.002,
+) -> ArmHandMetrics:
     """Metrics of one trial from samples of time (s), object position (T, 3), the target
     (3,), clearance above the table (T,) and floor-contact flags (T,).
 
@@ -306,9 +361,15 @@ def arm_hand_metrics(time_s: np.ndarray, object_pos: np.ndarray, target_pos: np.
     clearance = np.asarray(clearance_m, dtype=float)
     floor = np.asarray(on_floor, dtype=bool)
     target = np.asarray(target_pos, dtype=float)
-    if not (t.ndim == clearance.ndim == floor.ndim == 1 and pos.shape == (t.size, 3) and t.size == clearance.size == floor.size):
-        raise ValueError(f"need time (T,), object_pos (T, 3), clearance (T,), on_floor (T,); got {t.shape}, {pos.shape}, "
-                         f"{clearance.shape}, {floor.shape}")
+    if not (
+        t.ndim == clearance.ndim == floor.ndim == 1
+        and pos.shape == (t.size, 3)
+        and t.size == clearance.size == floor.size
+    ):
+        raise ValueError(
+            f"need time (T,), object_pos (T, 3), clearance (T,), on_floor (T,); got {t.shape}, {pos.shape}, "
+            f"{clearance.shape}, {floor.shape}"
+        )
     if target.shape != (3,):
         raise ValueError(f"target_pos must be (3,), got {target.shape}")
     if t.size == 0:
@@ -343,8 +404,9 @@ def arm_hand_metrics(time_s: np.ndarray, object_pos: np.ndarray, target_pos: np.
     )
 
 
-def arm_hand_run_metrics(time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel,
-                         options: Mapping[str, object]) -> dict:
+def arm_hand_run_metrics(
+    time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel, options: Mapping[str, object]
+) -> dict:
     """Registry adapter: metrics of a run from the plant's logged qpos (object at qpos[0:7])."""
     from primpc_drake.core.mujoco_sensors import contact_flags
     from primpc_drake.core.time_series import unique_times
@@ -377,6 +439,13 @@ def _initial_command(model: mujoco.MjModel, keyframe: str) -> np.ndarray:
 # Its control vector is [ctrl (23), mocap_pos (3), mocap_quat (4)] (ArmHandSpace.control_spec):
 # the simulation diagram carries all 30 and the plant applies the trailing 7 to its mocap
 # body; the first plan holds the home command, mocap pose included.
-TASK = TaskEntry("arm-hand", arm_hand_scene, "home", _make,
-                 "reach, grasp and carry the prism with the Panda + Allegro (palm pose + hand knots; Sec. III-E)",
-                 metrics=arm_hand_run_metrics, initial_command=_initial_command, options=ArmHandOptions)
+TASK = TaskEntry(
+    "arm-hand",
+    arm_hand_scene,
+    "home",
+    _make,
+    "reach, grasp and carry the prism with the Panda + Allegro (palm pose + hand knots; Sec. III-E)",
+    metrics=arm_hand_run_metrics,
+    initial_command=_initial_command,
+    options=ArmHandOptions,
+)

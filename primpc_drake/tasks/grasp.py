@@ -42,14 +42,14 @@ from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, quat_to_rotvec
 from primpc_drake.core.time_series import unique_times
-from primpc_drake.planning.action_space import ActionSpace, JointSpace, PrimitiveResidualSpace
+from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.primitives.io import load_primitive
 from primpc_drake.primitives.primitive import Primitive
-from primpc_drake.tasks.action_space_options import (  # noqa: F401 (ACTION_SPACES re-exported)
-    ACTION_SPACES,
+from primpc_drake.tasks.action_space_options import (
     check_primitive_file,
     check_space_options,
+    make_hand_space,
 )
 from primpc_drake.tasks.prism_geometry import (
     object_vertices_body,
@@ -143,29 +143,29 @@ def load_grasp_primitive(path: str | pathlib.Path = "") -> Primitive:
     return load_primitive(path or DEFAULT_GRASP_PRIMITIVE)
 
 
-def grasp_hand_space(joint_names: Sequence[str], ctrl_low: np.ndarray, ctrl_high: np.ndarray,
-                     q_fill: np.ndarray, options: GraspOptions) -> ActionSpace:
+def grasp_hand_space(
+    joint_names: Sequence[str], ctrl_low: np.ndarray, ctrl_high: np.ndarray, q_fill: np.ndarray, options: GraspOptions
+) -> ActionSpace:
     """The hand action space of ``options`` over the actuators ``joint_names``.
 
     ``q_fill`` (n,): the mean command of joints the primitive does not span (the open
     posture). A primitive over a joint that is not among ``joint_names`` is refused.
     """
-    floors = (options.residual_explore_rad, options.residual_refine_rad)
-    if options.action_space == "joint":
-        return JointSpace(ctrl_low, ctrl_high, sigma_explore=floors[0], sigma_refine=floors[1])
-    primitive = load_grasp_primitive(options.primitive_file)
-    try:
-        embedded = primitive.embedded(tuple(joint_names), np.asarray(q_fill, dtype=float))
-    except ValueError as exc:
-        raise ValueError(f"grasp primitive {options.primitive_file or DEFAULT_GRASP_PRIMITIVE}: {exc}") from None
-    return PrimitiveResidualSpace(embedded, ctrl_low, ctrl_high, residual=options.action_space == "primitive",
-                                  residual_floors=floors,
-                                  coef_floor_scale=(options.coef_explore_scale, options.coef_refine_scale),
-                                  absorb_clamp=options.absorb_clamp)
+
+    def embedded() -> Primitive:
+        try:
+            return load_grasp_primitive(options.primitive_file).embedded(
+                tuple(joint_names), np.asarray(q_fill, dtype=float)
+            )
+        except ValueError as exc:
+            raise ValueError(f"grasp primitive {options.primitive_file or DEFAULT_GRASP_PRIMITIVE}: {exc}") from None
+
+    return make_hand_space(options, ctrl_low, ctrl_high, embedded)
 
 
-def make_grasp(model: mujoco.MjModel, options: GraspOptions = GraspOptions(),
-               keyframe: str = "open") -> tuple[GraspTask, ActionSpace]:
+def make_grasp(
+    model: mujoco.MjModel, options: GraspOptions = GraspOptions(), keyframe: str = "open"
+) -> tuple[GraspTask, ActionSpace]:
     """(GraspTask, action space) on the twin ``model`` of the grasp scene."""
     key = model.key(keyframe)
     task = GraspTask(model, options.task_config(), key.qpos.copy())
@@ -188,8 +188,13 @@ class GraspMetrics:
         return dataclasses.asdict(self)
 
 
-def grasp_metrics(time_s: np.ndarray, clearance_m: np.ndarray, tilt_rad: np.ndarray | None = None,
-                  success_lift_m: float = 0.05, min_hold_s: float = 0.0) -> GraspMetrics:
+def grasp_metrics(
+    time_s: np.ndarray,
+    clearance_m: np.ndarray,
+    tilt_rad: np.ndarray | None = None,
+    success_lift_m: float = 0.05,
+    min_hold_s: float = 0.0,
+) -> GraspMetrics:
     """Metrics of one trial from samples of time (s), clearance (m) and tilt (rad).
 
     A lift *stretch* runs from a sample with clearance >= ``success_lift_m`` to the
@@ -200,7 +205,9 @@ def grasp_metrics(time_s: np.ndarray, clearance_m: np.ndarray, tilt_rad: np.ndar
     c = np.asarray(clearance_m, dtype=float)
     tilt = np.zeros_like(t) if tilt_rad is None else np.asarray(tilt_rad, dtype=float)
     if not (t.ndim == c.ndim == tilt.ndim == 1 and t.size == c.size == tilt.size):
-        raise ValueError(f"time_s, clearance_m, tilt_rad must be 1-D of one length, got {t.shape}, {c.shape}, {tilt.shape}")
+        raise ValueError(
+            f"time_s, clearance_m, tilt_rad must be 1-D of one length, got {t.shape}, {c.shape}, {tilt.shape}"
+        )
     if t.size == 0:
         raise ValueError("time_s: empty log")
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(c)) and np.all(np.isfinite(tilt))):
@@ -232,8 +239,9 @@ def tilt_from_start(quat: np.ndarray) -> np.ndarray:
     return np.linalg.norm(quat_to_rotvec(quat_mul(quat_conj(quat[0]), quat)), axis=-1)
 
 
-def grasp_run_metrics(time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel,
-                      options: Mapping[str, object]) -> dict:
+def grasp_run_metrics(
+    time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel, options: Mapping[str, object]
+) -> dict:
     """Registry adapter: grasp metrics of a run from the plant's logged qpos (object at qpos[0:7])."""
     from primpc_drake.tasks.task_entry import options_into
 
@@ -249,6 +257,12 @@ def _make(model: mujoco.MjModel, options: Mapping[str, object]):
     return make_grasp(model, options_into(GraspOptions, options, "task 'grasp'"))
 
 
-TASK = TaskEntry("grasp", grasp_scene, "open", _make,
-                 "lift the prism off the table from an open hand (grasp primitive + residual; paper Sec. III-C)",
-                 metrics=grasp_run_metrics, options=GraspOptions)
+TASK = TaskEntry(
+    "grasp",
+    grasp_scene,
+    "open",
+    _make,
+    "lift the prism off the table from an open hand (grasp primitive + residual; paper Sec. III-C)",
+    metrics=grasp_run_metrics,
+    options=GraspOptions,
+)

@@ -23,7 +23,7 @@ import numpy as np
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, quat_to_rotvec
-from primpc_drake.planning.action_space import JointSpace
+from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.tasks.scenes import hand_scene
 from primpc_drake.tasks.task_entry import TaskEntry, options_into
@@ -47,7 +47,8 @@ class HoldConfig:
         if not (0 < self.sigma_refine_rad < self.sigma_explore_rad):
             raise ValueError(
                 f"HoldConfig needs 0 < sigma_refine_rad < sigma_explore_rad, got "
-                f"{self.sigma_refine_rad!r}, {self.sigma_explore_rad!r}")
+                f"{self.sigma_refine_rad!r}, {self.sigma_explore_rad!r}"
+            )
 
 
 class HoldTask(Task):
@@ -72,8 +73,9 @@ class HoldTask(Task):
         return self.stage_costs(sensordata).sum(axis=-1)
 
 
-def make_hold_task(model: mujoco.MjModel, config: HoldConfig = HoldConfig(),
-                   keyframe: str = "grasp") -> tuple[HoldTask, JointSpace]:
+def make_hold_task(
+    model: mujoco.MjModel, config: HoldConfig = HoldConfig(), keyframe: str = "grasp"
+) -> tuple[HoldTask, JointSpace]:
     """The hold task on ``model``'s keyframe pose and its joint action space."""
     start_qpos = model.key(keyframe).qpos
     low, high = actuator_ctrl_range(model)
@@ -85,5 +87,11 @@ def _make(model: mujoco.MjModel, options: Mapping[str, object]) -> tuple[HoldTas
     return make_hold_task(model, options_into(HoldConfig, options, "task 'hold'"))
 
 
-TASK = TaskEntry("hold", hand_scene, "grasp", _make,
-                 "keep the prism at its grasp pose (joint-space CEM, drop constraint)", options=HoldConfig)
+TASK = TaskEntry(
+    "hold",
+    hand_scene,
+    "grasp",
+    _make,
+    "keep the prism at its grasp pose (joint-space CEM, drop constraint)",
+    options=HoldConfig,
+)

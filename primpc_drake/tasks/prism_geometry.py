@@ -25,7 +25,7 @@ def object_vertices_body(model: mujoco.MjModel, geom: str = "object") -> np.ndar
     if mesh < 0:
         raise ValueError(f"geom {geom!r} is not a mesh")
     start, count = int(model.mesh_vertadr[mesh]), int(model.mesh_vertnum[mesh])
-    vertices = model.mesh_vert[start:start + count].astype(float)
+    vertices = model.mesh_vert[start : start + count].astype(float)
     return np.asarray(g.pos, dtype=float) + rotate(np.asarray(g.quat, dtype=float), vertices)
 
 

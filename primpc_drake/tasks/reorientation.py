@@ -48,7 +48,7 @@ from primpc_drake.core.quaternions import (
     quat_to_rotvec,
     twist_swing_z,
 )
-from primpc_drake.planning.action_space import JointSpace
+from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.rollout import state_slices
 from primpc_drake.planning.task import Task
 from primpc_drake.tasks.scenes import hand_scene
@@ -135,17 +135,18 @@ class ReorientationConfig:
             if isinstance(value, bool) or not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"ReorientationConfig.{name} must be finite and >= 0, got {value!r}")
         if not (0 < self.sigma_refine_rad < self.sigma_explore_rad):
-            raise ValueError(f"ReorientationConfig needs 0 < sigma_refine_rad < sigma_explore_rad, got "
-                             f"{self.sigma_refine_rad!r}, {self.sigma_explore_rad!r}")
+            raise ValueError(
+                f"ReorientationConfig needs 0 < sigma_refine_rad < sigma_explore_rad, got "
+                f"{self.sigma_refine_rad!r}, {self.sigma_explore_rad!r}"
+            )
         try:
-            self.profile
+            _ = self.profile  # building it validates it
         except ValueError as exc:
             raise ValueError(str(exc).replace("HeadingProfile.", "ReorientationConfig.")) from None
 
     @property
     def profile(self) -> HeadingProfile:
-        return HeadingProfile(self.amplitude_deg, self.sweep_s, self.hold_s, self.cycles, self.delay_s,
-                              self.direction)
+        return HeadingProfile(self.amplitude_deg, self.sweep_s, self.hold_s, self.cycles, self.delay_s, self.direction)
 
 
 def heading_rad(q0: np.ndarray, quat: np.ndarray) -> np.ndarray:
@@ -162,8 +163,13 @@ class ReorientationTask(Task):
         self._pos = sensor_slice(model, "object_pos")
         self._quat = sensor_slice(model, "object_quat")
         self.violating_contacts = tuple(
-            sensor_slice(model, name) for name, on in (("object_table_contact", config.drop_constraint),
-                                                       ("object_palm_contact", config.palm_constraint)) if on)
+            sensor_slice(model, name)
+            for name, on in (
+                ("object_table_contact", config.drop_constraint),
+                ("object_palm_contact", config.palm_constraint),
+            )
+            if on
+        )
         layout = state_slices(model)
         self._time = layout["time"].start
         self._qpos = layout["qpos"]
@@ -198,8 +204,9 @@ class ReorientationTask(Task):
         return self.stage_costs(state, sensordata).sum(axis=-1)
 
 
-def make_reorientation(model: mujoco.MjModel, config: ReorientationConfig = ReorientationConfig(),
-                       keyframe: str = "grasp") -> tuple[ReorientationTask, JointSpace]:
+def make_reorientation(
+    model: mujoco.MjModel, config: ReorientationConfig = ReorientationConfig(), keyframe: str = "grasp"
+) -> tuple[ReorientationTask, JointSpace]:
     """(ReorientationTask, JointSpace) on the twin ``model`` of the hand scene."""
     task = ReorientationTask(model, config, model.key(keyframe).qpos.copy())
     low, high = actuator_ctrl_range(model)
@@ -221,14 +228,17 @@ class ReorientationMetrics:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()}
 
 
-def reorientation_metrics(time_s: np.ndarray, heading_rad_: np.ndarray, dropped: np.ndarray,
-                          profile: HeadingProfile = HeadingProfile()) -> ReorientationMetrics:
+def reorientation_metrics(
+    time_s: np.ndarray, heading_rad_: np.ndarray, dropped: np.ndarray, profile: HeadingProfile = HeadingProfile()
+) -> ReorientationMetrics:
     """Metrics of one trial from samples of time (s), unwrapped heading (rad) and drop flags."""
     t = np.asarray(time_s, dtype=float)
     psi = np.asarray(heading_rad_, dtype=float)
     dropped = np.asarray(dropped, dtype=bool)
     if not (t.ndim == psi.ndim == dropped.ndim == 1 and t.size == psi.size == dropped.size):
-        raise ValueError(f"time_s, heading_rad, dropped must be 1-D of one length, got {t.shape}, {psi.shape}, {dropped.shape}")
+        raise ValueError(
+            f"time_s, heading_rad, dropped must be 1-D of one length, got {t.shape}, {psi.shape}, {dropped.shape}"
+        )
     if t.size == 0:
         raise ValueError("time_s: empty log")
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(psi))):
@@ -242,7 +252,9 @@ def reorientation_metrics(time_s: np.ndarray, heading_rad_: np.ndarray, dropped:
     sweep, hold = error[phase == PHASE_SWEEP], phase == PHASE_HOLD
     # Hold periods: runs of consecutive hold samples.
     edges = np.diff(np.concatenate(([0], hold.astype(int), [0])))
-    holds = [float(np.mean(np.abs(error[a:b]))) for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1))]
+    holds = [
+        float(np.mean(np.abs(error[a:b]))) for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1))
+    ]
     period = float(np.median(np.diff(t))) if t.size > 1 else 0.0
     reached_end = t[-1] + period >= profile.end_s - 1e-9
     return ReorientationMetrics(
@@ -264,21 +276,32 @@ def unwrapped_heading(quat: np.ndarray) -> np.ndarray:
     return np.unwrap(heading_rad(quat[0], quat))
 
 
-def reorientation_run_metrics(time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel,
-                              options: Mapping[str, object]) -> dict:
+def reorientation_run_metrics(
+    time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel, options: Mapping[str, object]
+) -> dict:
     """Registry adapter: metrics of a run from the plant's logged qpos (object at qpos[0:7])."""
     from primpc_drake.core.time_series import unique_times
     from primpc_drake.tasks.task_entry import options_into
 
     config = options_into(ReorientationConfig, options, "task 'reorientation'")
     time_s, qpos = unique_times(time_s, qpos)
-    metrics = reorientation_metrics(time_s, unwrapped_heading(qpos[:, 3:7]), contact_flags(model, qpos, "object_table_contact")["object_table_contact"],
-                                    config.profile)
+    metrics = reorientation_metrics(
+        time_s,
+        unwrapped_heading(qpos[:, 3:7]),
+        contact_flags(model, qpos, "object_table_contact")["object_table_contact"],
+        config.profile,
+    )
     return metrics.as_dict()
 
 
-def plot_heading(time_s: np.ndarray, heading_rad_: np.ndarray, profile: HeadingProfile,
-                 path: str | pathlib.Path, drop_time_s: float | None = None, title: str = "") -> pathlib.Path:
+def plot_heading(
+    time_s: np.ndarray,
+    heading_rad_: np.ndarray,
+    profile: HeadingProfile,
+    path: str | pathlib.Path,
+    drop_time_s: float | None = None,
+    title: str = "",
+) -> pathlib.Path:
     """Desired and measured heading (deg) against time, hold phases shaded, the drop marked."""
     import matplotlib
 
@@ -294,8 +317,15 @@ def plot_heading(time_s: np.ndarray, heading_rad_: np.ndarray, profile: HeadingP
     ax.plot(t, np.degrees(heading_rad_), color="tab:blue", lw=1.5, label="measured")
     if drop_time_s is not None:
         ax.axvline(drop_time_s, color="tab:red", lw=1.0)
-        ax.plot([drop_time_s], [np.degrees(np.interp(drop_time_s, t, heading_rad_))], "x", color="tab:red",
-                ms=10, mew=2, label="drop")
+        ax.plot(
+            [drop_time_s],
+            [np.degrees(np.interp(drop_time_s, t, heading_rad_))],
+            "x",
+            color="tab:red",
+            ms=10,
+            mew=2,
+            label="drop",
+        )
     ax.set_xlabel("time [s]")
     ax.set_ylabel("object heading [deg]")
     if title:
@@ -334,14 +364,21 @@ def plot_heading_from_run(run_dir: str | pathlib.Path, path: str | pathlib.Path 
     t, state = unique_times(t, state)
     heading = unwrapped_heading(state[:, 4:8])  # columns: mujoco time, then qpos
     drop = (metrics.get("task_metrics") or {}).get("drop_time_s")
-    return plot_heading(t, heading, profile, path or run / "plots" / "heading.png", drop,
-                        title=f"reorientation {run.name}")
+    return plot_heading(
+        t, heading, profile, path or run / "plots" / "heading.png", drop, title=f"reorientation {run.name}"
+    )
 
 
 def _make(model: mujoco.MjModel, options: Mapping[str, object]):
     return make_reorientation(model, options_into(ReorientationConfig, options, "task 'reorientation'"))
 
 
-TASK = TaskEntry("reorientation", hand_scene, "grasp", _make,
-                 "track a 60 deg back-and-forth heading profile (joint-space CEM, drop constraint; Sec. III-D)",
-                 metrics=reorientation_run_metrics, options=ReorientationConfig)
+TASK = TaskEntry(
+    "reorientation",
+    hand_scene,
+    "grasp",
+    _make,
+    "track a 60 deg back-and-forth heading profile (joint-space CEM, drop constraint; Sec. III-D)",
+    metrics=reorientation_run_metrics,
+    options=ReorientationConfig,
+)

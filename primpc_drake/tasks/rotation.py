@@ -22,7 +22,7 @@ Options (:class:`RotationOptions`, ``--option key=value``): the weights and swit
 ``no_residual`` or ``joint`` ("No primitive"); ``primitive_file`` (default: the shipped
 gait primitive with its cycle, or with ``gait_phase`` off the hand-picked d = 4 one);
 ``gait_phase``: decode about the primitive's gait cycle at a sampled phase
-(``planning.gait_phase_space``) with its phase floors, rate and correction decay;
+(``planning.action_spaces.gait_phase``) with its phase floors, rate and correction decay;
 residual and coefficient std floors (paper 1.0 / 0.1 rad and 1.0 / 0.3 x range; the
 coefficient floors are 0.1 / 0.03 with ``gait_phase``, where the cycle carries the
 motion and z corrects it); ``absorb_clamp`` (``tasks.action_space_options``).
@@ -50,13 +50,12 @@ from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import contact_flags, read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, twist_swing_z
 from primpc_drake.core.time_series import unique_times
-from primpc_drake.planning.action_space import JointSpace, PrimitiveResidualSpace
-from primpc_drake.planning.gait_phase_space import GaitPhaseSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.primitives.io import load_primitive
 from primpc_drake.tasks.action_space_options import (
     check_primitive_file,
     check_space_options,
+    make_hand_space,
 )
 from primpc_drake.tasks.scenes import hand_scene
 from primpc_drake.tasks.task_entry import TaskEntry, options_into
@@ -91,8 +90,13 @@ class RotationTask(Task):
         self._pos = sensor_slice(model, "object_pos")
         self._quat = sensor_slice(model, "object_quat")
         self.violating_contacts = tuple(
-            sensor_slice(model, name) for name, on in (("object_table_contact", config.drop_constraint),
-                                                       ("object_palm_contact", config.palm_constraint)) if on)
+            sensor_slice(model, name)
+            for name, on in (
+                ("object_table_contact", config.drop_constraint),
+                ("object_palm_contact", config.palm_constraint),
+            )
+            if on
+        )
         self._model = model
         self._data = mujoco.MjData(model)
         self.p0 = np.array(start_qpos[0:3], dtype=float)
@@ -113,6 +117,12 @@ class RotationTask(Task):
         self.psi_measured += step
         self._psi_wrapped = wrapped
         self.psi_des = self.psi_measured + self.config.direction * self.config.lead_rad
+
+    def reference_state(self) -> tuple[float, float, float]:
+        return (self.psi_measured, self._psi_wrapped, self.psi_des)
+
+    def set_reference_state(self, state: tuple[float, float, float]) -> None:
+        self.psi_measured, self._psi_wrapped, self.psi_des = state
 
     def twist(self, quat: np.ndarray) -> np.ndarray:
         """Wrapped rotation (rad) about the body z axis relative to q0, any leading shape."""
@@ -136,8 +146,11 @@ class RotationTask(Task):
         """The weighted position, angle and tilt terms of every step, each (N, T)."""
         c = self.config
         pos, psi, e_perp = self.object_track(sensordata)
-        return (c.w_pos * np.sum((pos - self.p0) ** 2, axis=-1), c.w_par * (psi - self.psi_des) ** 2,
-                c.w_perp * np.sum(e_perp**2, axis=-1))
+        return (
+            c.w_pos * np.sum((pos - self.p0) ** 2, axis=-1),
+            c.w_par * (psi - self.psi_des) ** 2,
+            c.w_perp * np.sum(e_perp**2, axis=-1),
+        )
 
     def stage_costs(self, sensordata: np.ndarray) -> np.ndarray:
         """Running cost of every step, (N, T)."""
@@ -167,13 +180,17 @@ class RotationMetrics:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()}
 
 
-def rotation_metrics(time_s: np.ndarray, psi_rad: np.ndarray, dropped: np.ndarray, direction: int = 1) -> RotationMetrics:
+def rotation_metrics(
+    time_s: np.ndarray, psi_rad: np.ndarray, dropped: np.ndarray, direction: int = 1
+) -> RotationMetrics:
     """Metrics of one trial from samples of time (s), unwrapped angle (rad), drop flags."""
     time_s = np.asarray(time_s, dtype=float)
     psi = np.asarray(psi_rad, dtype=float)
     dropped = np.asarray(dropped, dtype=bool)
     if not (time_s.ndim == psi.ndim == dropped.ndim == 1 and time_s.size == psi.size == dropped.size):
-        raise ValueError(f"time_s, psi_rad, dropped must be 1-D of one length, got {time_s.shape}, {psi.shape}, {dropped.shape}")
+        raise ValueError(
+            f"time_s, psi_rad, dropped must be 1-D of one length, got {time_s.shape}, {psi.shape}, {dropped.shape}"
+        )
     if time_s.size == 0:
         raise ValueError("time_s: empty log")
     if not (np.all(np.isfinite(time_s)) and np.all(np.isfinite(psi))):
@@ -260,56 +277,64 @@ class RotationOptions:
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ValueError(f"RotationOptions.{name} must be a number, got {value!r}")
         if not (0 < self.phase_refine_rad < self.phase_explore_rad < float("inf")):
-            raise ValueError("RotationOptions: need 0 < phase_refine_rad < phase_explore_rad, got "
-                             f"{self.phase_refine_rad!r} / {self.phase_explore_rad!r}")
+            raise ValueError(
+                "RotationOptions: need 0 < phase_refine_rad < phase_explore_rad, got "
+                f"{self.phase_refine_rad!r} / {self.phase_explore_rad!r}"
+            )
         if not (0 <= self.phase_rate_scale < float("inf")):
             raise ValueError(f"RotationOptions.phase_rate_scale must be finite and >= 0, got {self.phase_rate_scale!r}")
         if not (0 <= self.correction_decay_s < float("inf")):
-            raise ValueError(f"RotationOptions.correction_decay_s must be finite and >= 0, got {self.correction_decay_s!r}")
+            raise ValueError(
+                f"RotationOptions.correction_decay_s must be finite and >= 0, got {self.correction_decay_s!r}"
+            )
         self.task_config()  # validates the cost fields, naming RotationConfig's
 
     def check_files(self) -> None:
         """The primitive file these options would load (``registry.check_task_options``)."""
-        check_primitive_file(self, DEFAULT_GAIT_PRIMITIVE if self.gait_phase else DEFAULT_PRIMITIVE,
-                             needs_cycle=self.gait_phase)
+        check_primitive_file(
+            self, DEFAULT_GAIT_PRIMITIVE if self.gait_phase else DEFAULT_PRIMITIVE, needs_cycle=self.gait_phase
+        )
 
     def task_config(self) -> RotationConfig:
-        return RotationConfig(w_pos=self.w_pos, w_par=self.w_par, w_perp=self.w_perp, direction=self.direction,
-                              drop_constraint=self.drop_constraint, palm_constraint=self.palm_constraint)
+        return RotationConfig(
+            w_pos=self.w_pos,
+            w_par=self.w_par,
+            w_perp=self.w_perp,
+            direction=self.direction,
+            drop_constraint=self.drop_constraint,
+            palm_constraint=self.palm_constraint,
+        )
 
 
 def make_rotation(model: mujoco.MjModel, options: RotationOptions, keyframe: str = "grasp"):
     """(RotationTask, action space) on the twin ``model``, starting from ``keyframe``."""
     task = RotationTask(model, options.task_config(), model.key(keyframe).qpos.copy())
     low, high = actuator_ctrl_range(model)
-    floors = (options.residual_explore_rad, options.residual_refine_rad)
     if options.action_space == "joint":
-        return task, JointSpace(low, high, sigma_explore=floors[0], sigma_refine=floors[1])
+        return task, make_hand_space(options, low, high, primitive=None)
     path = options.primitive_file or (DEFAULT_GAIT_PRIMITIVE if options.gait_phase else DEFAULT_PRIMITIVE)
     primitive = load_primitive(path)
     names = tuple(model.actuator(i).name for i in range(model.nu))
     if primitive.joint_names != names:
         raise ValueError(f"primitive joints {primitive.joint_names} do not match the model's actuators {names}")
+    gait = None
     if options.gait_phase:
         if primitive.cycle is None:
-            raise ValueError(f"primitive file {path} holds no gait cycle; "
-                             "set gait_phase=false or make one with scripts/make_rotation_primitive.py --cycle")
-        return task, GaitPhaseSpace(primitive, low, high, residual=options.action_space == "primitive",
-                                    phase_floors_rad=(options.phase_explore_rad, options.phase_refine_rad),
-                                    residual_floors=floors,
-                                    coef_floor_scale=(options.coef_explore_scale, options.coef_refine_scale),
-                                    absorb_clamp=options.absorb_clamp,
-                                    correction_decay_s=options.correction_decay_s or None,  # 0: persist
-                                    phase_rate_rad_s=options.phase_rate_scale * primitive.cycle.rate_rad_s)
-    space = PrimitiveResidualSpace(primitive, low, high, residual=options.action_space == "primitive",
-                                   residual_floors=floors,
-                                   coef_floor_scale=(options.coef_explore_scale, options.coef_refine_scale),
-                                   absorb_clamp=options.absorb_clamp)
-    return task, space
+            raise ValueError(
+                f"primitive file {path} holds no gait cycle; "
+                "set gait_phase=false or make one with scripts/make_rotation_primitive.py --cycle"
+            )
+        gait = {
+            "phase_floors_rad": (options.phase_explore_rad, options.phase_refine_rad),
+            "correction_decay_s": options.correction_decay_s or None,  # 0: persist
+            "phase_rate_rad_s": options.phase_rate_scale * primitive.cycle.rate_rad_s,
+        }
+    return task, make_hand_space(options, low, high, lambda: primitive, gait)
 
 
-def rotation_run_metrics(time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel,
-                         options: Mapping[str, object]) -> dict:
+def rotation_run_metrics(
+    time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel, options: Mapping[str, object]
+) -> dict:
     """Rotation metrics (``rotation_metrics``) of a run from the plant's logged qpos."""
     direction = int(dict(options).get("direction", 1))
     time_s, qpos = unique_times(time_s, qpos)
@@ -329,6 +354,12 @@ def _make(model: mujoco.MjModel, options: Mapping[str, object]):
     return make_rotation(model, options_into(RotationOptions, options, "task 'rotation'"))
 
 
-TASK = TaskEntry("rotation", hand_scene, "grasp", _make,
-                 "turn the prism about its axis, palm down (primitive + residual CEM, drop constraint)",
-                 metrics=rotation_run_metrics, options=RotationOptions)
+TASK = TaskEntry(
+    "rotation",
+    hand_scene,
+    "grasp",
+    _make,
+    "turn the prism about its axis, palm down (primitive + residual CEM, drop constraint)",
+    metrics=rotation_run_metrics,
+    options=RotationOptions,
+)

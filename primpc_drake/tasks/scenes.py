@@ -25,11 +25,16 @@ class SceneConfig:
     def __post_init__(self) -> None:
         for name in ("object_af_m", "object_length_m", "object_mass_kg", "finger_kp_nm_per_rad"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value) and value > 0):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not (math.isfinite(value) and value > 0)
+            ):
                 raise ValueError(f"SceneConfig.{name} must be a finite number > 0, got {value!r}")
         offset = tuple(self.object_offset_m) if isinstance(self.object_offset_m, tuple | list) else ()
-        if len(offset) != 3 or not all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-                                       for v in offset):
+        if len(offset) != 3 or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in offset
+        ):
             raise ValueError(f"SceneConfig.object_offset_m must be 3 finite numbers (m), got {self.object_offset_m!r}")
         object.__setattr__(self, "object_offset_m", tuple(float(v) for v in offset))
 
@@ -40,10 +45,16 @@ def hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
     from primpc_drake.models.grasp import hand_scene_with_grasp
     from primpc_drake.models.hand_scene import HandSceneConfig
 
-    return hand_scene_with_grasp(HandSceneConfig(
-        object_af_m=scene.object_af_m, object_length_m=scene.object_length_m,
-        object_mass_kg=scene.object_mass_kg, object_offset_m=scene.object_offset_m, timestep_s=timestep_s,
-        gains=PdGains(kp_nm_per_rad=scene.finger_kp_nm_per_rad)))
+    return hand_scene_with_grasp(
+        HandSceneConfig(
+            object_af_m=scene.object_af_m,
+            object_length_m=scene.object_length_m,
+            object_mass_kg=scene.object_mass_kg,
+            object_offset_m=scene.object_offset_m,
+            timestep_s=timestep_s,
+            gains=PdGains(kp_nm_per_rad=scene.finger_kp_nm_per_rad),
+        )
+    )
 
 
 def _object_xy(scene: SceneConfig) -> tuple[float, float]:
@@ -55,9 +66,15 @@ def grasp_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
     """The open hand above the standing prism, keyframe ``open``."""
     from primpc_drake.models.grasp_scene import GraspSceneConfig, build_grasp_scene
 
-    return build_grasp_scene(GraspSceneConfig(
-        object_af_m=scene.object_af_m, object_length_m=scene.object_length_m, object_mass_kg=scene.object_mass_kg,
-        object_xy_in_mount_m=_object_xy(scene), timestep_s=timestep_s))
+    return build_grasp_scene(
+        GraspSceneConfig(
+            object_af_m=scene.object_af_m,
+            object_length_m=scene.object_length_m,
+            object_mass_kg=scene.object_mass_kg,
+            object_xy_in_mount_m=_object_xy(scene),
+            timestep_s=timestep_s,
+        )
+    )
 
 
 def arm_hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
@@ -68,6 +85,13 @@ def arm_hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
         build_arm_hand_task_scene,
     )
 
-    return build_arm_hand_task_scene(ArmHandTaskSceneConfig(ArmHandSceneConfig(
-        object_af_m=scene.object_af_m, object_length_m=scene.object_length_m, object_mass_kg=scene.object_mass_kg,
-        timestep_s=timestep_s)))
+    return build_arm_hand_task_scene(
+        ArmHandTaskSceneConfig(
+            ArmHandSceneConfig(
+                object_af_m=scene.object_af_m,
+                object_length_m=scene.object_length_m,
+                object_mass_kg=scene.object_mass_kg,
+                timestep_s=timestep_s,
+            )
+        )
+    )

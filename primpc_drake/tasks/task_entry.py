@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 
 from primpc_drake.core.typed_values import convert_value
-from primpc_drake.planning.action_space import ActionSpace
+from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.tasks.scenes import SceneConfig
 

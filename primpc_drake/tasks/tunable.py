@@ -71,8 +71,9 @@ class TaskTuning:
       task, action_space: what ``entry.make`` returned for the run.
     """
 
-    def __init__(self, entry, twin_model: mujoco.MjModel, options: Mapping[str, object], num_samples: int,
-                 task, action_space) -> None:
+    def __init__(
+        self, entry, twin_model: mujoco.MjModel, options: Mapping[str, object], num_samples: int, task, action_space
+    ) -> None:
         self._entry = entry
         self._model = twin_model
         self._options = dict(options)
@@ -90,8 +91,9 @@ class TaskTuning:
                     continue
                 value = float(value)
                 if _is_weight(field.name) and config is not None and hasattr(config, field.name):
-                    knobs.append(Knob(field.name, "weight", value, 0.0, 10.0 * value if value > 0 else 1.0,
-                                      _nice_step(value)))
+                    knobs.append(
+                        Knob(field.name, "weight", value, 0.0, 10.0 * value if value > 0 else 1.0, _nice_step(value))
+                    )
                 elif _is_floor(field.name) and value > 0 and self._floor_matters(field.name, value):
                     step = _nice_step(value)
                     knobs.append(Knob(field.name, "floor", value, step, 5.0 * value, step))

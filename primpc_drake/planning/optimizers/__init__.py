@@ -37,5 +37,14 @@ def optimizer_config(name: str) -> object:
     raise ValueError(f"unknown optimizer {name!r}; known: {[n for n, _ in OPTIMIZERS.values()]}")
 
 
-__all__ = ["OPTIMIZERS", "Optimizer", "OptimizerConfig", "SamplingState", "make_optimizer", "optimizer_config",
-           "CemConfig", "MppiConfig", "PredictiveSamplingConfig"]
+__all__ = [
+    "OPTIMIZERS",
+    "Optimizer",
+    "OptimizerConfig",
+    "SamplingState",
+    "make_optimizer",
+    "optimizer_config",
+    "CemConfig",
+    "MppiConfig",
+    "PredictiveSamplingConfig",
+]

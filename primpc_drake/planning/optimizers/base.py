@@ -51,8 +51,13 @@ def sample_groups(num_samples: int, explore_fraction: float) -> tuple[slice, sli
     return slice(1, 1 + num_explore), slice(1 + num_explore, num_samples)
 
 
-def two_floor_samples(state: SamplingState, num_samples: int, explore_fraction: float,
-                      floors_explore: np.ndarray, floors_refine: np.ndarray) -> np.ndarray:
+def two_floor_samples(
+    state: SamplingState,
+    num_samples: int,
+    explore_fraction: float,
+    floors_explore: np.ndarray,
+    floors_refine: np.ndarray,
+) -> np.ndarray:
     """(N, K, dim) candidates: row 0 = mean, then ``mean + max(std, floor) * noise`` with the
     explore floor for ``explore_fraction`` of the other rows and the refine floor for the
     rest. Floors are (dim,) per latent dimension (the action space's ``floors()``)."""
@@ -62,16 +67,17 @@ def two_floor_samples(state: SamplingState, num_samples: int, explore_fraction: 
     explore_rows, refine_rows = sample_groups(num_samples, explore_fraction)
     noise = state.rng.standard_normal((num_samples - 1, num_knots, dim))
     std = np.empty_like(noise)
-    std[explore_rows.start - 1:explore_rows.stop - 1] = np.maximum(state.std, explore)
-    std[refine_rows.start - 1:] = np.maximum(state.std, refine)
+    std[explore_rows.start - 1 : explore_rows.stop - 1] = np.maximum(state.std, explore)
+    std[refine_rows.start - 1 :] = np.maximum(state.std, refine)
     samples = np.empty((num_samples, num_knots, dim))
     samples[0] = state.mean
     samples[1:] = state.mean + std * noise
     return samples
 
 
-def checked_scores(num_samples: int, mean_shape: tuple[int, ...], samples: np.ndarray, costs: np.ndarray,
-                   feasible: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def checked_scores(
+    num_samples: int, mean_shape: tuple[int, ...], samples: np.ndarray, costs: np.ndarray, feasible: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(samples, costs, eligible): the candidates and costs checked against their shapes,
     and the rows that may inform the fit: finite cost and not flagged infeasible."""
     candidates = as_float_array("samples", samples, (num_samples, *mean_shape))
@@ -105,6 +111,7 @@ class Optimizer(abc.ABC):
         """(N, K, dim) candidates; row 0 must be ``state.mean``."""
 
     @abc.abstractmethod
-    def update(self, state: SamplingState, samples: np.ndarray, costs: np.ndarray,
-               feasible: np.ndarray | None = None) -> SamplingState:
+    def update(
+        self, state: SamplingState, samples: np.ndarray, costs: np.ndarray, feasible: np.ndarray | None = None
+    ) -> SamplingState:
         """The refitted state (sharing ``state.rng``) from the candidates' (N,) costs."""

@@ -41,11 +41,11 @@ class Cem(Optimizer):
     config: CemConfig
 
     def sample(self, state: SamplingState, floors_explore: np.ndarray, floors_refine: np.ndarray) -> np.ndarray:
-        return two_floor_samples(state, self.num_samples, self.config.explore_fraction, floors_explore,
-                                 floors_refine)
+        return two_floor_samples(state, self.num_samples, self.config.explore_fraction, floors_explore, floors_refine)
 
-    def update(self, state: SamplingState, samples: np.ndarray, costs: np.ndarray,
-               feasible: np.ndarray | None = None) -> SamplingState:
+    def update(
+        self, state: SamplingState, samples: np.ndarray, costs: np.ndarray, feasible: np.ndarray | None = None
+    ) -> SamplingState:
         candidates, scores, ok = checked_scores(self.num_samples, state.mean.shape, samples, costs, feasible)
         candidates_ok = np.flatnonzero(ok)
         if candidates_ok.size == 0:

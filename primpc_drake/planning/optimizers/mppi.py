@@ -32,8 +32,11 @@ class MppiConfig:
     explore_fraction: float = 0.5
 
     def __post_init__(self) -> None:
-        if isinstance(self.temperature, bool) or not isinstance(self.temperature, int | float) \
-                or not (math.isfinite(self.temperature) and self.temperature > 0):
+        if (
+            isinstance(self.temperature, bool)
+            or not isinstance(self.temperature, int | float)
+            or not (math.isfinite(self.temperature) and self.temperature > 0)
+        ):
             raise ValueError(f"MppiConfig.temperature must be a finite number > 0, got {self.temperature!r}")
         check_explore_fraction("MppiConfig", self.explore_fraction)
 
@@ -42,11 +45,11 @@ class Mppi(Optimizer):
     config: MppiConfig
 
     def sample(self, state: SamplingState, floors_explore: np.ndarray, floors_refine: np.ndarray) -> np.ndarray:
-        return two_floor_samples(state, self.num_samples, self.config.explore_fraction, floors_explore,
-                                 floors_refine)
+        return two_floor_samples(state, self.num_samples, self.config.explore_fraction, floors_explore, floors_refine)
 
-    def update(self, state: SamplingState, samples: np.ndarray, costs: np.ndarray,
-               feasible: np.ndarray | None = None) -> SamplingState:
+    def update(
+        self, state: SamplingState, samples: np.ndarray, costs: np.ndarray, feasible: np.ndarray | None = None
+    ) -> SamplingState:
         candidates, scores, ok = checked_scores(self.num_samples, state.mean.shape, samples, costs, feasible)
         if not ok.any():
             return SamplingState(mean=state.mean.copy(), std=state.std.copy(), rng=state.rng)

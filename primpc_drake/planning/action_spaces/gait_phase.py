@@ -16,8 +16,8 @@ with the rhythm the samples modulate a gait in progress -- slow it, hasten it, c
 it. The 333 Hz source still holds a plan's end, so a late planner stops the fingers.
 Corrections belong to the point of the cycle they were found at, so as the plan goes on
 ``z`` and ``dq`` fade with time constant ``correction_decay_s`` (None: they persist).
-Without that nothing pulls them back: elite means random-walk, and in a probe (8 s,
-floors 1.0 / 0.1 rad) the mean residual grew to 1.5 rad per knot while the prism stalled.
+Without that nothing pulls them back and the elite means random-walk
+(``docs/experiments.md``: the probe behind ``correction_decay_s``).
 
 ``residual=False`` is the "No residual" ablation: latent ``[phi, z]``.
 
@@ -35,12 +35,12 @@ import dataclasses
 
 import numpy as np
 
-from primpc_drake.planning.action_space import (
+from primpc_drake.planning.action_spaces.base import (
     ActionSpace,
-    _checked_floors,
-    _checked_range,
     absorbed_residual,
+    checked_floors,
     checked_primitive_space,
+    checked_range,
 )
 from primpc_drake.planning.validation import as_float_array, frozen_copy
 from primpc_drake.primitives.primitive import Primitive
@@ -70,11 +70,13 @@ class GaitPhaseSpace(ActionSpace):
     def __post_init__(self) -> None:
         owner = "GaitPhaseSpace"
         prim = self.primitive
-        low, high = _checked_range(owner, self.ctrl_low, self.ctrl_high)
+        low, high = checked_range(owner, self.ctrl_low, self.ctrl_high)
         coef_explore, coef_refine = checked_primitive_space(owner, self, low.size)
         if prim.cycle is None:
-            raise ValueError(f"{owner}.primitive must be a Primitive with a gait cycle "
-                             "(scripts/make_rotation_primitive.py --cycle writes one)")
+            raise ValueError(
+                f"{owner}.primitive must be a Primitive with a gait cycle "
+                "(scripts/make_rotation_primitive.py --cycle writes one)"
+            )
         if not (np.isfinite(self.phase_limit_rad) and self.phase_limit_rad > 0):
             raise ValueError(f"{owner}.phase_limit_rad must be finite and > 0, got {self.phase_limit_rad!r}")
         rate = prim.cycle.rate_rad_s if self.phase_rate_rad_s is None else self.phase_rate_rad_s
@@ -83,22 +85,27 @@ class GaitPhaseSpace(ActionSpace):
         decay = self.correction_decay_s
         if decay is not None and not (np.isfinite(decay) and decay > 0):
             raise ValueError(f"{owner}.correction_decay_s must be None or finite and > 0, got {decay!r}")
-        phase_explore, phase_refine = _checked_floors(f"{owner} phase", *self.phase_floors_rad, 1)
+        phase_explore, phase_refine = checked_floors(f"{owner} phase", *self.phase_floors_rad, 1)
         # Coefficients are deviations from the cycle: bounded by the data's extent plus
         # one explore floor, either way.
         coef_bound = np.maximum(np.abs(prim.coef_min), np.abs(prim.coef_max)) + coef_explore
         explore, refine = [phase_explore, coef_explore], [phase_refine, coef_refine]
         lat_low, lat_high = [[-self.phase_limit_rad], -coef_bound], [[self.phase_limit_rad], coef_bound]
         if self.residual:
-            dq_explore, dq_refine = _checked_floors(f"{owner} residual", *self.residual_floors, low.size)
+            dq_explore, dq_refine = checked_floors(f"{owner} residual", *self.residual_floors, low.size)
             explore.append(dq_explore)
             refine.append(dq_refine)
             lat_low.append(low - high)  # one actuator range width, as in PrimitiveResidualSpace
             lat_high.append(high - low)
         object.__setattr__(self, "phase_rate_rad_s", float(rate))
-        for name, value in (("ctrl_low", low), ("ctrl_high", high),
-                            ("_explore", np.concatenate(explore)), ("_refine", np.concatenate(refine)),
-                            ("latent_low", np.concatenate(lat_low)), ("latent_high", np.concatenate(lat_high))):
+        for name, value in (
+            ("ctrl_low", low),
+            ("ctrl_high", high),
+            ("_explore", np.concatenate(explore)),
+            ("_refine", np.concatenate(refine)),
+            ("latent_low", np.concatenate(lat_low)),
+            ("latent_high", np.concatenate(lat_high)),
+        ):
             object.__setattr__(self, name, frozen_copy(value))
 
     @property
@@ -112,13 +119,13 @@ class GaitPhaseSpace(ActionSpace):
     def _base(self, eta: np.ndarray) -> np.ndarray:
         """Cycle point plus coordinated correction, before the residual (rad)."""
         d = self.primitive.dim
-        return self.primitive.cycle.at(eta[..., 0]) + eta[..., 1:1 + d] @ self.primitive.basis.T
+        return self.primitive.cycle.at(eta[..., 0]) + eta[..., 1 : 1 + d] @ self.primitive.basis.T
 
     def decode(self, latent: np.ndarray) -> np.ndarray:
         eta = self._check_latent("latent", latent)
         command = self._base(eta)
         if self.residual:
-            command = command + eta[..., 1 + self.primitive.dim:]
+            command = command + eta[..., 1 + self.primitive.dim :]
         return np.clip(command, self.ctrl_low, self.ctrl_high)
 
     def floors(self) -> tuple[np.ndarray, np.ndarray]:
@@ -139,11 +146,11 @@ class GaitPhaseSpace(ActionSpace):
         u = np.clip(as_float_array("control", control, (self.ncontrol,)), self.ctrl_low, self.ctrl_high)
         prim, d = self.primitive, self.primitive.dim
         phase = prim.cycle.nearest_phase(u)
-        z = np.clip(prim.basis.T @ (u - prim.cycle.at(phase)), self.latent_low[1:1 + d], self.latent_high[1:1 + d])
+        z = np.clip(prim.basis.T @ (u - prim.cycle.at(phase)), self.latent_low[1 : 1 + d], self.latent_high[1 : 1 + d])
         eta = np.concatenate(([phase], z))
         if not self.residual:
             return eta
-        dq = np.clip(u - self._base(eta), self.latent_low[1 + d:], self.latent_high[1 + d:])
+        dq = np.clip(u - self._base(eta), self.latent_low[1 + d :], self.latent_high[1 + d :])
         return np.concatenate((eta, dq))
 
     def project(self, latent: np.ndarray) -> np.ndarray:
