@@ -9,6 +9,7 @@ files they refer to; ``{d}`` in an argument is that folder.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import pathlib
 
@@ -100,6 +101,18 @@ FILES = {
     "campaign_list.yaml": "- name: a\n",
     "calibration.json": '{"gain_deg": [1, 2]}',
     "a_file": "not a folder\n",
+    "opt_list.yaml": "controller: {planner: {optimizer: [1, 2]}}\n",
+    "huge_knots.yaml": "controller: {planner: {num_knots: 100000000000}}\n",
+    "huge_prism.yaml": "scene: {object_af_m: 1.0e+10}\n",
+    "far_prism.yaml": "scene: {object_offset_m: [1.0e+30, 0, 0]}\n",
+    "duplicate.yaml": "duration_s: 1\nduration_s: 2\n",
+    "complex.npy": _npy_bytes(np.zeros((4, 16), dtype=complex)),
+    "cal_str.json": json.dumps({"gain_deg": ["a"] * 22, "offset_deg": [0] * 22}),
+    "campaign_report_name.yaml": campaign([{"name": "report"}]),
+    "campaign_huge_trials.yaml": campaign([{"name": "a"}], trials=100000000),
+    "campaign_duplicate.yaml": "name: bad\nconditions:\n  - {name: a, task: hold, task: rotation}\n",
+    "campaign_huge_n.yaml": campaign([{"name": "a", "num_samples": 1000000000000}]),
+    "campaign_huge_prism.yaml": campaign([{"name": "a", "object_af_m": 10.0}]),
 }
 
 
@@ -284,6 +297,63 @@ CATALOGUE = [
     bad("bench-bad-flag", "bench scene --sampels 3", "--sampels"),
     bad("bench-samples-text", "bench planner --samples many", "--samples"),
     bad("no-command", "", "COMMAND"),
+    # -- found by an adversarial review: each a mechanism, not a case ------------------
+    bad(
+        "ninapro-list-overflow",
+        "primitives extract --ninapro {d} --ninapro-movements 1-99999999999999999999 --out {d}/p.npz",
+        "--ninapro-movements",
+    ),
+    bad("ninapro-rate-huge", "primitives extract --ninapro {d} --ninapro-rate-hz 1e12 --out {d}/p.npz", "rate"),
+    bad("ninapro-pad-huge", "primitives extract --ninapro {d} --ninapro-pad-s 1e300 --out {d}/p.npz", "pad_s"),
+    bad(
+        "ninapro-calibration-text",
+        "primitives extract --ninapro {d} --ninapro-units raw --ninapro-calibration {d}/cal_str.json --out {d}/p.npz",
+        "raw_gain_deg",
+    ),
+    bad("config-optimizer-list", "sim hold --config {d}/opt_list.yaml", "optimizer", "mapping"),
+    bad("config-huge-knots", "sim hold --config {d}/huge_knots.yaml", "num_knots"),
+    bad("config-huge-prism", "sim rotation --config {d}/huge_prism.yaml", "object_af_m"),
+    bad("config-far-prism", "sim rotation --config {d}/far_prism.yaml", "object_offset_m"),
+    bad("config-duplicate-key", "sim hold --config {d}/duplicate.yaml", "duration_s", "twice"),
+    bad("config-dev-zero", "sim hold --config /dev/zero", "/dev/zero", "regular file"),
+    bad("sim-samples-huge", "sim hold --samples 1000000000000", "num_samples"),
+    bad("sim-threads-huge", "sim hold --threads 100000", "nthread"),
+    bad("sim-seconds-tiny", "sim hold --seconds 1e-300", "duration_s"),
+    bad("sim-out-other-folder", "sim hold --seconds 0.01 --out {d}/other_stuff", "--out", "holds other things"),
+    bad("sim-out-empty", "sim hold --seconds 0.01 --out", "--out"),
+    bad("option-huge-weight", "sim hold --option w_rot=1e308", "w_rot"),
+    bad("option-tiny-duration", "sim reorientation --option sweep_s=1e-320", "sweep_s"),
+    bad("option-null", "sim rotation --option coef_explore_scale=null", "coef_explore_scale"),
+    bad(
+        "option-joint-missing-primitive",
+        "sim grasp --option action_space=joint --option primitive_file={d}/nope.npz",
+        "nope.npz",
+    ),
+    bad("scene-size-huge", "scene show --size-mm 1e12", "object_af_m"),
+    bad("extract-complex-npy", "primitives extract {d}/complex.npy --out {d}/p.npz", "complex.npy"),
+    bad("extract-out-dev-null", "primitives extract --gait --out /dev/null", "--out", "regular file"),
+    bad("show-png-dev-null", f"primitives show {ROTATION_PRIMITIVE_NO_CYCLE} --png /dev/null", "--png", "regular file"),
+    bad("diagram-out-dev-null", "diagram --out /dev/null", "--out", "regular file"),
+    bad("diagram-depth-huge", "diagram --out {d}/x.dot --depth 1000000000000000000000", "--depth"),
+    bad("diagram-depth-negative", "diagram --out {d}/x.dot --depth -1", "--depth"),
+    bad("hw-timeout-tiny", "hardware --emulate --position-timeout-ms 1e-300", "position_timeout_s"),
+    bad("hw-task-empty", "hardware --emulate --task", "--task"),
+    bad("bench-scene-zero", "bench scene --samples 0", "--samples"),
+    bad("bench-scene-threads", "bench scene --threads -1", "--threads"),
+    bad("campaign-ray-bogus", "campaign run {d}/campaign.yaml --ray bogus://x", "--ray"),
+    bad("campaign-ray-bogus-dry", "campaign run {d}/campaign.yaml --ray bogus://x --dry-run", "--ray"),
+    bad("campaign-reserved-name", "campaign run {d}/campaign_report_name.yaml --dry-run", "report", "reserved"),
+    bad("campaign-huge-trials", "campaign run {d}/campaign_huge_trials.yaml --dry-run", "trials"),
+    bad("campaign-duplicate-key", "campaign run {d}/campaign_duplicate.yaml --dry-run", "task", "twice"),
+    bad("campaign-huge-n", "campaign run {d}/campaign_huge_n.yaml --dry-run", "num_samples"),
+    bad("campaign-huge-prism", "campaign run {d}/campaign_huge_prism.yaml --dry-run", "object_af_m"),
+    bad("campaign-dev-zero", "campaign run /dev/zero --dry-run", "/dev/zero"),
+    bad(
+        "campaign-out-other-folder",
+        "campaign run {d}/campaign.yaml --out {d}/other_stuff --dry-run",
+        "--out",
+        "holds other",
+    ),
 ]
 
 
@@ -294,6 +364,8 @@ def bad_files(tmp_path, monkeypatch):
         path.write_bytes(contents if isinstance(contents, bytes) else contents.encode())
     (tmp_path / "campaign.yaml").write_text(campaign([{"name": "a"}]))
     (tmp_path / "empty_folder").mkdir()
+    (tmp_path / "other_stuff").mkdir()
+    (tmp_path / "other_stuff" / "thesis.tex").write_text("not a run\n")
     monkeypatch.chdir(tmp_path)  # default outputs (runs/...) would land here
     return tmp_path
 
@@ -335,7 +407,7 @@ def test_bad_input_fails_cleanly_and_leaves_nothing(case: Bad, bad_files, capsys
 def test_the_catalogue_covers_every_command_and_is_large():
     commands = {c.argv[0] for c in CATALOGUE if c.argv}
     assert commands == {"sim", "diagram", "hardware", "primitives", "campaign", "scene", "bench"}
-    assert len(CATALOGUE) >= 130
+    assert len(CATALOGUE) >= 170
     assert len({c.id for c in CATALOGUE}) == len(CATALOGUE)
 
 
@@ -394,7 +466,8 @@ def _accepted_float(text: str) -> bool:
         number = float(value)
     except (TypeError, ValueError):
         return False
-    return math.isfinite(number) and number >= 0
+    # task options are numbers a task can use: 0, or 1e-9..1e9 in magnitude (weights are >= 0)
+    return math.isfinite(number) and (number == 0 or 1e-9 <= number <= 1e9)
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -479,3 +552,54 @@ def test_any_yaml_scalar_for_a_typed_option_is_taken_by_its_type_or_refused(valu
         assert ok, f"{option}={value!r} was accepted"
         stored = loaded.conditions[0].task_options[option]
         assert stored == (float(value) if isinstance(value, str) else value)  # a numeric string is read as its number
+
+
+@pytest.mark.parametrize(
+    ("name", "text", "says"),
+    [
+        ("task.yaml", "TASK = 1\n", "must be a Python file"),
+        ("interrupts.py", "raise KeyboardInterrupt\n", "KeyboardInterrupt"),
+        ("exits.py", "raise SystemExit(3)\n", "SystemExit"),
+        ("no_task.py", "x = 1\n", "defines no TASK"),
+        (
+            "shadow.py",
+            "import dataclasses\nfrom primpc_drake.tasks import hold\nTASK = dataclasses.replace(hold.TASK)\n",
+            "'hold' is built in",
+        ),
+        (
+            "bad_name.py",
+            "import dataclasses\nfrom primpc_drake.tasks import hold\n"
+            "TASK = dataclasses.replace(hold.TASK, name='a b/c')\n",
+            "task name 'a b/c'",
+        ),
+    ],
+)
+def test_a_bad_task_file_is_refused_naming_it_and_changes_nothing(tmp_path, name, text, says):
+    from primpc_drake.tasks import registry
+
+    path = tmp_path / name
+    path.write_text(text)
+    before = dict(registry.TASKS)
+    with pytest.raises(ValueError, match=says):
+        registry.load_task_file(path)
+    assert registry.TASKS == before
+
+
+def test_a_campaign_base_takes_the_tagged_optimizer_of_config_files(tmp_path):
+    """The documented ``optimizer: !MppiConfig`` works in a campaign's base as in --config,
+    and survives the campaign folder's copy (what ``campaign report`` reads)."""
+    from pydrake.common.yaml import yaml_dump
+
+    from primpc_drake.experiments.config import campaign_from_text
+    from primpc_drake.experiments.runner import campaign_to_dict
+    from primpc_drake.experiments.trials import trial_config
+    from primpc_drake.planning.optimizers import MppiConfig
+
+    text = (
+        "name: tagged\nbase:\n  controller:\n    planner: {num_samples: 8, optimizer: !MppiConfig {temperature: 0.3}}\n"
+        "conditions:\n  - {name: a}\n"
+    )
+    campaign = campaign_from_text(text, "tagged.yaml")
+    assert trial_config(campaign, campaign.conditions[0], 0).controller.planner.optimizer == MppiConfig(0.3)
+    again = campaign_from_text(yaml_dump(campaign_to_dict(campaign)), "campaign.yaml")
+    assert again.base == campaign.base

@@ -24,7 +24,7 @@ import time
 import mujoco
 
 from primpc_drake.bench.machine import machine_line
-from primpc_drake.core.arguments import OneLineArgumentParser
+from primpc_drake.core.arguments import OneLineArgumentParser, bounded_float, bounded_int
 
 
 def _configs(samples: int, threads: int):
@@ -204,13 +204,18 @@ def measure_closed_loop(seconds: float, samples: int, threads: int) -> dict[str,
 
 def main(argv: list[str] | None = None) -> int:
     parser = OneLineArgumentParser(prog="primpc bench diagram", description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per overhead repeat")
-    parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument(
-        "--loop-seconds", type=float, default=2.0, help="simulated seconds of the N=--samples closed loop (0: skip)"
+        "--seconds", type=bounded_float(0.01, 3600.0), default=5.0, help="simulated seconds per overhead repeat"
     )
-    parser.add_argument("--samples", type=int, default=350)
-    parser.add_argument("--threads", type=int, default=0, help="planner threads (0: all cores)")
+    parser.add_argument("--repeats", type=bounded_int(1, 1000), default=5)
+    parser.add_argument(
+        "--loop-seconds",
+        type=bounded_float(0.0, 3600.0),
+        default=2.0,
+        help="simulated seconds of the N=--samples closed loop (0: skip)",
+    )
+    parser.add_argument("--samples", type=bounded_int(2, 100_000), default=350)
+    parser.add_argument("--threads", type=bounded_int(0, 256), default=0, help="planner threads (0: all cores)")
     args = parser.parse_args(argv)
     import os
 

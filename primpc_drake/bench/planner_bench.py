@@ -50,7 +50,7 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
-from primpc_drake.core.arguments import OneLineArgumentParser
+from primpc_drake.core.arguments import OneLineArgumentParser, bounded_int
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.planning.action_spaces import PrimitiveResidualSpace
 from primpc_drake.planning.optimizers import OPTIMIZERS, CemConfig, optimizer_config
@@ -299,11 +299,13 @@ def termination_table(
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = OneLineArgumentParser(prog="primpc bench planner", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--samples", type=int, nargs="+", default=[100, 350, 600], help="N values of table 1")
-    parser.add_argument("--termination-samples", type=int, default=350, help="N of table 2")
-    parser.add_argument("--repeats", type=int, default=7, help="timed updates per row (median)")
-    parser.add_argument("--nthread", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--samples", type=bounded_int(2, 100_000), nargs="+", default=[100, 350, 600], help="N values of table 1"
+    )
+    parser.add_argument("--termination-samples", type=bounded_int(2, 100_000), default=350, help="N of table 2")
+    parser.add_argument("--repeats", type=bounded_int(1, 1000), default=7, help="timed updates per row (median)")
+    parser.add_argument("--nthread", type=bounded_int(1, 256), default=os.cpu_count() or 1)
+    parser.add_argument("--seed", type=bounded_int(0, 2**31 - 1), default=0)
     parser.add_argument("--chunk-sweep", action="store_true", help="table 2 for chunks of 5, 10 and 25 steps")
     parser.add_argument(
         "--optimizers",

@@ -16,7 +16,7 @@ import numpy as np
 from mujoco import rollout
 
 from primpc_drake.bench.machine import machine_line
-from primpc_drake.core.arguments import OneLineArgumentParser
+from primpc_drake.core.arguments import OneLineArgumentParser, bounded_int
 
 
 def _median_time(fn, repeats: int) -> float:
@@ -60,10 +60,10 @@ def bench_model(
 
 def main(argv: list[str] | None = None) -> int:
     parser = OneLineArgumentParser(prog="primpc bench scene", description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=int, default=350)
-    parser.add_argument("--steps", type=int, default=50)
-    parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--samples", type=bounded_int(1, 100_000), default=350)
+    parser.add_argument("--steps", type=bounded_int(1, 100_000), default=50)
+    parser.add_argument("--repeats", type=bounded_int(1, 1000), default=5)
+    parser.add_argument("--threads", type=bounded_int(1, 256), nargs="+", default=[1, 2])
     args = parser.parse_args(argv)
     from primpc_drake.models.arm_hand_scene import ArmHandSceneConfig, build_arm_hand_model
     from primpc_drake.models.grasp import hand_scene_with_grasp

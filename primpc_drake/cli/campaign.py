@@ -8,7 +8,10 @@ from __future__ import annotations
 import argparse
 import os
 import pathlib
+import re
 import sys
+
+RAY_ADDRESS = re.compile(r"^(auto|local|(ray://)?[A-Za-z0-9_.-]+:[0-9]{1,5})$")
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -18,10 +21,12 @@ def _run(args: argparse.Namespace) -> int:
     from primpc_drake.experiments.trials import estimate_campaign, plan_trials
 
     campaign = load_campaign(args.file)
-    out = pathlib.Path(args.out) if args.out else pathlib.Path("runs") / "campaigns" / campaign.name
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    check_output_dir(out, "--out")
+    out = pathlib.Path(args.out) if args.out is not None else pathlib.Path("runs") / "campaigns" / campaign.name
+    if args.workers is not None and not 1 <= args.workers <= 1024:
+        raise ValueError(f"--workers must be in [1, 1024], got {args.workers}")
+    if args.ray is not None and not RAY_ADDRESS.match(args.ray):
+        raise ValueError(f"--ray must be 'auto', 'local', 'ray://HOST:PORT' or 'HOST:PORT', got {args.ray!r}")
+    check_output_dir(out, "--out", marker="campaign.yaml")
     if args.dry_run:
         specs = plan_trials(campaign)
         workers = args.workers or default_workers(campaign.threads_per_trial)

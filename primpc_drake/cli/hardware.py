@@ -10,6 +10,7 @@ import pathlib
 import sys
 
 from primpc_drake.core.typed_values import parse_key_values
+from primpc_drake.planning.optimizers import optimizer_names
 from primpc_drake.sim.hardware_run import format_report, run_hardware
 from primpc_drake.sim.live_meshcat import add_meshcat_arguments, live_meshcat_from_args
 
@@ -36,7 +37,7 @@ def _config_from_args(args: argparse.Namespace):
     if args.timing:
         mpc = dataclasses.replace(mpc, timing=args.timing)
     replace = {"controller": dataclasses.replace(controller, planner=planner, mpc=mpc)}
-    if args.task:
+    if args.task is not None:
         replace["task"] = args.task
     if args.seconds is not None:
         replace["duration_s"] = args.seconds
@@ -64,7 +65,7 @@ def _config_from_args(args: argparse.Namespace):
 def _hardware(args: argparse.Namespace) -> int:
     from primpc_drake.core.paths import check_output_file
 
-    if args.json:  # before the hand is driven: a run's metrics must have somewhere to go
+    if args.json is not None:  # before the hand is driven: a run's metrics must have somewhere to go
         check_output_file(args.json, "--json")
     config = _config_from_args(args)
     if not args.emulate:
@@ -75,7 +76,7 @@ def _hardware(args: argparse.Namespace) -> int:
         )
     result = run_hardware(config, emulate=args.emulate, meshcat=live_meshcat_from_args(args))
     print(format_report(result.metrics, args.emulate))
-    if args.json:
+    if args.json is not None:
         path = pathlib.Path(args.json)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(result.metrics, indent=2, default=str))
@@ -100,7 +101,7 @@ def add_hardware_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--threads", type=int, default=None, help="planner threads (default: all cores)")
     parser.add_argument(
         "--optimizer",
-        choices=["cem", "mppi", "predictive_sampling"],
+        choices=optimizer_names(),
         default=None,
         help="sampling optimiser with its default settings (default: config, cem); tune it in "
         "YAML: controller.planner.optimizer: !MppiConfig {temperature: 0.1}",

@@ -45,10 +45,11 @@ def _primitives_extract(args: argparse.Namespace) -> int:
     from primpc_drake.primitives.show import primitive_summary
     from primpc_drake.primitives.sources import load_trajectory_file
 
+    check_output_file(args.out, "--out")
     out = pathlib.Path(args.out)
     if out.suffix != ".npz":  # save_primitive appends it
         out = out.with_suffix(out.suffix + ".npz")
-    check_output_file(out, "--out")
+        check_output_file(out, "--out")
     ExtractionConfig(args.gamma)  # gamma named before any work; --components is checked per source below
     if args.components is not None and args.components < (0 if args.gait else 1):
         raise ValueError(f"--components must be an integer >= {0 if args.gait else 1}, got {args.components}")
@@ -97,7 +98,7 @@ def _primitives_show(args: argparse.Namespace) -> int:
     from primpc_drake.primitives.show import plot_primitive, primitive_summary
 
     primitive = load_primitive(args.file)
-    png = check_output_file(args.png or pathlib.Path(args.file).with_suffix(".png"), "--png")
+    png = check_output_file(pathlib.Path(args.file).with_suffix(".png") if args.png is None else args.png, "--png")
     print(primitive_summary(primitive))
     print(f"components plot: {plot_primitive(primitive, png)}")
     return 0
@@ -166,6 +167,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         args = parser.parse_args(argv)
+    except (ValueError, OverflowError, TypeError) as exc:  # an argument's own type function gave up
+        print(f"primpc: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
     except SystemExit as exc:  # a usage error, already printed on one line (--help exits 0 as argparse does)
         if not exc.code:
             raise
@@ -175,7 +179,9 @@ def main(argv: list[str] | None = None) -> int:
     warnings.filterwarnings("ignore", message="Attach conflict")
     try:
         return int(args.func(args) or 0)
-    except SystemExit as exc:  # a benchmark's own parser
+    except SystemExit as exc:  # a benchmark's own parser, or a library exiting with a message
+        if exc.code is not None and not isinstance(exc.code, int):
+            print(f"primpc: error: {_one_line(exc.code)}", file=sys.stderr)
         return exc.code if isinstance(exc.code, int) else 2
     except (ValueError, RuntimeError) as exc:
         print(f"primpc: error: {_one_line(exc)}", file=sys.stderr)

@@ -9,14 +9,16 @@ import datetime
 import pathlib
 import sys
 
+from primpc_drake.core.arguments import bounded_int
 from primpc_drake.core.typed_values import parse_key_values
+from primpc_drake.planning.optimizers import optimizer_names
 
 
 def _config_from_args(args: argparse.Namespace):
     from primpc_drake.diagrams.config import SimulationConfig, check_task_selection, load_simulation_config
 
     config = load_simulation_config(args.config) if args.config else SimulationConfig()
-    task = getattr(args, "task", None) or config.task
+    task = config.task if getattr(args, "task", None) is None else args.task
     controller = config.controller
     planner, mpc = controller.planner, controller.mpc
     if getattr(args, "samples", None) is not None:
@@ -60,10 +62,10 @@ def _sim(args: argparse.Namespace) -> int:
     config = _config_from_args(args)
     out = (
         pathlib.Path(args.out)
-        if args.out
+        if args.out is not None
         else pathlib.Path("runs") / (f"{config.task}-{datetime.datetime.now().strftime('%Y%m%d-%H%M%S')}")
     )
-    check_output_dir(out, "--out")
+    check_output_dir(out, "--out", marker="config.yaml")
     meshcat = live_meshcat_from_args(args)
     result = run_simulation(config, out, progress=not args.quiet, meshcat=meshcat)
     metrics = result.metrics
@@ -114,7 +116,7 @@ def add_sim_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--threads", type=int, default=None, help="planner threads (default: all cores)")
     parser.add_argument(
         "--optimizer",
-        choices=["cem", "mppi", "predictive_sampling"],
+        choices=optimizer_names(),
         default=None,
         help="sampling optimiser with its default settings (default: config, cem); tune it in "
         "YAML: controller.planner.optimizer: !MppiConfig {temperature: 0.1}",
@@ -154,6 +156,6 @@ def add_diagram_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--out", required=True, help="output file (.svg/.png/.pdf rendered with dot; .dot text)")
     parser.add_argument("--task", default=None, help="task whose diagram to draw (default: config, hold)")
     parser.add_argument("--config", default=None, help="SimulationConfig YAML")
-    parser.add_argument("--depth", type=int, default=2, help="subdiagram depth to expand (default 2)")
+    parser.add_argument("--depth", type=bounded_int(0, 20), default=2, help="subdiagram depth to expand (default 2)")
     parser.set_defaults(func=_diagram)
     return parser

@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import os
 import pathlib
+import stat
 import tempfile
+
+MAX_TEXT_BYTES = 10_000_000  # a config or campaign file is a few kB; /dev/zero is not one
 
 
 def read_text_file(path: str | os.PathLike, what: str) -> str:
@@ -22,6 +25,10 @@ def read_text_file(path: str | os.PathLike, what: str) -> str:
         raise ValueError(f"{what} {path} does not exist")
     if path.is_dir():
         raise ValueError(f"{what} {path} is a directory, expected a file")
+    if not path.is_file():
+        raise ValueError(f"{what} {path} is not a regular file")
+    if path.stat().st_size > MAX_TEXT_BYTES:
+        raise ValueError(f"{what} {path} is {path.stat().st_size} bytes, more than a text config can be")
     try:
         data = path.read_bytes()
     except OSError as exc:
@@ -58,11 +65,17 @@ def _probe_writable(directory: pathlib.Path, what: str, target: pathlib.Path) ->
 def check_output_file(path: str | os.PathLike, what: str) -> pathlib.Path:
     """``path`` can be written as a file (missing parents may be created); nothing is
     created. ValueError naming ``what`` and the path otherwise."""
-    path = pathlib.Path(path)
     if str(path) in ("", "."):
         raise ValueError(f"{what} must be a file path, got {str(path)!r}")
+    path = pathlib.Path(path)
+    if path.is_symlink():
+        target = path.resolve()
+        if not target.parent.is_dir():
+            raise ValueError(f"{what} {path} is a link to {target}, whose folder does not exist")
     if path.is_dir():
         raise ValueError(f"{what} {path} is a directory, expected a file path")
+    if path.exists() and not stat.S_ISREG(path.stat().st_mode):
+        raise ValueError(f"{what} {path} is not a regular file (a device or a pipe?)")
     if path.exists():
         if not os.access(path, os.W_OK):
             raise ValueError(f"{what} {path} exists and is not writable")
@@ -72,13 +85,22 @@ def check_output_file(path: str | os.PathLike, what: str) -> pathlib.Path:
     return path
 
 
-def check_output_dir(path: str | os.PathLike, what: str) -> pathlib.Path:
+def check_output_dir(path: str | os.PathLike, what: str, marker: str | None = None) -> pathlib.Path:
     """``path`` can be used as an output folder (it exists as a writable folder or can be
-    created); nothing is created. ValueError naming ``what`` and the path otherwise."""
-    path = pathlib.Path(path)
+    created); nothing is created. ``marker``: a file that makes an existing non-empty
+    folder one of ours (``config.yaml`` of a run folder), which may be written over; any
+    other non-empty folder is refused. ValueError naming ``what`` and the path otherwise."""
     if str(path) == "":
         raise ValueError(f"{what} must be a folder path, got ''")
+    path = pathlib.Path(path)
+    if path.is_symlink() and not path.exists():
+        raise ValueError(f"{what} {path} is a link to {path.resolve()}, which does not exist")
     if path.exists() and not path.is_dir():
         raise ValueError(f"{what} {path} exists and is not a folder")
+    if marker is not None and path.is_dir() and any(path.iterdir()) and not (path / marker).exists():
+        raise ValueError(
+            f"{what} {path} is a folder that holds other things (no {marker}); "
+            "give a new folder (an earlier run's folder is overwritten)"
+        )
     _probe_writable(_nearest_existing(path), what, path)
     return path

@@ -32,7 +32,8 @@ import typing
 from collections.abc import Mapping
 
 from primpc_drake.core.paths import read_text_file
-from primpc_drake.planning.optimizers import OPTIMIZERS, CemConfig, MppiConfig, PredictiveSamplingConfig
+from primpc_drake.core.yaml_text import check_yaml_text
+from primpc_drake.planning.optimizers import OPTIMIZERS, CemConfig, OptimizerConfig
 from primpc_drake.planning.planner import PlannerConfig
 from primpc_drake.planning.spline import Interpolation
 from primpc_drake.systems import config_checks as checks
@@ -85,7 +86,7 @@ class PlannerSettings:
     interpolation: str = "cubic"
     num_samples: int = 350
     iterations: int = 1
-    optimizer: CemConfig | MppiConfig | PredictiveSamplingConfig = dataclasses.field(default_factory=CemConfig)
+    optimizer: OptimizerConfig = dataclasses.field(default_factory=CemConfig)
     failure_cost: float = 1.0e6
     nthread: int = 0
     chunk_steps: int = 0
@@ -93,10 +94,11 @@ class PlannerSettings:
     def __post_init__(self) -> None:
         checks.one_of(self, "interpolation", tuple(i.value for i in Interpolation))
         checks.positive(self, "horizon_s", "failure_cost")
-        checks.integer(self, "num_knots", 1)
-        checks.integer(self, "num_samples", 2)
-        checks.integer(self, "iterations", 1)
-        checks.integer(self, "nthread", 0)
+        # Upper bounds: beyond them an update would not fit in memory or in a lifetime.
+        checks.integer(self, "num_knots", 1, 100)
+        checks.integer(self, "num_samples", 2, 100_000)
+        checks.integer(self, "iterations", 1, 100)
+        checks.integer(self, "nthread", 0, 256)
         checks.integer(self, "chunk_steps", 0)
         if type(self.optimizer) not in OPTIMIZERS:
             raise ValueError(
@@ -160,9 +162,26 @@ class SimulationConfig:
         checks.positive(self, "duration_s")
         checks.integer(self, "seed", 0)
         check_task_name(self, "task")
-        if not isinstance(self.task_options, Mapping):
+        check_task_options_values(self)
+        if self.duration_s < MIN_DURATION_S:
+            raise ValueError(f"SimulationConfig.duration_s must be >= {MIN_DURATION_S} s, got {self.duration_s!r}")
+
+
+MIN_DURATION_S = 0.001  # shorter runs hold no planner update, no log row: nothing to show
+
+
+def check_task_options_values(owner: object) -> None:
+    """``owner.task_options`` is a mapping of option name to a bool, number or text (what
+    YAML and ``--option`` give; an option left at its default is left out, never null)."""
+    options = owner.task_options
+    label = f"{type(owner).__name__}.task_options"
+    if not isinstance(options, Mapping):
+        raise ValueError(f"{label} must be a mapping of option: value, got {options!r}")
+    for key, value in options.items():
+        if not isinstance(key, str) or not isinstance(value, bool | int | float | str):
             raise ValueError(
-                f"SimulationConfig.task_options must be a mapping of option: value, got {self.task_options!r}"
+                f"{label}.{key}: expected true/false, a number or text, got {value!r} "
+                "(leave an option out for its default)"
             )
 
 
@@ -324,7 +343,11 @@ def _check_document(document: object, cls: type, path: str) -> None:
         members = _union_members(tp)
         if dataclasses.is_dataclass(tp):
             _check_document(value, tp, here + ".")
-        elif members and isinstance(value, Mapping):
+        elif members and not isinstance(value, Mapping):
+            raise ValueError(
+                f"{here}: expected a mapping, tagged with one of {['!' + m for m in members]}, got {value!r}"
+            )
+        elif members:
             tag = str(value.get("_tag", "!" + next(iter(members))))[1:]
             if tag not in members:
                 raise ValueError(f"{here}: unknown tag !{tag}; one of {['!' + m for m in members]}")
@@ -357,7 +380,8 @@ def config_from_yaml(
     source = str(filename) if filename is not None else "config"
     filename = None if filename is None else os.fspath(filename)
     if filename is not None:
-        read_text_file(filename, "config file")  # missing, a folder or binary: say so, not "bad YAML"
+        data, filename = read_text_file(filename, "config file"), None  # missing, a folder, binary: say so
+    check_yaml_text(data, source)
     try:
         document = yaml_load(data=data, filename=filename)
     except Exception as exc:  # noqa: BLE001 -- yaml syntax errors of any kind

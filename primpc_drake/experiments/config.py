@@ -32,6 +32,7 @@ import re
 
 from primpc_drake.core.paths import read_text_file
 from primpc_drake.core.typed_values import from_mapping
+from primpc_drake.core.yaml_text import check_yaml_text
 from primpc_drake.diagrams.config import SimulationConfig, check_task_name, config_from_yaml
 
 # Which table columns, tests and figure an experiment gets (see report.py / figures.py).
@@ -47,9 +48,14 @@ EXPERIMENT_KINDS = (
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")  # used as a folder name
 
 
+_RESERVED = {"report"}  # a campaign folder's own subfolders
+
+
 def _check_name(owner: str, value: object) -> None:
     if not isinstance(value, str) or not _NAME.match(value):
         raise ValueError(f"{owner} must be a folder-safe name (letters, digits, '_', '.', '-'), got {value!r}")
+    if value in _RESERVED:
+        raise ValueError(f"{owner} {value!r} is reserved (the campaign folder's own {value}/); pick another")
 
 
 def _positive_or_none(owner: str, value: object) -> None:
@@ -101,13 +107,17 @@ class ConditionConfig:
             raise ValueError(f"ConditionConfig.paper must be text, got {self.paper!r}")
         check_task_name(self, "task")
         if self.num_samples is not None and (
-            isinstance(self.num_samples, bool) or not isinstance(self.num_samples, int) or self.num_samples < 2
+            isinstance(self.num_samples, bool)
+            or not isinstance(self.num_samples, int)
+            or not 2 <= self.num_samples <= 100_000
         ):
-            raise ValueError(f"ConditionConfig.num_samples must be an integer >= 2, got {self.num_samples!r}")
+            raise ValueError(
+                f"ConditionConfig.num_samples must be an integer >= 2 and <= 100000, got {self.num_samples!r}"
+            )
         if self.trials is not None and (
-            isinstance(self.trials, bool) or not isinstance(self.trials, int) or self.trials < 1
+            isinstance(self.trials, bool) or not isinstance(self.trials, int) or not 1 <= self.trials <= 10_000
         ):
-            raise ValueError(f"ConditionConfig.trials must be an integer >= 1, got {self.trials!r}")
+            raise ValueError(f"ConditionConfig.trials must be an integer >= 1 and <= 10000, got {self.trials!r}")
         for name in ("object_af_m", "duration_s"):
             _positive_or_none(f"ConditionConfig.{name}", getattr(self, name))
         for name in ("twin_friction_scale", "twin_mass_scale"):
@@ -192,10 +202,14 @@ class CampaignConfig:
 
     def __post_init__(self) -> None:
         _check_name("CampaignConfig.name", self.name)
-        for name, low in (("seed", 0), ("trials", 1), ("threads_per_trial", 1)):
+        for name, low, high in (("seed", 0, None), ("trials", 1, 10_000), ("threads_per_trial", 1, 256)):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ValueError(f"CampaignConfig.{name} must be an integer >= {low}, got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, int) or value < low or (high and value > high):
+                raise ValueError(
+                    f"CampaignConfig.{name} must be an integer >= {low}"
+                    + (f" and <= {high}" if high else "")
+                    + f", got {value!r}"
+                )
         _positive_or_none("CampaignConfig.duration_s", self.duration_s)
         if not (isinstance(self.placement_radius_m, int | float) and 0.0 <= self.placement_radius_m <= 0.03):
             raise ValueError(
@@ -212,6 +226,12 @@ class CampaignConfig:
             raise ValueError(f"CampaignConfig.experiments: duplicate names in {experiments}")
         from primpc_drake.tasks.registry import check_task_options
 
+        for condition in self.conditions:  # the scene a condition changes: checked as the trials will build it
+            if condition.object_af_m is not None:
+                try:
+                    dataclasses.replace(self.base.scene, object_af_m=condition.object_af_m)
+                except ValueError as exc:
+                    raise ValueError(f"CampaignConfig.conditions[{condition.name}]: {exc}") from None
         for condition in self.conditions:  # before anything runs, so no trial fails on its input
             try:
                 check_task_options(condition.task, {**dict(self.base.task_options), **dict(condition.task_options)})
@@ -239,10 +259,10 @@ class CampaignConfig:
 
 
 def _load_base(value: object, path: str) -> SimulationConfig:
-    import yaml
+    from pydrake.common.yaml import yaml_dump
 
-    try:
-        return config_from_yaml(data=yaml.safe_dump(value or {}), schema=SimulationConfig)
+    try:  # Drake's dump writes a mapping's "_tag" back as its YAML tag
+        return config_from_yaml(data=yaml_dump(value or {}), schema=SimulationConfig)
     except ValueError as exc:
         # config_from_yaml names the field relative to the SimulationConfig ("config: x.y").
         raise ValueError(f"{path}: {str(exc).removeprefix('config: ')}") from None
@@ -258,11 +278,18 @@ def campaign_from_mapping(document: object, source: str = "campaign") -> Campaig
 
 def load_campaign(filename: str | os.PathLike) -> CampaignConfig:
     """Read and validate a campaign YAML file."""
-    import yaml
-
     text = read_text_file(filename, "campaign file")
+    return campaign_from_text(text, str(filename))
+
+
+def campaign_from_text(text: str, source: str) -> CampaignConfig:
+    """:class:`CampaignConfig` from YAML text: keys given twice are refused, tags (an
+    optimizer's ``!MppiConfig``) read as in ``--config`` files."""
+    from pydrake.common.yaml import yaml_load
+
+    check_yaml_text(text, source)
     try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{filename}: not valid YAML: {exc}") from None
-    return campaign_from_mapping(document, str(filename))
+        document = yaml_load(data=text)
+    except Exception as exc:  # noqa: BLE001 -- the YAML parser's many error types
+        raise ValueError(f"{source}: not valid YAML: {' '.join(str(exc).split())}") from None
+    return campaign_from_mapping(document, source)

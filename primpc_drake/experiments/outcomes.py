@@ -121,7 +121,7 @@ def trial_row(record: dict, metrics: dict | None) -> TrialRow:
     base = dict(
         condition=str(record["condition"]),
         index=int(record["index"]),
-        status=str(record["status"]),
+        status=str(record["status"]) if record.get("status") in TRIAL_STATUSES else "error",
         task=str(record.get("task", "")),
         seed=_integer(record.get("seed")),
         num_samples=_integer(record.get("num_samples")),
@@ -170,11 +170,18 @@ def trial_row(record: dict, metrics: dict | None) -> TrialRow:
     )
 
 
+# What trial_exec writes; anything else in a record is reported as an error, not dropped.
+TRIAL_STATUSES = ("completed", "failed", "error", "not_run", "interrupted")
+
+
 def _read_json(path: pathlib.Path) -> dict | None:
+    """The JSON object in ``path``; None if it is missing, unreadable or not an object (a
+    half-written or foreign file: the trial counts as not finished)."""
     try:
-        return json.loads(path.read_text())
+        value = json.loads(path.read_text())
     except (OSError, ValueError):
         return None
+    return value if isinstance(value, dict) else None
 
 
 def load_trial_rows(out_dir: str | pathlib.Path, plan: list[dict]) -> list[TrialRow]:

@@ -18,8 +18,8 @@ import pathlib
 from collections.abc import Sequence
 
 import numpy as np
-import yaml
 
+from primpc_drake.core.paths import read_text_file
 from primpc_drake.experiments import figures
 from primpc_drake.experiments.aggregate import (
     TESTS_BY_KIND,
@@ -29,7 +29,7 @@ from primpc_drake.experiments.aggregate import (
     ratio_text,
     summarize,
 )
-from primpc_drake.experiments.config import CampaignConfig, ConditionConfig, ExperimentConfig, campaign_from_mapping
+from primpc_drake.experiments.config import CampaignConfig, ConditionConfig, ExperimentConfig, campaign_from_text
 from primpc_drake.experiments.outcomes import TrialRow, heading_trace, load_trial_rows
 from primpc_drake.experiments.runner import CAMPAIGN_FILE, PLAN_FILE
 from primpc_drake.experiments.statistics import format_p
@@ -63,10 +63,18 @@ def load_campaign_folder(
     path = out / CAMPAIGN_FILE
     if not path.is_file():
         raise ValueError(f"{out} is not a campaign folder: no {CAMPAIGN_FILE} (made by 'primpc campaign run')")
-    campaign = campaign_from_mapping(yaml.safe_load(path.read_text()), str(path))
+    campaign = campaign_from_text(read_text_file(path, "campaign file"), str(path))
     plan_path = out / PLAN_FILE
     if plan_path.is_file():
-        plan = json.loads(plan_path.read_text())
+        try:
+            plan = json.loads(read_text_file(plan_path, "trial plan"))
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"trial plan {plan_path} is not JSON ({exc}); rerun 'primpc campaign run'") from None
+        if not isinstance(plan, list) or not all(
+            isinstance(s, dict) and isinstance(s.get("condition"), str) and isinstance(s.get("index"), int)
+            for s in plan
+        ):
+            raise ValueError(f"trial plan {plan_path} is not a list of trials; rerun 'primpc campaign run'")
     else:
         from primpc_drake.experiments.trials import plan_trials
 

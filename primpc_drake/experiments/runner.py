@@ -31,7 +31,7 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 
-import yaml
+from pydrake.common.yaml import yaml_dump
 
 from primpc_drake.experiments.config import CampaignConfig
 from primpc_drake.experiments.trial_exec import (
@@ -76,8 +76,11 @@ class CampaignRunSummary:
 
 
 def campaign_to_dict(campaign: CampaignConfig) -> dict:
-    """Plain data (tuples as lists) that ``campaign_from_mapping`` reads back."""
-    from primpc_drake.diagrams.config import config_as_dict
+    """Plain data (tuples as lists; the base as Drake's YAML sees it, a tagged union's
+    member as a mapping with its ``_tag``) that ``campaign_from_mapping`` reads back."""
+    from pydrake.common.yaml import yaml_load
+
+    from primpc_drake.diagrams.config import config_to_yaml
 
     def plain(value):
         if isinstance(value, dict):
@@ -87,7 +90,7 @@ def campaign_to_dict(campaign: CampaignConfig) -> dict:
         return value
 
     data = plain(dataclasses.asdict(campaign))
-    data["base"] = plain(config_as_dict(campaign.base))
+    data["base"] = yaml_load(data=config_to_yaml(campaign.base))
     return data
 
 
@@ -298,7 +301,7 @@ def run_campaign(
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     with _campaign_lock(out):
-        (out / CAMPAIGN_FILE).write_text(yaml.safe_dump(campaign_to_dict(campaign), sort_keys=False))
+        (out / CAMPAIGN_FILE).write_text(yaml_dump(campaign_to_dict(campaign)))
         specs = plan_trials(campaign)
         write_json_atomic(out / PLAN_FILE, [s.as_dict() for s in specs])
         todo, done, not_run = _pending(specs, out, retry_failed)

@@ -119,6 +119,12 @@ class SafetyConfig:
             "info_request_period_s",
         ):
             _finite_positive("SafetyConfig", name, getattr(self, name))
+        if self.position_timeout_s < self.control_period_s:
+            # Shorter than one position period, every frame is late: a fault on the first.
+            raise ValueError(
+                f"SafetyConfig.position_timeout_s must be >= control_period_s "
+                f"({self.control_period_s} s), got {self.position_timeout_s!r}"
+            )
         lower = _vector16("SafetyConfig", "joint_lower_rad", self.joint_lower_rad)
         upper = _vector16("SafetyConfig", "joint_upper_rad", self.joint_upper_rad)
         if np.any(lower >= upper):

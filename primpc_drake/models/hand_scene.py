@@ -29,6 +29,29 @@ FINGERS = ("ff", "mf", "rf", "th")
 _TIP_OFFSETS_M = {"ff": 0.019, "mf": 0.019, "rf": 0.019, "th": 0.035}
 
 
+# What a hand-sized scene can hold: outside these the grasp search, the mesh hull or the
+# integrator fail in ways that do not name the setting. (field: (low, high), units in names)
+SCENE_RANGES = {
+    "object_af_m": (0.01, 0.15),
+    "object_length_m": (0.01, 0.3),
+    "object_mass_kg": (1e-3, 5.0),
+    "timestep_s": (1e-5, 0.05),
+}
+MAX_OFFSET_M = 0.3
+
+
+def check_scene_ranges(owner: str, config: object) -> None:
+    """The fields of ``config`` named in :data:`SCENE_RANGES` (and its ``object_offset_m``)
+    lie in their ranges; ValueError naming ``owner.field`` otherwise."""
+    for name, (low, high) in SCENE_RANGES.items():
+        value = getattr(config, name, None)
+        if value is not None and not low <= value <= high:
+            raise ValueError(f"{owner}.{name} must be in [{low:g}, {high:g}], got {value!r}")
+    offset = getattr(config, "object_offset_m", None)
+    if offset is not None and np.any(np.abs(np.asarray(offset, dtype=float)) > MAX_OFFSET_M):
+        raise ValueError(f"{owner}.object_offset_m must lie within +-{MAX_OFFSET_M} m of the palm, got {offset!r}")
+
+
 @dataclasses.dataclass(frozen=True)
 class HandSceneConfig:
     """Parameters of the hand scene. Lengths in m, mass in kg, time in s."""
@@ -49,6 +72,7 @@ class HandSceneConfig:
     def __post_init__(self) -> None:
         for name in ("object_af_m", "object_length_m", "object_mass_kg", "object_friction", "timestep_s"):
             check_positive(f"HandSceneConfig.{name}", getattr(self, name))
+        check_scene_ranges("HandSceneConfig", self)
         for name, size in (("object_offset_m", 3), ("hand_pos_m", 3), ("hand_quat_wxyz", 4)):
             value = np.asarray(getattr(self, name), dtype=float)
             if value.shape != (size,) or not np.all(np.isfinite(value)):

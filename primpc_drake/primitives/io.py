@@ -68,6 +68,14 @@ def load_primitive(path: str | pathlib.Path) -> Primitive:
         meta = json.loads(str(contents["metadata_json"]))
     except json.JSONDecodeError as exc:
         raise ValueError(f"primitive file {path}: metadata_json is not JSON ({exc})") from None
+    if not isinstance(meta, dict):
+        raise ValueError(f"primitive file {path}: metadata_json must be a JSON object, got {type(meta).__name__}")
+    for name in (*_ARRAYS, "cycle_q", "cycle_period_rad", "cycle_rate_rad_s"):
+        array = contents.get(name)
+        if array is not None and (not np.issubdtype(array.dtype, np.number) or np.iscomplexobj(array)):
+            raise ValueError(f"primitive file {path}: {name} must hold real numbers, got dtype {array.dtype}")
+    if np.any(np.abs(contents["q_bar"].astype(float)) > 10.0):
+        raise ValueError(f"primitive file {path}: q_bar holds joint angles beyond +-10 rad")
     if meta.get("format") != "primpc-primitive" or meta.get("format_version") != FORMAT_VERSION:
         raise ValueError(
             f"primitive file {path}: format {meta.get('format')!r} version "

@@ -93,6 +93,7 @@ CYBERGLOVE_SENSORS = (
     "wrist_yaw",
 )
 NUM_SENSORS = len(CYBERGLOVE_SENSORS)
+MAX_RATE_HZ = 10_000.0
 
 # Allegro (menagerie right hand) actuator names in the scenes (prefix "hand/") and the
 # joint limits in rad, actuator order (checked against the model in tests).
@@ -216,23 +217,38 @@ class NinaproConfig:
         if self.units == "raw" and self.raw_calibration == "linear":
             for name in ("raw_gain_deg", "raw_offset_deg"):
                 value = getattr(self, name)
-                if value is None or len(value) != NUM_SENSORS or not all(math.isfinite(v) for v in value):
+                if (
+                    value is None
+                    or len(value) != NUM_SENSORS
+                    or not all(
+                        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and abs(v) <= 1e4
+                        for v in value
+                    )
+                ):
                     raise ValueError(
-                        f"NinaproConfig.{name} must be {NUM_SENSORS} finite numbers for linear calibration"
+                        f"NinaproConfig.{name} must be {NUM_SENSORS} numbers within +-1e4 deg for linear calibration"
                     )
         low, high = self.range_percentiles
         if not 0.0 <= low < high <= 100.0:
             raise ValueError(
                 f"NinaproConfig.range_percentiles must satisfy 0 <= low < high <= 100, got {self.range_percentiles!r}"
             )
-        if self.source_rate_hz is not None and not (math.isfinite(self.source_rate_hz) and self.source_rate_hz > 0):
-            raise ValueError(f"NinaproConfig.source_rate_hz must be None or > 0, got {self.source_rate_hz!r}")
+        # Glove rates: CyberGlove II streams at up to ~150 Hz, DB2 resampled it to 2 kHz.
+        if self.source_rate_hz is not None and not (
+            math.isfinite(self.source_rate_hz) and 0 < self.source_rate_hz <= MAX_RATE_HZ
+        ):
+            raise ValueError(
+                f"NinaproConfig.source_rate_hz (--ninapro-rate-hz) must be in (0, {MAX_RATE_HZ:g}] Hz, "
+                f"got {self.source_rate_hz!r}"
+            )
         for name in ("rate_hz",):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
-                raise ValueError(f"NinaproConfig.{name} must be finite and > 0, got {getattr(self, name)!r}")
+            if not (math.isfinite(getattr(self, name)) and 0 < getattr(self, name) <= MAX_RATE_HZ):
+                raise ValueError(
+                    f"NinaproConfig.{name} must be in (0, {MAX_RATE_HZ:g}] Hz, got {getattr(self, name)!r}"
+                )
         for name in ("pad_s", "min_segment_s"):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
-                raise ValueError(f"NinaproConfig.{name} must be finite and >= 0, got {getattr(self, name)!r}")
+            if not (math.isfinite(getattr(self, name)) and 0 <= getattr(self, name) <= 60.0):
+                raise ValueError(f"NinaproConfig.{name} must be in [0, 60] s, got {getattr(self, name)!r}")
         actuators = [j.actuator for j in self.mapping]
         if not actuators or len(set(actuators)) != len(actuators):
             raise ValueError(f"NinaproConfig.mapping must map each actuator once, got {actuators}")
@@ -340,9 +356,11 @@ def load_ninapro_file(path: str | pathlib.Path, config: NinaproConfig = NinaproC
         or glove.shape[1] != NUM_SENSORS
         or glove.shape[0] < 2
         or not np.issubdtype(glove.dtype, np.number)
+        or np.issubdtype(glove.dtype, np.complexfloating)
     ):
         raise ValueError(
-            f"NinaPro file {path}: 'glove' must be (T, {NUM_SENSORS}) numbers (CyberGlove II), got shape {glove.shape}"
+            f"NinaPro file {path}: 'glove' must be (T, {NUM_SENSORS}) real numbers (CyberGlove II), "
+            f"got {glove.dtype} of shape {glove.shape}"
         )
     glove = glove.astype(float)
     if not np.all(np.isfinite(glove)):
@@ -359,8 +377,8 @@ def load_ninapro_file(path: str | pathlib.Path, config: NinaproConfig = NinaproC
     rate = config.source_rate_hz
     if rate is None:
         rate = float(_scalar(path, contents, "frequency")) if "frequency" in contents else DATABASES[config.database][2]
-    if not rate > 0:
-        raise ValueError(f"NinaPro file {path}: sampling rate must be > 0, got {rate!r}")
+    if not 0 < rate <= MAX_RATE_HZ:
+        raise ValueError(f"NinaPro file {path}: sampling rate must be in (0, {MAX_RATE_HZ:g}] Hz, got {rate!r}")
     glove, restimulus, rerepetition = _resample(glove, restimulus, rerepetition, rate, config.rate_hz)
     return NinaproRecording(path, subject, exercise, config.rate_hz, glove, restimulus, rerepetition)
 
@@ -537,14 +555,17 @@ def extract_ninapro_primitive(
 
 
 def _ints(text: str) -> tuple[int, ...]:
-    """'1,2,5-7' -> (1, 2, 5, 6, 7)."""
+    """'1,2,5-7' -> (1, 2, 5, 6, 7); numbers in [0, 10000] (labels, subjects)."""
     values: list[int] = []
-    for part in filter(None, (p.strip() for p in text.split(","))):
-        if "-" in part:
-            low, high = part.split("-", 1)
-            values.extend(range(int(low), int(high) + 1))
-        else:
-            values.append(int(part))
+    try:
+        for part in filter(None, (p.strip() for p in text.split(","))):
+            low, _, high = part.partition("-")
+            first, last = int(low), int(high or low)
+            if not (0 <= first <= last <= 10_000):
+                raise ValueError(part)
+            values.extend(range(first, last + 1))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a list like 1,2,5-7 of numbers 0-10000") from None
     return tuple(values)
 
 

@@ -32,7 +32,7 @@ def load_trajectory_file(path: str | pathlib.Path, num_joints: int) -> np.ndarra
             data = np.load(path, allow_pickle=False)
         except (OSError, ValueError, EOFError) as exc:
             raise ValueError(f"trajectory file {path} is not a readable .npy array ({exc})") from None
-        if not (np.issubdtype(data.dtype, np.number) or data.dtype == np.bool_):
+        if not (np.issubdtype(data.dtype, np.number) or data.dtype == np.bool_) or np.iscomplexobj(data):
             raise ValueError(
                 f"trajectory file {path}: expected numbers (joint angles in rad), got an array of dtype {data.dtype}"
             )

@@ -85,8 +85,9 @@ def run_simulation(
     # Built before the folder exists: a config the task rejects leaves nothing behind.
     sim = build_simulation_diagram(config, planner_factory=planner_factory, meshcat=meshcat)
     try:
+        config_text = config_to_yaml(config)  # before the folder: a config that cannot be written leaves none
         out.mkdir(parents=True, exist_ok=True)
-        (out / "config.yaml").write_text(config_to_yaml(config))
+        (out / "config.yaml").write_text(config_text)
     except BaseException:
         sim.close()
         raise

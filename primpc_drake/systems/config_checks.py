@@ -41,14 +41,16 @@ def probability(owner: object, *names: str) -> None:
             raise ValueError(f"{type(owner).__name__}.{name} must be in [0, 1), got {getattr(owner, name)!r}")
 
 
-def integer(owner: object, name: str, minimum: int | None = None) -> None:
-    """The named field is an integer (>= minimum when given)."""
+def integer(owner: object, name: str, minimum: int | None = None, maximum: int | None = None) -> None:
+    """The named field is an integer (within [minimum, maximum] where given)."""
     value = getattr(owner, name)
     label = f"{type(owner).__name__}.{name}"
     if isinstance(value, bool) or not isinstance(value, int | float) or int(value) != value:
         raise ValueError(f"{label} must be an integer, got {value!r}")
     if minimum is not None and value < minimum:
         raise ValueError(f"{label} must be >= {minimum}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise ValueError(f"{label} must be <= {maximum}, got {value!r}")
 
 
 def one_of(owner: object, name: str, choices: tuple[str, ...]) -> None:

@@ -49,15 +49,15 @@ def check_primitive_file(options: object, default: str | pathlib.Path = "", need
     """Load the primitive file ``options`` would use (``primitive_file`` or ``default``)
     unless the action space is ``joint``; ValueError naming the file. ``needs_cycle``:
     the file must hold a gait cycle (the gait-phase space decodes about it)."""
-    if options.action_space == "joint":
-        return
+    if options.action_space == "joint" and not options.primitive_file:
+        return  # joint space loads no primitive; one named is still checked, it is a typo otherwise
     path = options.primitive_file or default
     if not path:
         return
     from primpc_drake.primitives.io import load_primitive
 
     primitive = load_primitive(path)
-    if needs_cycle and primitive.cycle is None:
+    if needs_cycle and options.action_space != "joint" and primitive.cycle is None:
         raise ValueError(
             f"primitive file {path} holds no gait cycle; "
             "set gait_phase=false or make one with scripts/make_rotation_primitive.py --cycle"

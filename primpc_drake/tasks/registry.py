@@ -16,6 +16,7 @@ import importlib.metadata
 import importlib.util
 import os
 import pathlib
+import re
 import sys
 from collections.abc import Mapping
 
@@ -25,12 +26,18 @@ from primpc_drake.tasks.task_entry import TaskEntry, options_into
 TASKS: dict[str, TaskEntry] = {
     entry.name: entry for entry in (hold.TASK, rotation.TASK, grasp.TASK, reorientation.TASK, arm_hand.TASK)
 }
+BUILT_IN = frozenset(TASKS)
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
 def register_task(entry: TaskEntry, replace: bool = False) -> None:
     """Make ``entry`` runnable by its name (``replace``: over an existing one)."""
     if not isinstance(entry, TaskEntry):
         raise ValueError(f"register_task needs a TaskEntry, got {type(entry).__name__}")
+    if not isinstance(entry.name, str) or not _NAME.match(entry.name):
+        raise ValueError(f"task name {entry.name!r} must be letters, digits, '_', '.' or '-' (it names run folders)")
+    if entry.name in BUILT_IN and TASKS.get(entry.name) is not entry:
+        raise ValueError(f"task {entry.name!r} is built in; give yours another name")
     if entry.name in TASKS and not replace:
         raise ValueError(f"task {entry.name!r} is already registered")
     TASKS[entry.name] = entry
@@ -71,19 +78,23 @@ def load_task_file(path: str | os.PathLike) -> TaskEntry:
     """Import the Python file ``path`` and register the ``TaskEntry`` it names ``TASK``."""
     path = pathlib.Path(path)
     if not path.is_file():
-        raise ValueError(f"task file {path} does not exist")
+        raise ValueError(f"task file {path} does not exist" if not path.exists() else f"task file {path} is not a file")
+    if path.suffix != ".py":
+        raise ValueError(f"task file {path} must be a Python file (.py)")
     spec = importlib.util.spec_from_file_location(f"primpc_task_{path.stem}", path)
+    if spec is None or spec.loader is None:
+        raise ValueError(f"task file {path} cannot be imported")
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # dataclasses (and pickling for campaign workers) look it up there
     try:
         spec.loader.exec_module(module)
-    except Exception as exc:  # noqa: BLE001 -- any error in the user's file, named with it
+    except BaseException as exc:  # noqa: BLE001 -- anything the user's file raises, even SystemExit, named
         del sys.modules[spec.name]
         raise ValueError(f"task file {path} failed to import: {type(exc).__name__}: {exc}") from None
     entry = getattr(module, "TASK", None)
     if not isinstance(entry, TaskEntry):
         raise ValueError(f"task file {path} defines no TASK = TaskEntry(...)")
-    register_task(entry, replace=True)
+    register_task(entry, replace=entry.name not in BUILT_IN)
     return entry
 
 
@@ -94,7 +105,7 @@ def _load_external_tasks() -> None:
         entry = point.load()
         if not isinstance(entry, TaskEntry):
             raise ValueError(f"entry point {point.name} = {point.value} is not a TaskEntry")
-        register_task(entry, replace=True)
+        register_task(entry, replace=entry.name not in BUILT_IN)
 
 
 _load_external_tasks()

@@ -9,6 +9,8 @@ import math
 
 import mujoco
 
+from primpc_drake.models.hand_scene import check_scene_ranges
+
 
 @dataclasses.dataclass(frozen=True)
 class SceneConfig:
@@ -37,6 +39,7 @@ class SceneConfig:
         ):
             raise ValueError(f"SceneConfig.object_offset_m must be 3 finite numbers (m), got {self.object_offset_m!r}")
         object.__setattr__(self, "object_offset_m", tuple(float(v) for v in offset))
+        check_scene_ranges("SceneConfig", self)
 
 
 def hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:

@@ -55,6 +55,9 @@ class TaskEntry:
     options: type | None = None
 
 
+MIN_MAGNITUDE, MAX_MAGNITUDE = 1e-9, 1e9
+
+
 def options_into(cls: type, options: Mapping[str, object], owner: str):
     """``cls(**options)`` for an options dataclass, every value checked against its field's
     annotation first (``core.typed_values``: bool, int, finite float, str, ``X | None``),
@@ -78,6 +81,11 @@ def options_into(cls: type, options: Mapping[str, object], owner: str):
             coerced[key] = convert_value(value, hint, f"{owner}.{key}")
         except ValueError:
             raise ValueError(f"{owner}.{key} must be {_option_kind(hint, value)}, got {value!r}") from None
+        number = coerced[key]
+        if isinstance(number, float) and number != 0.0 and not MIN_MAGNITUDE <= abs(number) <= MAX_MAGNITUDE:
+            # No weight, floor, length or time of these tasks lies out there; such values only
+            # overflow a cost or underflow a step.
+            raise ValueError(f"{owner}.{key} = {value!r} is outside +-[{MIN_MAGNITUDE:g}, {MAX_MAGNITUDE:g}]")
     try:
         return cls(**coerced)
     except (TypeError, ValueError) as exc:

@@ -1,7 +1,8 @@
 """Sampling-based optimisers of the planner's knots, selectable by config
 (``controller.planner.optimizer: !MppiConfig {temperature: 0.1}`` in YAML, ``--optimizer``
 on the command line). Adding one: a file with its config dataclass and an ``Optimizer``
-subclass (``base``), and one line in :data:`OPTIMIZERS`."""
+subclass (``base``), its line in :data:`OPTIMIZERS` and its config in
+:data:`OptimizerConfig` (the YAML union)."""
 
 from __future__ import annotations
 
@@ -29,12 +30,17 @@ def make_optimizer(config: object, num_samples: int) -> Optimizer:
     return cls(config, num_samples)
 
 
+def optimizer_names() -> list[str]:
+    """The command-line names, in :data:`OPTIMIZERS` order."""
+    return [name for name, _ in OPTIMIZERS.values()]
+
+
 def optimizer_config(name: str) -> object:
     """The default config of the optimiser called ``name`` on the command line."""
     for config_type, (known, _) in OPTIMIZERS.items():
         if known == name:
             return config_type()
-    raise ValueError(f"unknown optimizer {name!r}; known: {[n for n, _ in OPTIMIZERS.values()]}")
+    raise ValueError(f"unknown optimizer {name!r}; known: {optimizer_names()}")
 
 
 __all__ = [
