@@ -58,7 +58,13 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
-from primpc_drake.diagrams.config import ControllerConfig, TwinConfig, check_task_name, config_from_yaml
+from primpc_drake.diagrams.config import (
+    ControllerConfig,
+    TwinConfig,
+    check_task_name,
+    check_task_options_values,
+    config_from_yaml,
+)
 from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, connect_plant, initial_command
 from primpc_drake.diagrams.live_view import LiveView, LiveViewConfig, prepare_live_view
 from primpc_drake.diagrams.simulation import scene_model
@@ -136,6 +142,7 @@ class HardwareConfig:
         checks.positive(self, "duration_s")
         checks.integer(self, "seed", 0)
         check_task_name(self, "task")
+        check_task_options_values(self)
         timing = self.controller.mpc.timing
         if timing not in ("realtime", "off"):
             raise ValueError(

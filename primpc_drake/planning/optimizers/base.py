@@ -106,9 +106,10 @@ class Optimizer(abc.ABC):
         self.config = config
         self.num_samples = int(num_samples)
 
-    @abc.abstractmethod
     def sample(self, state: SamplingState, floors_explore: np.ndarray, floors_refine: np.ndarray) -> np.ndarray:
-        """(N, K, dim) candidates; row 0 must be ``state.mean``."""
+        """(N, K, dim) candidates; row 0 must be ``state.mean``. Default: the two-floor
+        sampler with the config's ``explore_fraction`` (all three shipped optimisers)."""
+        return two_floor_samples(state, self.num_samples, self.config.explore_fraction, floors_explore, floors_refine)
 
     @abc.abstractmethod
     def update(

@@ -18,7 +18,6 @@ from primpc_drake.planning.optimizers.base import (
     SamplingState,
     check_explore_fraction,
     checked_scores,
-    two_floor_samples,
 )
 
 
@@ -39,9 +38,6 @@ class Cem(Optimizer):
     """CEM over the knots; ``min(num_elites, N)`` elites."""
 
     config: CemConfig
-
-    def sample(self, state: SamplingState, floors_explore: np.ndarray, floors_refine: np.ndarray) -> np.ndarray:
-        return two_floor_samples(state, self.num_samples, self.config.explore_fraction, floors_explore, floors_refine)
 
     def update(
         self, state: SamplingState, samples: np.ndarray, costs: np.ndarray, feasible: np.ndarray | None = None

@@ -15,7 +15,6 @@ from primpc_drake.planning.optimizers.base import (
     SamplingState,
     check_explore_fraction,
     checked_scores,
-    two_floor_samples,
 )
 
 
@@ -31,9 +30,6 @@ class PredictiveSamplingConfig:
 
 class PredictiveSampling(Optimizer):
     config: PredictiveSamplingConfig
-
-    def sample(self, state: SamplingState, floors_explore: np.ndarray, floors_refine: np.ndarray) -> np.ndarray:
-        return two_floor_samples(state, self.num_samples, self.config.explore_fraction, floors_explore, floors_refine)
 
     def update(
         self, state: SamplingState, samples: np.ndarray, costs: np.ndarray, feasible: np.ndarray | None = None
