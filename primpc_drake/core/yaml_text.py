@@ -34,5 +34,10 @@ def check_yaml_text(text: str, source: str) -> None:
                         )
                     seen[key.value] = key.start_mark.line + 1
                 stack.append((value, depth + 1))
+        elif isinstance(node, yaml.ScalarNode) and node.tag.startswith("!"):
+            raise ValueError(
+                f"{source}: the tag {node.tag} on {node.value!r} (line {node.start_mark.line + 1}): "
+                "tags name a type for a mapping (optimizer: !MppiConfig {...}), not a value"
+            )
         elif isinstance(node, yaml.SequenceNode):
             stack.extend((item, depth + 1) for item in node.value)

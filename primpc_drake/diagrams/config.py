@@ -323,12 +323,17 @@ def _scalar_ok(value: object, tp: object) -> bool:
     return True
 
 
-def _check_document(document: object, cls: type, path: str) -> None:
+def _check_document(document: object, cls: type, path: str, union_member: bool = False) -> None:
     """Unknown keys and wrongly typed values, each named by its dotted path."""
     where = path.rstrip(".") or "the top level"
     if not isinstance(document, Mapping):
         raise ValueError(f"{where}: expected a mapping of {cls.__name__} fields, got {document!r}")
     fields = dict(_resolved_fields(cls))
+    if "_tag" in document and not union_member:
+        raise ValueError(
+            f"{where}: a tag ({document['_tag']}) belongs only on a choice of types "
+            "(controller.planner.optimizer), not on a {cls.__name__}"
+        )
     unknown = sorted(set(document) - set(fields) - {"_tag"})
     if unknown:
         moved = [f"{name} is now {_MOVED[cls.__name__, name]}" for name in unknown if (cls.__name__, name) in _MOVED]
@@ -351,13 +356,17 @@ def _check_document(document: object, cls: type, path: str) -> None:
             tag = str(value.get("_tag", "!" + next(iter(members))))[1:]
             if tag not in members:
                 raise ValueError(f"{here}: unknown tag !{tag}; one of {['!' + m for m in members]}")
-            _check_document(value, members[tag], here + ".")
+            _check_document(value, members[tag], here + ".", union_member=True)
         elif tp in _SCALARS:
             if not _scalar_ok(value, tp):
                 raise ValueError(f"{here}: expected {tp.__name__}, got {value!r}")
         elif typing.get_origin(tp) is tuple:
             if not isinstance(value, list):
                 raise ValueError(f"{here}: expected a list, got {value!r}")
+            for i, item in enumerate(value):
+                item_type = typing.get_args(tp)[0]
+                if item_type in _SCALARS and not _scalar_ok(item, item_type):
+                    raise ValueError(f"{here}[{i}]: expected {item_type.__name__}, got {item!r}")
         elif typing.get_origin(tp) is dict:
             if not isinstance(value, Mapping):
                 raise ValueError(f"{here}: expected a mapping, got {value!r}")

@@ -641,6 +641,28 @@ def ninapro_config_from_args(args: argparse.Namespace) -> NinaproConfig:
                 f"'gain_deg' and 'offset_deg' lists ({exc})"
             ) from None
         calibration = "linear"
+    try:
+        return _ninapro_config(args, calibration, gain, offset)
+    except ValueError as exc:  # say which option, not which field
+        text = str(exc)
+        for field, flag in _FLAGS.items():
+            text = text.replace(f"NinaproConfig.{field}", f"{flag} (NinaproConfig.{field})")
+        raise ValueError(text) from None
+
+
+_FLAGS = {
+    "movements": "--ninapro-movements",
+    "subjects": "--ninapro-subjects",
+    "exercise": "--ninapro-exercise",
+    "left_handed_subjects": "--ninapro-left-handed",
+    "source_rate_hz": "--ninapro-rate-hz",
+    "pad_s": "--ninapro-pad-s",
+    "raw_gain_deg": "--ninapro-calibration",
+    "raw_offset_deg": "--ninapro-calibration",
+}
+
+
+def _ninapro_config(args: argparse.Namespace, calibration: str, gain, offset) -> NinaproConfig:
     return NinaproConfig(
         database=args.ninapro_db,
         exercise=args.ninapro_exercise,
