@@ -144,19 +144,20 @@ class LoggingConfig:
 
 
 @dataclasses.dataclass(frozen=True)
-class SimulationConfig:
-    """One closed-loop simulation. ``seed`` seeds the planner and the sensor noise;
-    ``task_options`` go to the task's factory unchanged (see ``tasks.registry``)."""
+class RunConfig:
+    """What every closed-loop run has, simulated or on the hand: the task and its options
+    (``task_options`` go to the task's factory, see ``tasks.registry``), the scene the
+    twin is built from, the twin, the controller subdiagram, the seed (planner and sensor
+    noise) and the duration. ``SimulationConfig`` and ``diagrams.hardware.HardwareConfig``
+    add what only they have."""
 
     task: str = "hold"
     duration_s: float = 2.0
     seed: int = 0
     scene: SceneConfig = dataclasses.field(default_factory=SceneConfig)
     task_options: dict[str, float | bool | str] = dataclasses.field(default_factory=dict)
-    plant: PlantConfig = dataclasses.field(default_factory=PlantConfig)
     twin: TwinConfig = dataclasses.field(default_factory=TwinConfig)
     controller: ControllerConfig = dataclasses.field(default_factory=ControllerConfig)
-    logging: LoggingConfig = dataclasses.field(default_factory=LoggingConfig)
 
     def __post_init__(self) -> None:
         checks.positive(self, "duration_s")
@@ -164,7 +165,16 @@ class SimulationConfig:
         check_task_name(self, "task")
         check_task_options_values(self)
         if self.duration_s < MIN_DURATION_S:
-            raise ValueError(f"SimulationConfig.duration_s must be >= {MIN_DURATION_S} s, got {self.duration_s!r}")
+            raise ValueError(f"{type(self).__name__}.duration_s must be >= {MIN_DURATION_S} s, got {self.duration_s!r}")
+
+
+@dataclasses.dataclass(frozen=True)
+class SimulationConfig(RunConfig):
+    """One closed-loop simulation: a :class:`RunConfig` plus the simulated robot (``plant``:
+    its timestep, mismatch factors and sensors) and what the run folder gets (``logging``)."""
+
+    plant: PlantConfig = dataclasses.field(default_factory=PlantConfig)
+    logging: LoggingConfig = dataclasses.field(default_factory=LoggingConfig)
 
 
 MIN_DURATION_S = 0.001  # shorter runs hold no planner update, no log row: nothing to show

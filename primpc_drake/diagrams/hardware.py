@@ -58,13 +58,7 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
-from primpc_drake.diagrams.config import (
-    ControllerConfig,
-    TwinConfig,
-    check_task_name,
-    check_task_options_values,
-    config_from_yaml,
-)
+from primpc_drake.diagrams.config import ControllerConfig, RunConfig, config_from_yaml
 from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, connect_plant, initial_command
 from primpc_drake.diagrams.live_view import LiveView, LiveViewConfig, prepare_live_view
 from primpc_drake.diagrams.simulation import scene_model
@@ -82,7 +76,6 @@ from primpc_drake.systems.allegro_hardware import (
 from primpc_drake.systems.mujoco_plant import free_joint_addresses
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
 from primpc_drake.tasks.registry import get_task
-from primpc_drake.tasks.scenes import SceneConfig
 from primpc_drake.tasks.task_entry import TaskEntry
 
 POSE_SOURCES = ("mocap", "fake_udp", "constant")
@@ -119,30 +112,21 @@ def _default_controller() -> ControllerConfig:
 
 
 @dataclasses.dataclass(frozen=True)
-class HardwareConfig:
-    """One run on the hand. ``task`` / ``scene`` / ``task_options`` / ``twin`` /
-    ``controller`` mean what they mean in ``SimulationConfig`` (the twin and the
-    controller are built by the same code); ``driver`` is the Allegro driver's own
-    config (bus, gains, safety watchdogs), ``interface`` the Drake system's timing and
-    start-up ramp, ``object_pose`` the pose source. ``duration_s``: how long
-    ``primpc hardware`` runs."""
+class HardwareConfig(RunConfig):
+    """One run on the hand: a ``RunConfig`` (the twin and the controller are built by the
+    same code as in simulation; real-time MPC timing by default) plus ``driver``, the
+    Allegro driver's own config (bus, gains, safety watchdogs), ``interface``, the Drake
+    system's timing and start-up ramp, and ``object_pose``, the pose source.
+    ``duration_s``: how long ``primpc hardware`` runs."""
 
-    task: str = "hold"
     duration_s: float = 5.0
-    seed: int = 0
-    scene: SceneConfig = dataclasses.field(default_factory=SceneConfig)
-    task_options: dict[str, float | bool | str] = dataclasses.field(default_factory=dict)
-    twin: TwinConfig = dataclasses.field(default_factory=TwinConfig)
     controller: ControllerConfig = dataclasses.field(default_factory=_default_controller)
     driver: AllegroDriverConfig = dataclasses.field(default_factory=AllegroDriverConfig)
     interface: AllegroHardwareConfig = dataclasses.field(default_factory=AllegroHardwareConfig)
     object_pose: ObjectPoseConfig = dataclasses.field(default_factory=ObjectPoseConfig)
 
     def __post_init__(self) -> None:
-        checks.positive(self, "duration_s")
-        checks.integer(self, "seed", 0)
-        check_task_name(self, "task")
-        check_task_options_values(self)
+        super().__post_init__()
         timing = self.controller.mpc.timing
         if timing not in ("realtime", "off"):
             raise ValueError(
