@@ -33,6 +33,8 @@ def _bench(args: argparse.Namespace) -> int:
         from primpc_drake.bench.scene_bench import main as bench_main
     elif args.what == "diagram":
         from primpc_drake.bench.diagram_bench import main as bench_main
+    elif args.what == "twin":
+        from primpc_drake.bench.twin_bench import main as bench_main
     else:
         from primpc_drake.bench.planner_bench import main as bench_main
     return bench_main(args.rest)
@@ -153,7 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_campaign_parser(commands)
 
     bench = commands.add_parser("bench", help="benchmarks (scene step cost, planner overhead)")
-    bench.add_argument("what", choices=["scene", "planner", "diagram"])
+    bench.add_argument("what", choices=["scene", "planner", "diagram", "twin"])
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="options passed to the benchmark (see its --help)")
     bench.set_defaults(func=_bench)
     return parser
