@@ -65,8 +65,7 @@ class NudgeTask(Task):
         return per_step.sum(axis=-1)
 
 
-def make(model: mujoco.MjModel, options: Mapping[str, object]) -> tuple[NudgeTask, JointSpace]:
-    opts = options_into(NudgeOptions, options, "task 'nudge'")
+def make(model: mujoco.MjModel, opts: NudgeOptions) -> tuple[NudgeTask, JointSpace]:
     low, high = actuator_ctrl_range(model)
     space = JointSpace(low, high, sigma_explore=opts.sigma_explore_rad, sigma_refine=opts.sigma_refine_rad)
     return NudgeTask(model, opts, model.key("grasp").qpos), space

@@ -452,7 +452,7 @@ def test_a_rejected_sim_leaves_no_run_folder_even_when_the_task_factory_rejects(
     def refusing(model, options):
         raise ValueError("task 'picky': option 'style' is not to its taste")
 
-    registry.register_task(dataclasses.replace(hold, name="picky", make=refusing, options=None))
+    registry.register_task(dataclasses.replace(hold, name="picky", factory=refusing, options=None))
     try:
         code, out, err = run_bad(["sim", "picky", "--seconds", "0.01", "--out", "run", "--option", "style=odd"], capsys)
     finally:

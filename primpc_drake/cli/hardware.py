@@ -9,8 +9,7 @@ import json
 import pathlib
 import sys
 
-from primpc_drake.core.typed_values import parse_key_values
-from primpc_drake.planning.optimizers import optimizer_names
+from primpc_drake.cli.run_arguments import add_run_arguments, apply_run_arguments
 from primpc_drake.sim.hardware_run import format_report, run_hardware
 from primpc_drake.sim.live_meshcat import add_meshcat_arguments, live_meshcat_from_args
 
@@ -24,28 +23,7 @@ def _config_from_args(args: argparse.Namespace):
     from primpc_drake.diagrams.hardware import HardwareConfig, emulation_config, load_hardware_config
 
     config = load_hardware_config(args.config) if args.config else HardwareConfig()
-    controller = config.controller
-    planner, mpc = controller.planner, controller.mpc
-    if args.samples is not None:
-        planner = dataclasses.replace(planner, num_samples=args.samples)
-    if args.threads is not None:
-        planner = dataclasses.replace(planner, nthread=args.threads)
-    if args.optimizer:
-        from primpc_drake.planning.optimizers import optimizer_config
-
-        planner = dataclasses.replace(planner, optimizer=optimizer_config(args.optimizer))
-    if args.timing:
-        mpc = dataclasses.replace(mpc, timing=args.timing)
-    replace = {"controller": dataclasses.replace(controller, planner=planner, mpc=mpc)}
-    if args.task is not None:
-        replace["task"] = args.task
-    if args.seconds is not None:
-        replace["duration_s"] = args.seconds
-    if args.seed is not None:
-        replace["seed"] = args.seed
-    if args.option:
-        replace["task_options"] = {**dict(config.task_options), **parse_key_values(args.option, "--option")}
-    config = dataclasses.replace(config, **replace)
+    config = apply_run_arguments(config, args)
     if args.emulate:
         config = emulation_config(config)
     timeout_ms = args.position_timeout_ms
@@ -96,24 +74,13 @@ def add_hardware_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument(
         "--emulate", action="store_true", help="run against the emulated hand (virtual CAN) with a fake mocap stream"
     )
-    parser.add_argument("--seconds", type=float, default=None, help="duration in s (default: config, 5)")
-    parser.add_argument("--samples", type=int, default=None, help="rollouts per planner update N (default 350)")
-    parser.add_argument("--threads", type=int, default=None, help="planner threads (default: all cores)")
-    parser.add_argument(
-        "--optimizer",
-        choices=optimizer_names(),
-        default=None,
-        help="sampling optimiser with its default settings (default: config, cem); tune it in "
-        "YAML: controller.planner.optimizer: !MppiConfig {temperature: 0.1}",
-    )
-    parser.add_argument(
-        "--timing",
-        choices=["realtime", "off"],
-        default=None,
-        help="MPC timing: real-time worker (default) or no planning (hold the keyframe)",
+    add_run_arguments(
+        parser,
+        default_seconds=5.0,
+        timing_choices=["realtime", "off"],
+        timing_help="MPC timing: real-time worker (default) or no planning (hold the keyframe)",
     )
     parser.add_argument("--task", default=None, help="task (default: config, hold)")
-    parser.add_argument("--seed", type=int, default=None, help="planner seed (default 0)")
     parser.add_argument("--config", default=None, help="HardwareConfig YAML (see primpc_drake/diagrams/hardware.py)")
     parser.add_argument(
         "--position-timeout-ms",
@@ -128,7 +95,6 @@ def add_hardware_parser(subparsers) -> argparse.ArgumentParser:
         default=None,
         help="object pose source (--emulate default: fake_udp)",
     )
-    parser.add_argument("--option", action="append", default=[], metavar="KEY=VALUE", help="task option (repeatable)")
     parser.add_argument("--json", default=None, help="also write the metrics as JSON to this file")
     add_meshcat_arguments(parser)
     parser.set_defaults(func=_hardware)

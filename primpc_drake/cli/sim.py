@@ -9,38 +9,18 @@ import datetime
 import pathlib
 import sys
 
+from primpc_drake.cli.run_arguments import add_run_arguments, apply_run_arguments
 from primpc_drake.core.arguments import bounded_int
-from primpc_drake.core.typed_values import parse_key_values
-from primpc_drake.planning.optimizers import optimizer_names
 
 
 def _config_from_args(args: argparse.Namespace):
     from primpc_drake.diagrams.config import SimulationConfig, check_task_selection, load_simulation_config
 
     config = load_simulation_config(args.config) if args.config else SimulationConfig()
-    task = config.task if getattr(args, "task", None) is None else args.task
-    controller = config.controller
-    planner, mpc = controller.planner, controller.mpc
-    if getattr(args, "samples", None) is not None:
-        planner = dataclasses.replace(planner, num_samples=args.samples)
-    if getattr(args, "threads", None) is not None:
-        planner = dataclasses.replace(planner, nthread=args.threads)
-    if getattr(args, "optimizer", None):
-        from primpc_drake.planning.optimizers import optimizer_config
-
-        planner = dataclasses.replace(planner, optimizer=optimizer_config(args.optimizer))
-    if getattr(args, "timing", None):
-        mpc = dataclasses.replace(mpc, timing=args.timing)
-    controller = dataclasses.replace(controller, planner=planner, mpc=mpc)
-    replace = {"task": task, "controller": controller}
-    if getattr(args, "seconds", None) is not None:
-        replace["duration_s"] = args.seconds
-    if getattr(args, "seed", None) is not None:
-        replace["seed"] = args.seed
-    options = getattr(args, "option", None) or []
-    if options:
-        replace["task_options"] = {**dict(config.task_options), **parse_key_values(options, "--option")}
-    config = dataclasses.replace(config, **replace)
+    if hasattr(args, "samples"):  # primpc sim; primpc diagram takes only --task and --config
+        config = apply_run_arguments(config, args)
+    elif args.task is not None:
+        config = dataclasses.replace(config, task=args.task)
     if getattr(args, "no_replay", False) or getattr(args, "no_plots", False):
         config = dataclasses.replace(
             config,
@@ -110,22 +90,11 @@ def add_sim_parser(subparsers) -> argparse.ArgumentParser:
         "metrics, plots and a Meshcat replay into a run folder.",
     )
     parser.add_argument("task", choices=task_names(), help="task to run")
-    parser.add_argument("--seconds", type=float, default=None, help="simulated duration in s (default: config, 2)")
-    parser.add_argument("--samples", type=int, default=None, help="rollouts per planner update N (default 350)")
-    parser.add_argument("--seed", type=int, default=None, help="seed of the planner and sensor noise (default 0)")
-    parser.add_argument("--threads", type=int, default=None, help="planner threads (default: all cores)")
-    parser.add_argument(
-        "--optimizer",
-        choices=optimizer_names(),
-        default=None,
-        help="sampling optimiser with its default settings (default: config, cem); tune it in "
-        "YAML: controller.planner.optimizer: !MppiConfig {temperature: 0.1}",
-    )
-    parser.add_argument(
-        "--timing",
-        choices=["simulated", "realtime", "off"],
-        default=None,
-        help="MPC timing: simulated latency (deterministic), real-time worker, or no planning",
+    add_run_arguments(
+        parser,
+        default_seconds=2.0,
+        timing_choices=["simulated", "realtime", "off"],
+        timing_help="MPC timing: simulated latency (deterministic), real-time worker, or no planning",
     )
     parser.add_argument(
         "--config",
@@ -137,13 +106,6 @@ def add_sim_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     add_meshcat_arguments(parser)
-    parser.add_argument(
-        "--option",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="task option (repeatable), e.g. --option action_space=joint --option w_pos=5000",
-    )
     parser.set_defaults(func=_sim)
     return parser
 

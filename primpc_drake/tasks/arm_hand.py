@@ -415,7 +415,6 @@ def arm_hand_run_metrics(
         prism_clearance,
         table_top_z,
     )
-    from primpc_drake.tasks.task_entry import options_into
 
     opts = options_into(ArmHandOptions, options, "task 'arm-hand'")
     time_s, qpos = unique_times(time_s, qpos)
@@ -424,10 +423,6 @@ def arm_hand_run_metrics(
     floor = contact_flags(model, qpos, "object_floor_contact")["object_floor_contact"]
     metrics = arm_hand_metrics(time_s, qpos[:, 0:3], target, clearance, floor, opts.success_radius_m, opts.lift_m)
     return {**metrics.as_dict(), "target_pos_m": target.tolist()}
-
-
-def _make(model: mujoco.MjModel, options: Mapping[str, object]):
-    return make_arm_hand(model, options_into(ArmHandOptions, options, "task 'arm-hand'"))
 
 
 def _initial_command(model: mujoco.MjModel, keyframe: str) -> np.ndarray:
@@ -443,7 +438,7 @@ TASK = TaskEntry(
     "arm-hand",
     arm_hand_scene,
     "home",
-    _make,
+    make_arm_hand,
     "reach, grasp and carry the prism with the Panda + Allegro (palm pose + hand knots; Sec. III-E)",
     metrics=arm_hand_run_metrics,
     initial_command=_initial_command,

@@ -243,7 +243,6 @@ def grasp_run_metrics(
     time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel, options: Mapping[str, object]
 ) -> dict:
     """Registry adapter: grasp metrics of a run from the plant's logged qpos (object at qpos[0:7])."""
-    from primpc_drake.tasks.task_entry import options_into
 
     opts = options_into(GraspOptions, options, "task 'grasp'")
     time_s, qpos = unique_times(time_s, qpos)
@@ -253,15 +252,11 @@ def grasp_run_metrics(
     return metrics
 
 
-def _make(model: mujoco.MjModel, options: Mapping[str, object]):
-    return make_grasp(model, options_into(GraspOptions, options, "task 'grasp'"))
-
-
 TASK = TaskEntry(
     "grasp",
     grasp_scene,
     "open",
-    _make,
+    make_grasp,
     "lift the prism off the table from an open hand (grasp primitive + residual; paper Sec. III-C)",
     metrics=grasp_run_metrics,
     options=GraspOptions,

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
 
 import mujoco
 import numpy as np
@@ -26,7 +25,7 @@ from primpc_drake.core.quaternions import quat_conj, quat_mul, quat_to_rotvec
 from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.tasks.scenes import hand_scene
-from primpc_drake.tasks.task_entry import TaskEntry, options_into
+from primpc_drake.tasks.task_entry import TaskEntry
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,15 +82,11 @@ def make_hold_task(
     return HoldTask(model, config, start_qpos), space
 
 
-def _make(model: mujoco.MjModel, options: Mapping[str, object]) -> tuple[HoldTask, JointSpace]:
-    return make_hold_task(model, options_into(HoldConfig, options, "task 'hold'"))
-
-
 TASK = TaskEntry(
     "hold",
     hand_scene,
     "grasp",
-    _make,
+    make_hold_task,
     "keep the prism at its grasp pose (joint-space CEM, drop constraint)",
     options=HoldConfig,
 )

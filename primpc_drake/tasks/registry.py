@@ -21,7 +21,7 @@ import sys
 from collections.abc import Mapping
 
 from primpc_drake.tasks import arm_hand, grasp, hold, reorientation, rotation
-from primpc_drake.tasks.task_entry import TaskEntry, options_into
+from primpc_drake.tasks.task_entry import TaskEntry
 
 TASKS: dict[str, TaskEntry] = {
     entry.name: entry for entry in (hold.TASK, rotation.TASK, grasp.TASK, reorientation.TASK, arm_hand.TASK)
@@ -64,7 +64,7 @@ def check_task_options(task: str, options: Mapping[str, object]) -> object:
         if not isinstance(options, Mapping):
             raise ValueError(f"task {task!r}: task options must be a mapping, got {options!r}")
         return None
-    typed = options_into(entry.options, options, f"task {task!r}")
+    typed = entry.typed_options(options)
     check_files = getattr(typed, "check_files", None)
     if callable(check_files):
         try:

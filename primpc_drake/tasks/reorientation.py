@@ -281,7 +281,6 @@ def reorientation_run_metrics(
 ) -> dict:
     """Registry adapter: metrics of a run from the plant's logged qpos (object at qpos[0:7])."""
     from primpc_drake.core.time_series import unique_times
-    from primpc_drake.tasks.task_entry import options_into
 
     config = options_into(ReorientationConfig, options, "task 'reorientation'")
     time_s, qpos = unique_times(time_s, qpos)
@@ -346,7 +345,6 @@ def plot_heading_from_run(run_dir: str | pathlib.Path, path: str | pathlib.Path 
     from ``metrics.json``, the task options (the profile) and the drop time.
     """
     from primpc_drake.core.time_series import unique_times
-    from primpc_drake.tasks.task_entry import options_into
 
     run = pathlib.Path(run_dir)
     signals = run / "signals.npz"
@@ -369,15 +367,11 @@ def plot_heading_from_run(run_dir: str | pathlib.Path, path: str | pathlib.Path 
     )
 
 
-def _make(model: mujoco.MjModel, options: Mapping[str, object]):
-    return make_reorientation(model, options_into(ReorientationConfig, options, "task 'reorientation'"))
-
-
 TASK = TaskEntry(
     "reorientation",
     hand_scene,
     "grasp",
-    _make,
+    make_reorientation,
     "track a 60 deg back-and-forth heading profile (joint-space CEM, drop constraint; Sec. III-D)",
     metrics=reorientation_run_metrics,
     options=ReorientationConfig,

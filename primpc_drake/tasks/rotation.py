@@ -58,7 +58,7 @@ from primpc_drake.tasks.action_space_options import (
     make_hand_space,
 )
 from primpc_drake.tasks.scenes import hand_scene
-from primpc_drake.tasks.task_entry import TaskEntry, options_into
+from primpc_drake.tasks.task_entry import TaskEntry
 
 
 @dataclasses.dataclass(frozen=True)
@@ -350,15 +350,11 @@ def rotation_run_metrics(
     return metrics
 
 
-def _make(model: mujoco.MjModel, options: Mapping[str, object]):
-    return make_rotation(model, options_into(RotationOptions, options, "task 'rotation'"))
-
-
 TASK = TaskEntry(
     "rotation",
     hand_scene,
     "grasp",
-    _make,
+    make_rotation,
     "turn the prism about its axis, palm down (primitive + residual CEM, drop constraint)",
     metrics=rotation_run_metrics,
     options=RotationOptions,

@@ -17,7 +17,8 @@ from primpc_drake.planning.task import Task
 from primpc_drake.tasks.scenes import SceneConfig
 
 SceneBuilder = Callable[[SceneConfig, float], mujoco.MjModel]
-TaskFactory = Callable[[mujoco.MjModel, Mapping[str, object]], tuple[Task, ActionSpace]]
+# (twin model, the options object -- the task_options mapping when the entry names no options class)
+TaskFactory = Callable[[mujoco.MjModel, object], tuple[Task, ActionSpace]]
 # (time_s (T,), plant qpos (T, nq), plant model, options) -> JSON-able dict
 TaskMetrics = Callable[[np.ndarray, np.ndarray, mujoco.MjModel, Mapping[str, object]], dict]
 # (twin model, keyframe) -> (ncontrol,) the command the first plan holds
@@ -32,7 +33,9 @@ class TaskEntry:
       name: the ``primpc sim <task>`` name.
       build_scene: ``(scene, timestep_s) -> MjModel`` holding keyframe ``keyframe``.
       keyframe: initial state of plant and twin (its ctrl = the initial command).
-      make: ``(twin_model, options) -> (task, action_space)``.
+      factory: ``(twin_model, options) -> (task, action_space)``; ``options`` is an
+        instance of the ``options`` class (the raw mapping if there is none). Callers use
+        :meth:`make`, which types the ``task_options`` mapping once.
       description: one line for ``--help``.
       metrics: optional task metrics of a run from the logged plant trajectory, added
         to ``metrics.json`` as ``task_metrics``.
@@ -41,18 +44,29 @@ class TaskEntry:
         keyframe's ctrl (``diagrams.controller.initial_command``, which appends the
         keyframe's mocap pose when the action space carries mocap controls).
       options: the task's options dataclass, so ``task_options`` can be checked
-        (:func:`check_task_options`) before any model is built. None: the factory
+        (``registry.check_task_options``) before any model is built. None: the factory
         alone validates them.
     """
 
     name: str
     build_scene: SceneBuilder
     keyframe: str
-    make: TaskFactory
+    factory: TaskFactory
     description: str = ""
     metrics: TaskMetrics | None = None
     initial_command: InitialCommand | None = None
     options: type | None = None
+
+    def typed_options(self, options: Mapping[str, object]) -> object:
+        """``options`` (a ``task_options`` mapping) as the options class, checked
+        (:func:`options_into`); the mapping itself when the entry names no class."""
+        if self.options is None:
+            return options
+        return options_into(self.options, options, f"task {self.name!r}")
+
+    def make(self, twin_model: mujoco.MjModel, options: Mapping[str, object]) -> tuple[Task, ActionSpace]:
+        """(task, action space) on ``twin_model`` from a ``task_options`` mapping."""
+        return self.factory(twin_model, self.typed_options(options))
 
 
 MIN_MAGNITUDE, MAX_MAGNITUDE = 1e-9, 1e9
