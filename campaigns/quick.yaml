@@ -8,8 +8,9 @@
 #
 # Budget, from the measured cost (~0.45 s wall per planner update at N = 350 on 2
 # threads, one update per 38 ms simulated: ~24 CPU-s per simulated s, scaled with N):
-# `primpc campaign run campaigns/quick.yaml --dry-run` prints ~88 min on 2 cores; the run
-# committed in results/quick/ took 79 min (2-core Intel Xeon).
+# `primpc campaign run campaigns/quick.yaml --dry-run` prints ~96 min on 2 cores (the
+# previous version, 88 min, took 79 min on a 2-core Intel Xeon). The plant-mismatch and
+# robust-rollout rows live in campaigns/robust_rollouts.yaml and robustness.yaml.
 # Conditions that the paper evaluates over attempts (they never complete a turn) get 6 s,
 # those evaluated over 3-minute trials get 12 s. At ~20 deg/s a turn takes ~18 s, so
 # expect few or no completed turns here: speeds and success ratios need paper.yaml.
@@ -27,6 +28,17 @@ threads_per_trial: 1         # 2 cores -> 2 trials at once
 base:
   controller:
     planner: {num_samples: 350}
+  plant:
+    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/robustness.md)
+      encoder_period_s: 0.003
+      encoder_latency_s: 0.002
+      encoder_noise_rad: 0.002
+      encoder_dropout_probability: 0.002
+      mocap_period_s: 0.008333
+      mocap_latency_s: 0.008
+      mocap_position_noise_m: 0.0003
+      mocap_orientation_noise_rad: 0.005
+      mocap_dropout_probability: 0.05
   logging: {plots: true, replay: false}   # replay.html is ~1 MB per simulated second
 
 conditions:
@@ -48,7 +60,7 @@ conditions:
   - {name: no_residual, label: No residual, duration_s: 6.0, task_options: {action_space: no_residual}, paper: "0/10, 163.7 +- 123.8 deg, 9/10 kept"}
   # No constraint: the object-table (drop) constraint off; the task's palm-support rule stays.
   - {name: no_constraint, label: No constraint, task_options: {drop_constraint: false}, paper: "57.1% (72/126), 20.42 deg/s"}
-  # -- object sizes, with the 40 mm primitive --------------------------------------------
+  # -- object sizes: the 40 mm primitive's basis, a gait cycle made for the prism ---------
   - {name: size_35mm, label: 35 mm, object_af_m: 0.035, paper: "97.9% (93/95), 2 drops"}
   - {name: size_45mm, label: 45 mm, object_af_m: 0.045, paper: "98.4% (61/62), 13.17 deg/s, 1 drop"}
   # -- model mismatch: the planner twin's object, the plant unchanged ---------------------
@@ -73,6 +85,14 @@ conditions:
      task_options: {drop_constraint: true, amplitude_deg: 20.0, sweep_s: 3.5, hold_s: 1.0, cycles: 1}, paper: "8/10 complete, RMSE 7.87 deg, hold 1.88 deg"}
   - {name: reorient_no_constraint, label: Without constraint, task: reorientation, trials: 3, duration_s: 9.5,
      task_options: {drop_constraint: false, amplitude_deg: 20.0, sweep_s: 3.5, hold_s: 1.0, cycles: 1}, paper: "3/10 complete, RMSE 8.26 deg, hold 1.72 deg"}
+  # The twin perfect, the constraint has nothing to prevent; with the plant's prism
+  # slipperier and heavier than the twin's, a plan the twin thinks safe can drop it.
+  - {name: reorient_mismatch_constraint, label: "With constraint, plant friction x0.5, mass x1.5", task: reorientation,
+     trials: 2, duration_s: 9.5, plant_friction_scale: 0.5, plant_mass_scale: 1.5,
+     task_options: {drop_constraint: true, amplitude_deg: 20.0, sweep_s: 3.5, hold_s: 1.0, cycles: 1}}
+  - {name: reorient_mismatch_no_constraint, label: "Without constraint, plant friction x0.5, mass x1.5", task: reorientation,
+     trials: 2, duration_s: 9.5, plant_friction_scale: 0.5, plant_mass_scale: 1.5,
+     task_options: {drop_constraint: false, amplitude_deg: 20.0, sweep_s: 3.5, hold_s: 1.0, cycles: 1}}
   # -- arm-hand reach-grasp-transport, N = 500 ---------------------------------------------
   - {name: arm_hand, label: Arm-hand, task: arm-hand, trials: 3, num_samples: 500, duration_s: 6.0, vary_placement: false, paper: "8/10 (9/10 grasped)"}
 
@@ -107,7 +127,7 @@ experiments:
     kind: reorientation
     title: "Reorientation: with and without the rollout constraint"
     reference: reorient_constraint
-    conditions: [reorient_constraint, reorient_no_constraint]
+    conditions: [reorient_constraint, reorient_no_constraint, reorient_mismatch_constraint, reorient_mismatch_no_constraint]
   - name: arm_hand
     kind: arm_hand
     title: "Arm-hand reach-grasp-transport"

@@ -1,7 +1,9 @@
 """The arm-hand task in the Drake closed loop: the 30-entry command ``[ctrl (23),
-mocap_pos (3), mocap_quat (4)]`` through spline source, plant (mocap body driven by the
-trailing 7, zero-order hold, bit-identical to bare MuJoCo) and controller (initial
-command from the registry hook), and a short closed loop with the real planner (N = 8)."""
+mocap_pos (3), mocap_quat (4)]`` through spline source, plant (the weld plant: mocap body
+driven by the trailing 7, zero-order hold, bit-identical to bare MuJoCo; the default
+joint-level plant: ``tests/test_cartesian_impedance.py``) and controller (initial command
+from the registry hook), and a short closed loop with the real planner (N = 8) on the
+default plant (the Franka's Cartesian impedance law tracking the trailing 7)."""
 
 from __future__ import annotations
 
@@ -293,8 +295,8 @@ def test_short_arm_hand_closed_loop_sends_safe_commands_and_the_plant_follows(cl
     assert info[:, 0].max() >= 5
     _, status = logs["source_status"]
     assert np.all(status[1:, 0] == 0.0)
-    _, estimate = logs["estimate"]
-    assert np.all(estimate[1:, 0] == 1.0)
+    estimate_t, estimate = logs["estimate"]
+    assert np.all(estimate[estimate_t >= 0.02, 0] == 1.0)  # once encoders and the first mocap frame arrived
 
     # The plant holds what was on its input at its last latch, 0.297 s (the updates due at
     # 0.3 s run on the next step): the command row logged at 0.297 s, mocap pose included;
@@ -313,10 +315,11 @@ def test_short_arm_hand_closed_loop_sends_safe_commands_and_the_plant_follows(cl
         pos, quat = palm_pose(model, row[1 : 1 + nq])
         errors.append(np.linalg.norm(pos - target[nu : nu + 3]))
         angles.append(orientation_error(target[-4:], quat, None))
-    # The target jumps at plan switches (N = 8: up to several m/s) and the weld answers in
-    # ~20-40 ms -- the same weld in the twin, so the planner sees the lag; the tight check
-    # is the plant-only test above. Here: bounded, and the palm goes where it is sent.
-    assert max(errors) < 0.08 and np.median(errors) < 0.04
+    # The target moves at up to the source's 1.7 m/s at plan switches (N = 8), the plant's
+    # impedance law lets its desired pose follow at 0.5 m/s, 10 m/s^2 (the twin's weld
+    # does not lag like that: docs/arm_hand.md); the tight checks are the law's own tests
+    # (tests/test_cartesian_impedance.py). Here: bounded, and the palm goes where it is sent.
+    assert max(errors) < 0.12 and np.median(errors) < 0.06
     assert max(angles) < math.radians(15.0)
     home_pos = u0[nu : nu + 3]
     final_pos, _ = palm_pose(model, state[-1, 1 : 1 + nq])

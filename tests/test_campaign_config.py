@@ -8,7 +8,14 @@ import pathlib
 import numpy as np
 import pytest
 
-from primpc_drake.experiments.config import CampaignConfig, ConditionConfig, campaign_from_mapping, load_campaign
+from primpc_drake.experiments.config import (
+    CampaignConfig,
+    ConditionConfig,
+    ExperimentConfig,
+    campaign_from_mapping,
+    campaign_from_text,
+    load_campaign,
+)
 from primpc_drake.experiments.trials import estimate_campaign, placement_offset, plan_trials, trial_config
 
 CAMPAIGNS = pathlib.Path(__file__).resolve().parents[1] / "campaigns"
@@ -69,8 +76,8 @@ def small(**overrides) -> dict:
         (small(conditions=[{"label": "x"}]), r"conditions\[0\].name: required"),
         (small(conditions=[{"name": "a"}, {"name": "a"}]), "duplicate names"),
         (small(conditions=[{"name": "a", "twin_mass_scale": 0}]), "twin_mass_scale must be a number > 0"),
-        (small(base={"controller": {"mpc": {"latency_s": "x"}}}), "base: controller.mpc.latency_s: expected float"),
-        (small(base={"plant": {"friction_scle": 1}}), r"base: plant: unknown field\(s\) \['friction_scle'\]"),
+        (small(base={"controller": {"mpc": {"latency_s": "x"}}}), "base.controller.mpc.latency_s: expected float"),
+        (small(base={"plant": {"friction_scle": 1}}), r"base.plant: unknown field\(s\) \['friction_scle'\]"),
         (
             small(experiments=[{"name": "e", "kind": "rotation_budget", "conditions": ["nope"]}]),
             r"names unknown condition\(s\) \['nope'\]",
@@ -102,6 +109,17 @@ def test_trial_configs_apply_the_condition_over_the_base():
     assert trial_config(campaign, campaign.condition("ours"), 0).controller.planner.optimizer.num_elites == 6
 
 
+def test_a_plant_mismatch_condition_changes_the_simulated_world_and_not_the_twin():
+    campaign = campaign_from_mapping(
+        small(conditions=[{"name": "slippery_heavy", "plant_friction_scale": 0.5, "plant_mass_scale": 1.5}])
+    )
+    config = trial_config(campaign, campaign.condition("slippery_heavy"), 0)
+    assert (config.plant.friction_scale, config.plant.mass_scale) == (0.5, 1.5)
+    assert (config.twin.friction_scale, config.twin.mass_scale) == (1.0, 1.0)
+    with pytest.raises(ValueError, match="plant_mass_scale must be a number > 0"):
+        campaign_from_mapping(small(conditions=[{"name": "a", "plant_mass_scale": 0}]))
+
+
 def test_placements_vary_within_the_disc_and_pair_trials_across_conditions():
     campaign = campaign_from_mapping(small(trials=40, placement_radius_m=0.0125))
     nominal = np.array(campaign.base.scene.object_offset_m)
@@ -123,7 +141,7 @@ def test_scene_default_placement_is_the_hand_scene_default():
     from primpc_drake.models.hand_scene import HandSceneConfig
     from primpc_drake.tasks.scenes import SceneConfig
 
-    assert SceneConfig().object_offset_m == HandSceneConfig().object_offset_m
+    assert tuple(SceneConfig().object_offset_m) == HandSceneConfig().object_offset_m
     with pytest.raises(ValueError, match="SceneConfig.object_offset_m"):
         SceneConfig(object_offset_m=(0.0, 0.0))
 
@@ -131,8 +149,13 @@ def test_scene_default_placement_is_the_hand_scene_default():
 @pytest.mark.parametrize("name", ["quick", "paper"])
 def test_shipped_campaigns_declare_every_paper_condition(name):
     campaign = load_campaign(CAMPAIGNS / f"{name}.yaml")
-    # quick.yaml adds one row beyond the paper's conditions: grasping with the paper's weights.
-    extra = {"grasp_ours_paper_w"} if name == "quick" else set()
+    # quick.yaml adds rows beyond the paper's conditions: grasping with the paper's weights,
+    # and reorientation against a plant whose prism is off (so the constraint has work).
+    extra = (
+        {"grasp_ours_paper_w", "reorient_mismatch_constraint", "reorient_mismatch_no_constraint"}
+        if name == "quick"
+        else set()
+    )
     assert {c.name for c in campaign.conditions} == PAPER_CONDITIONS | extra
     assert {e.kind for e in campaign.experiments} == {
         "rotation_budget",
@@ -165,10 +188,10 @@ def test_shipped_campaigns_declare_every_paper_condition(name):
     }
 
 
-def test_quick_campaign_fits_in_90_minutes_on_two_cores_and_paper_follows_the_protocol():
+def test_quick_campaign_fits_in_100_minutes_on_two_cores_and_paper_follows_the_protocol():
     quick = load_campaign(CAMPAIGNS / "quick.yaml")
     estimate = estimate_campaign(plan_trials(quick))
-    assert estimate.wall_s(cores=2) < 90 * 60
+    assert estimate.wall_s(cores=2) < 100 * 60
     paper = load_campaign(CAMPAIGNS / "paper.yaml")
     for name in ("ours_n350", "no_constraint", "size_45mm", "twin_mass_x0.5"):
         condition = paper.condition(name)
@@ -176,10 +199,15 @@ def test_quick_campaign_fits_in_90_minutes_on_two_cores_and_paper_follows_the_pr
     assert paper.trials_of(paper.condition("grasp_ours")) == 10
 
 
-def test_campaign_dataclasses_are_frozen():
-    campaign = CampaignConfig(name="x", conditions=(ConditionConfig(name="a"),))
-    with pytest.raises(AttributeError):
-        campaign.trials = 3  # type: ignore[misc]
+def test_campaign_configs_are_plain_dataclasses_that_round_trip_through_drakes_yaml():
+    from pydrake.common.yaml import yaml_dump_typed
+
+    campaign = CampaignConfig(
+        name="x",
+        conditions=[ConditionConfig(name="a", task_options={"w_pos": 2.0})],
+        experiments=[ExperimentConfig(name="e", kind="rotation_budget", conditions=["a"])],
+    )
+    assert campaign_from_text(yaml_dump_typed(campaign), "x.yaml") == campaign
 
 
 TASK_OPTIONS = {

@@ -8,15 +8,19 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from primpc_drake.diagrams.config import ControllerConfig, PlannerSettings, SimulationConfig
+from primpc_drake.diagrams.config import ControllerConfig, PlannerSettings, PlantConfig, SimulationConfig
 from primpc_drake.diagrams.simulation import build_simulation_diagram
 from primpc_drake.planning.optimizers import CemConfig
+from primpc_drake.systems.mujoco_plant import PERFECT_SENSING
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
 
 pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
 
+# Perfect sensing: the estimate is valid from its first tick (the default sensors'
+# 8 ms mocap latency would leave the first one empty).
 SMALL = SimulationConfig(
-    controller=ControllerConfig(planner=PlannerSettings(num_samples=16, optimizer=CemConfig(num_elites=3), nthread=2))
+    plant=PlantConfig(sensors=PERFECT_SENSING),
+    controller=ControllerConfig(planner=PlannerSettings(num_samples=16, optimizer=CemConfig(num_elites=3), nthread=2)),
 )
 
 

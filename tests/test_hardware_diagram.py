@@ -297,7 +297,7 @@ def test_a_fault_injected_in_the_hand_stops_the_simulation_with_the_drivers_mess
         _, measured = hw.log(simulator.get_context(), "joint_positions")
         late = t > 0.5
         assert np.median(np.abs(measured[late, 1:] - sent[late])) < 0.1  # gravity sag included
-        emulator.set_fault_bits(StatusBit.HIGH_TEMPERATURE_FAULT)  # seen at the next HAND_INFO poll (100 ms)
+        emulator.set_fault_bits(StatusBit.HIGH_TEMPERATURE_FAULT)  # seen at the next HAND_INFO poll (6 ms)
         result = simulator.AdvanceTo(3.0)  # the plain Simulator call
         context = simulator.get_context()
         assert result.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
@@ -317,7 +317,9 @@ def test_a_fault_injected_in_the_hand_stops_the_simulation_with_the_drivers_mess
 
 @pytest.mark.timeout(60)
 def test_the_cli_runner_reports_a_silenced_hand_as_a_fault():
-    safety = dataclasses.replace(RELAXED, position_timeout_s=0.05)
+    # The position watchdog is the one under test: the status-poll watchdog (which would
+    # also see a silent hand) gets a longer limit.
+    safety = dataclasses.replace(RELAXED, position_timeout_s=0.05, info_timeout_s=0.5)
     config = tiny_config(timing="off", pose="constant", safety=safety, seconds=3.0)
     result = run_hardware(
         config, emulate=True, on_started=lambda hw, emulator: emulator.silence()
@@ -338,6 +340,7 @@ def test_primpc_hardware_emulate_reports_rate_jitter_frames_and_tracking(capsys)
         [
             "hardware",
             "--emulate",
+            "--in-process",
             "--seconds",
             "1.0",
             "--samples",

@@ -73,7 +73,9 @@ def test_closed_loop_in_real_time(live):
 @pytest.mark.timeout(30)
 def test_silence_faults_in_real_time():
     bus = CanBusConfig("virtual", f"live-{uuid.uuid4().hex[:8]}")
-    safety = SafetyConfig(position_timeout_s=0.1, command_timeout_periods=100.0, startup_timeout_s=3.0)
+    safety = SafetyConfig(
+        position_timeout_s=0.1, command_timeout_periods=100.0, startup_timeout_s=3.0, info_timeout_s=0.5
+    )
     with AllegroHandEmulator(EmulatorConfig(bus=bus)) as emulator:
         emulator.start()
         driver = AllegroHandDriver(AllegroDriverConfig(bus=bus, safety=safety))

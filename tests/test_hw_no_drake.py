@@ -1,4 +1,8 @@
-"""The hardware layer imports neither Drake nor franky (optional) at import time."""
+"""The hardware layer imports neither Drake's systems nor franky (optional) at import time.
+
+The driver processes may use Drake's LCM message classes (``from drake import lcmt_*``,
+the pure-Python ``drake`` lcmtypes package), never ``pydrake``.
+"""
 
 import pathlib
 import re
@@ -10,9 +14,11 @@ import primpc_drake.hardware as hardware
 HARDWARE_DIR = pathlib.Path(hardware.__file__).parent
 
 
-def test_no_drake_import_in_hardware_sources():
-    pattern = re.compile(r"^\s*(import|from)\s+(pydrake|drake)\b", re.MULTILINE)
-    offenders = [p.name for p in HARDWARE_DIR.glob("*.py") if pattern.search(p.read_text())]
+def test_no_pydrake_import_in_hardware_sources():
+    pydrake = re.compile(r"^\s*(import|from)\s+pydrake\b", re.MULTILINE)
+    other_drake = re.compile(r"^\s*(import drake\b|from drake import (?!lcmt_))", re.MULTILINE)
+    offenders = [p.name for p in HARDWARE_DIR.glob("*.py") if pydrake.search(p.read_text())]
+    offenders += [p.name for p in HARDWARE_DIR.glob("*.py") if other_drake.search(p.read_text())]
     assert offenders == []
 
 
@@ -22,6 +28,21 @@ def test_importing_every_hardware_module_loads_no_drake():
         "import sys\n"
         + "".join(f"import {m}\n" for m in modules)
         + "bad = [m for m in sys.modules if m.split('.')[0] in ('pydrake', 'franky')]\n"
+        "assert not bad, bad\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+
+
+def test_the_allegro_driver_process_path_loads_no_pydrake():
+    code = (
+        "import sys\n"
+        "from primpc_drake.hardware.allegro_lcm_driver import AllegroLcmDriverConfig, decode_allegro_command\n"
+        "from drake import lcmt_allegro_command, lcmt_allegro_status\n"
+        "m = lcmt_allegro_command(); m.num_joints = 16; m.joint_position = [0.0] * 16\n"
+        "decode_allegro_command(lcmt_allegro_command.decode(m.encode()))\n"
+        "AllegroLcmDriverConfig()\n"
+        "bad = [m for m in sys.modules if m.split('.')[0] in ('pydrake', 'mujoco')]\n"
         "assert not bad, bad\n"
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)

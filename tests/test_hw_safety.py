@@ -241,7 +241,7 @@ def test_fault_bit_in_info_frame_faults(rig, bits, text):
         steps += 1
     status = rig.driver.status()
     assert status.state is DriverState.FAULTED and text in status.message
-    assert steps <= 40  # polled every 0.1 s = 34 periods
+    assert steps <= 5  # polled every 6 ms: seen within 6 ms + answer + one period (<= 20 ms)
     _assert_fault_shutdown(rig, mark)
 
 

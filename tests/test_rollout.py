@@ -8,7 +8,7 @@ import mujoco.rollout
 import numpy as np
 import pytest
 
-from primpc_drake.planning.rollout import FULLPHYSICS, RolloutEngine, state_slices
+from primpc_drake.planning.rollout import DEFAULT_CHUNK_SCHEDULE, FULLPHYSICS, RolloutEngine, chunk_ends, state_slices
 
 # A pusher on a rail and a free block resting on the floor: contacts in every step, so
 # the constraint solver (and with it qacc_warmstart) matters.
@@ -134,6 +134,34 @@ def test_violators_stop_at_the_end_of_their_chunk(pusher):
         np.testing.assert_array_equal(
             result.state[i, stop:], np.broadcast_to(result.state[i, stop - 1], (T - stop, result.state.shape[2]))
         )
+    survivors = ~result.violated
+    np.testing.assert_array_equal(result.state[survivors], reference.state[survivors])
+
+
+def test_the_default_schedule_is_fine_early_and_coarse_late():
+    assert DEFAULT_CHUNK_SCHEDULE == (2, 2, 2, 2, 2, 5, 5, 10)
+    np.testing.assert_array_equal(chunk_ends(DEFAULT_CHUNK_SCHEDULE, 50), [2, 4, 6, 8, 10, 15, 20, 30, 40, 50])
+    np.testing.assert_array_equal(chunk_ends(DEFAULT_CHUNK_SCHEDULE, 7), [2, 4, 6, 7])
+    np.testing.assert_array_equal(chunk_ends((10,), 25), [10, 20, 25])
+
+
+def test_default_schedule_stops_violators_at_its_chunk_ends_and_keeps_survivors_exact(pusher):
+    x0, u = initial_state(pusher), random_controls(seed=5)
+
+    def rail_past(states, sensors):
+        return states[..., SLIDE] > 0.05
+
+    with RolloutEngine(pusher, nthread=2) as engine:
+        assert engine.chunk_schedule == DEFAULT_CHUNK_SCHEDULE
+        reference = engine.run(x0, u)
+        result = engine.run(x0, u, constraint=rail_past)
+    crossing = reference.state[..., SLIDE] > 0.05
+    expected_step = np.where(crossing.any(axis=1), crossing.argmax(axis=1), -1)
+    np.testing.assert_array_equal(result.violation_step, expected_step)
+    assert result.violated.any() and not result.violated.all()
+    ends = chunk_ends(DEFAULT_CHUNK_SCHEDULE, T)  # 2, 4, 6, 8, 10, 15, 20, 30
+    stops = np.where(result.violated, ends[np.searchsorted(ends, expected_step + 1)], T)
+    assert result.steps_simulated == stops.sum()
     survivors = ~result.violated
     np.testing.assert_array_equal(result.state[survivors], reference.state[survivors])
 

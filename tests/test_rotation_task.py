@@ -115,3 +115,40 @@ def test_constraint_fires_when_the_object_really_falls(model):
 def test_bad_config_names_the_field(kw):
     with pytest.raises(ValueError, match=next(iter(kw))):
         RotationConfig(**kw)
+
+
+def _open_loop_turn_deg(model, cycle, seconds: float) -> tuple[float, float | None]:
+    from primpc_drake.primitives.gait_search import replay_targets
+
+    times = np.arange(0.0, seconds, 0.01)
+    start = cycle.nearest_phase(model.key("grasp").ctrl)
+    replay = replay_targets(model, cycle.at(start + cycle.rate_rad_s * times), 100.0)
+    return replay.rotation_deg, replay.drop_time_s
+
+
+def test_the_40mm_prism_keeps_the_shipped_cycle_and_other_sizes_get_their_own():
+    from primpc_drake.primitives.io import load_primitive
+    from primpc_drake.tasks.rotation import DEFAULT_GAIT_PRIMITIVE, RotationOptions, make_rotation
+    from primpc_drake.tasks.scenes import SceneConfig, hand_scene
+
+    shipped = load_primitive(DEFAULT_GAIT_PRIMITIVE).cycle
+    for af_m, same in ((0.040, True), (0.035, False), (0.045, False)):
+        _, space = make_rotation(hand_scene(SceneConfig(object_af_m=af_m), 0.01), RotationOptions())
+        cycle = space.primitive.cycle
+        assert np.array_equal(cycle.q, shipped.q) == same
+        assert cycle.period_rad == shipped.period_rad and cycle.rate_rad_s == shipped.rate_rad_s
+    _, kept = make_rotation(hand_scene(SceneConfig(object_af_m=0.045), 0.01), RotationOptions(cycle_for_size=False))
+    assert np.array_equal(kept.primitive.cycle.q, shipped.q)
+
+
+@pytest.mark.slow
+def test_a_cycle_made_for_the_45mm_prism_turns_it_further_open_loop_than_the_40mm_cycle():
+    from primpc_drake.primitives.io import load_primitive
+    from primpc_drake.primitives.rotation_primitive import cycle_for_prism
+    from primpc_drake.tasks.rotation import DEFAULT_GAIT_PRIMITIVE
+
+    model = hand_scene_with_grasp(HandSceneConfig(object_af_m=0.045))
+    own_deg, own_drop = _open_loop_turn_deg(model, cycle_for_prism(0.045), 6.0)
+    old_deg, _ = _open_loop_turn_deg(model, load_primitive(DEFAULT_GAIT_PRIMITIVE).cycle, 6.0)
+    assert own_drop is None
+    assert own_deg > 1.5 * old_deg > 0

@@ -13,7 +13,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
 from primpc_drake.core.quaternions import quat_from_rotvec, quat_mul
-from primpc_drake.systems.mujoco_plant import MujocoPlant, MujocoPlantConfig
+from primpc_drake.systems.mujoco_plant import PERFECT_SENSING, MujocoPlant, MujocoPlantConfig
 from primpc_drake.systems.state_estimator import StateEstimator, StateEstimatorConfig
 from primpc_drake.tasks.scenes import SceneConfig, hand_scene
 
@@ -100,7 +100,7 @@ def test_velocities_match_mujoco_on_a_simulated_motion():
     model = copy.copy(hand_scene(SceneConfig(), 0.002))
     model.opt.gravity[:] = 0.0
     builder = DiagramBuilder()
-    plant = builder.AddSystem(MujocoPlant(model, MujocoPlantConfig(0.003), "grasp"))
+    plant = builder.AddSystem(MujocoPlant(model, MujocoPlantConfig(0.003, sensors=PERFECT_SENSING), "grasp"))
     hold = model.key("grasp").ctrl.copy()
 
     class Sine(LeafSystem):

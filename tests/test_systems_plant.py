@@ -15,7 +15,7 @@ from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 
 from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.plan import Plan
-from primpc_drake.systems.mujoco_plant import MujocoPlant, MujocoPlantConfig, PlantSensorsConfig
+from primpc_drake.systems.mujoco_plant import PERFECT_SENSING, MujocoPlant, MujocoPlantConfig, PlantSensorsConfig
 from primpc_drake.systems.plan_message import PlanMessage
 from primpc_drake.systems.spline_trajectory_source import SplineTrajectorySource
 from primpc_drake.tasks.scenes import SceneConfig, hand_scene
@@ -37,7 +37,7 @@ def ramp_message(model: mujoco.MjModel) -> PlanMessage:
     return PlanMessage(Plan(0.0, np.array([0.0, 0.2]), knots, "linear", space), 1, 0.0, 0.0)
 
 
-def build(model, sensors=PlantSensorsConfig(), seed=0, log_period=0.001, plan=None):
+def build(model, sensors=PERFECT_SENSING, seed=0, log_period=0.001, plan=None):
     builder = DiagramBuilder()
     plant = builder.AddSystem(MujocoPlant(model, MujocoPlantConfig(PERIOD, sensors=sensors, seed=seed), "grasp"))
     low, high = model.actuator_ctrlrange.T
@@ -168,7 +168,7 @@ def test_latency_delays_visibility_and_dropouts_are_seeded():
 def test_non_finite_commands_keep_the_previous_command_and_ranges_are_enforced():
     model = plant_model()
     builder = DiagramBuilder()
-    plant = builder.AddSystem(MujocoPlant(model, MujocoPlantConfig(PERIOD), "grasp"))
+    plant = builder.AddSystem(MujocoPlant(model, MujocoPlantConfig(PERIOD, sensors=PERFECT_SENSING), "grasp"))
     bad = model.key("grasp").ctrl.copy()
     bad[0] = np.nan
     bad[1] = 1e3  # far above the range

@@ -1,5 +1,6 @@
-"""Arm-hand task: the weld-driven twin scene, the control layout and knot decoding, the
-cost on hand-made states (with the prism's symmetries), and the metrics on synthetic logs."""
+"""Arm-hand task: the weld-driven twin scene and the joint-level plant scene, the control
+layout and knot decoding, the cost on hand-made states (with the prism's symmetries and
+the fingertip term), and the metrics on synthetic logs."""
 
 import math
 
@@ -160,8 +161,35 @@ def test_cost_terms_match_hand_computation(twin):
     np.testing.assert_allclose(strict[:3], [0.0, w.w_world_pos * 1e-4, w.w_ee_pos * 4e-4], atol=1e-12)
     np.testing.assert_allclose(strict[3], (w.w_world_rot + w.w_ee_rot) * (math.pi / 3) ** 2, rtol=1e-9)
     terms = task.error_terms(sd)
-    assert set(terms) == {"world_pos", "world_rot", "ee_pos", "ee_rot"}
+    assert set(terms) == {"world_pos", "world_rot", "ee_pos", "ee_rot", "tips"}
     np.testing.assert_allclose(task.running_cost(None, sd, None), [task.stage_costs(sd).sum()])
+
+
+def test_fingertip_term_is_the_squared_gap_to_the_prism_surface(twin):
+    """w_tips sums, over the four tips, the squared distance from the tip to the prism
+    taken as a cylinder (radius AF/2 = 20 mm, half length 40 mm): 0 on or inside it."""
+    start = twin.key("home").qpos
+    p_obj, q_obj = start[0:3], start[3:7]
+    task = ArmHandTask(twin, ArmHandConfig(w_tips=30.0), start, designed_grasp_in_palm())
+    assert (task.prism_radius_m, task.prism_half_length_m) == pytest.approx((0.020, 0.040), abs=1e-6)
+    side = rotate(q_obj, np.array([1.0, 0.0, 0.0]))  # a flat's normal, world frame
+    axis = rotate(q_obj, np.array([0.0, 0.0, 1.0]))
+    layouts = [  # four tip positions each
+        [p_obj + 0.02 * side] * 4,  # on the surface: 0
+        [p_obj + 0.01 * side] * 4,  # inside: 0
+        [p_obj + 0.03 * side] * 3 + [p_obj],  # three tips 1 cm out: 3e-4
+        [p_obj + 0.06 * axis] * 4,  # 2 cm above the top face: 4 x 4e-4
+        [p_obj + 0.03 * side + 0.05 * axis] * 4,  # 1 cm out, 1 cm above: 4 x 2e-4
+    ]
+    sd = _sensordata(twin, *(np.tile(v, (len(layouts), 1)) for v in (p_obj, q_obj, p_obj + [0, 0, 0.1], q_obj)))
+    for k, name in enumerate(("ff", "mf", "rf", "th")):
+        sd[0, :, sensor_slice(twin, f"{name}_tip_pos")] = [tips[k] for tips in layouts]
+    gaps = task.error_terms(sd)["tips"][0]
+    np.testing.assert_allclose(gaps, [0.0, 0.0, 3e-4, 16e-4, 8e-4], atol=1e-9)  # the mesh is float32
+    no_tips = ArmHandTask(twin, ArmHandConfig(), start, designed_grasp_in_palm())
+    np.testing.assert_allclose(
+        task.stage_costs(sd) - no_tips.stage_costs(sd), 30.0 * task.error_terms(sd)["tips"], atol=1e-12
+    )
 
 
 def test_canonical_grasp_is_the_symmetric_copy_nearest_the_start(twin, made):
@@ -260,3 +288,24 @@ def test_registry_entry(twin):
     task, space = entry.make(twin, {"target_dy_m": -0.1, "action_space": "no_residual"})
     np.testing.assert_allclose(task.target_pos - task.p0, [0.0, -0.1, 0.1])
     assert space.dim == space.hand.inner.primitive.dim + 6
+
+
+def test_the_plant_scene_is_the_twin_with_a_joint_level_arm(twin):
+    """The plant's Panda is driven by torques (the impedance law), the twin's by the weld;
+    everything the estimator maps between them -- qpos/qvel layout, actuated joints, the
+    keyframe, the mocap body -- is the same."""
+    from primpc_drake.tasks.registry import get_task
+
+    plant = get_task("arm-hand").build_arm_plant(SceneConfig(), 0.001)
+    assert (plant.nq, plant.nv, plant.nu, plant.nmocap) == (twin.nq, twin.nv, twin.nu, twin.nmocap) == (30, 29, 23, 1)
+    np.testing.assert_array_equal(plant.actuator_trnid, twin.actuator_trnid)
+    np.testing.assert_array_equal(plant.key("home").qpos, twin.key("home").qpos)
+    np.testing.assert_array_equal(plant.key("home").mpos, twin.key("home").mpos)
+    assert plant.eq("ee_weld").active0 == 0 and twin.eq("ee_weld").active0 == 1
+    arm = [plant.actuator(f"arm/actuator{i + 1}") for i in range(7)]
+    assert [a.ctrlrange[1] for a in arm] == [87.0] * 4 + [12.0] * 3  # Franka joint torque limits, Nm
+    assert all(twin.actuator(f"arm/actuator{i + 1}").gainprm[0] == 0.0 for i in range(7))
+    # The hand is the same in both.
+    hand = [i for i in range(twin.nu) if twin.actuator(i).name.startswith("hand/")]
+    np.testing.assert_array_equal(plant.actuator_gainprm[hand], twin.actuator_gainprm[hand])
+    np.testing.assert_array_equal(plant.actuator_biasprm[hand], twin.actuator_biasprm[hand])

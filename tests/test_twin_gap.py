@@ -1,8 +1,10 @@
 """The twin replay gap: a twin with the plant's own settings replays a logged run exactly
-(so the measure has no floor of its own), the default 10 ms twin does not."""
+(so the measure has no floor of its own), the default 10 ms twin does not; compare_twins
+gives each twin's gap and step cost."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from primpc_drake.diagrams.config import (
@@ -12,9 +14,10 @@ from primpc_drake.diagrams.config import (
     SimulationConfig,
     TwinConfig,
 )
+from primpc_drake.models.perturb import BASELINE_TWIN_SETTINGS
 from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.sim.run import run_simulation
-from primpc_drake.sim.twin_gap import twin_replay_gap
+from primpc_drake.sim.twin_gap import STAGES, compare_twins, twin_replay_gap
 
 pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
 
@@ -33,7 +36,8 @@ def rotation_run(tmp_path_factory):
 
 
 def test_the_plants_own_settings_replay_the_run_and_the_default_twin_does_not(rotation_run):
-    exact = twin_replay_gap(rotation_run, TwinConfig(timestep_s=0.002), window_s=0.5, every_s=0.25)
+    plant_like = TwinConfig(timestep_s=0.002, **BASELINE_TWIN_SETTINGS)  # the plant's timestep and settings
+    exact = twin_replay_gap(rotation_run, plant_like, window_s=0.5, every_s=0.25)
     assert exact.windows == 3  # windows starting at 0, 0.25, 0.5 s fit in 1.2 s
     assert exact.twist_error_deg.max() < 1e-2 and exact.position_error_m.max() < 1e-5  # warmstart only
     default = twin_replay_gap(rotation_run, window_s=0.5, every_s=0.25)
@@ -45,3 +49,22 @@ def test_the_plants_own_settings_replay_the_run_and_the_default_twin_does_not(ro
 def test_bad_windows_are_refused(rotation_run):
     with pytest.raises(ValueError, match="window_s and every_s must be > 0"):
         twin_replay_gap(rotation_run, window_s=0.0)
+
+
+def test_compare_twins_gives_each_twins_gap_and_a_positive_cost_per_stage(rotation_run):
+    twins = {
+        "plant-like": TwinConfig(timestep_s=0.002, **BASELINE_TWIN_SETTINGS),
+        "default": TwinConfig(),
+    }
+    results = compare_twins(rotation_run, twins, repeats=2)
+    assert list(results) == ["plant-like", "default"]
+    exact = results["plant-like"].gap
+    assert exact.windows == 3 and exact.twist_error_deg.max() < 1e-2 and exact.timestep_s == 0.002
+    alone = twin_replay_gap(rotation_run, TwinConfig())
+    np.testing.assert_array_equal(results["default"].gap.twist_error_deg, alone.twist_error_deg)
+    for result in results.values():
+        assert set(result.stage_us) == set(STAGES) and result.stage_us["step"] > 0
+        assert 0 < result.cpu_us_per_step_min <= result.cpu_us_per_step
+        assert result.gap.contacts_per_step > 0  # the prism is held: contacts every step
+    # One simulated second costs five times the steps at 2 ms as at 10 ms.
+    assert results["plant-like"].cpu_us_per_simulated_s > results["default"].cpu_us_per_simulated_s

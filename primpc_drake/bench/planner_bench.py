@@ -17,8 +17,8 @@ mid-horizon, and the other half never. Median update time with termination (chun
 rollouts, violators dropped) over without (same constraint, checked after whole-horizon
 rollouts). Target <= 0.7. Each timed update follows a ``reset``, which reseeds the
 sampler, so every repetition evaluates the same samples; settings run round robin.
-``--chunk-sweep`` adds chunk sizes 5 / 10 / 25 (the measurement behind
-``rollout.DEFAULT_CHUNK_STEPS``).
+Rows: the default chunk schedule (``rollout.DEFAULT_CHUNK_SCHEDULE``) and fixed chunks
+of 10 steps (the former default); ``--chunk-sweep`` adds fixed chunks of 2 / 5 / 25.
 
 Times are wall clock and process CPU time (all threads); on a shared machine the CPU
 ratio is the steadier one. Per-step cost is far from uniform (a step with many contacts
@@ -34,7 +34,8 @@ depends on the commands, which the bare baseline shares). Cost: squared qpos dev
 from the start, summed over the horizon.
 
 Scene: ``primpc_drake.models.grasp.hand_scene_with_grasp`` at dt = 10 ms, from the
-``grasp`` keyframe.
+``grasp`` keyframe, with the default twin's settings (``--twin-settings baseline``: the
+scene's own, as before issue 17).
 """
 
 from __future__ import annotations
@@ -55,7 +56,7 @@ from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.planning.action_spaces import PrimitiveResidualSpace
 from primpc_drake.planning.optimizers import OPTIMIZERS, CemConfig, optimizer_config
 from primpc_drake.planning.planner import PlannerConfig, SamplingPlanner
-from primpc_drake.planning.rollout import DEFAULT_CHUNK_STEPS, FULLPHYSICS, state_slices
+from primpc_drake.planning.rollout import DEFAULT_CHUNK_SCHEDULE, FULLPHYSICS, chunk_ends, state_slices
 from primpc_drake.planning.task import Task
 from primpc_drake.primitives.primitive import Primitive
 
@@ -102,15 +103,29 @@ class HoldObjectTask(Task):
         return first_half & (self.height_change(state) > self._limit)
 
 
-def load_scene() -> Scene:
+def load_scene(twin_settings: str = "default") -> Scene:
+    """The scene with the twin settings of ``TwinConfig()`` (``default``) or the scene's
+    own (``baseline``, ``models.perturb.BASELINE_TWIN_SETTINGS``)."""
+    from primpc_drake.diagrams.config import TwinConfig
     from primpc_drake.models.grasp import hand_scene_with_grasp
     from primpc_drake.models.hand_scene import HandSceneConfig
+    from primpc_drake.models.perturb import BASELINE_TWIN_SETTINGS, with_twin_settings
 
     model = hand_scene_with_grasp(HandSceneConfig(object_af_m=0.040, timestep_s=TIMESTEP_S))
+    if twin_settings not in ("default", "baseline"):
+        raise ValueError(f"twin_settings must be 'default' or 'baseline', got {twin_settings!r}")
+    twin = TwinConfig()
+    settings = (
+        dict(BASELINE_TWIN_SETTINGS)
+        if twin_settings == "baseline"
+        else {name: getattr(twin, name) for name in BASELINE_TWIN_SETTINGS}
+    )
+    model = with_twin_settings(model, **settings)
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("grasp").id)
     mujoco.mj_forward(model, data)
-    return Scene("Allegro + 40 mm hex prism (grasp keyframe)", model, _full_state(model, data), data.ctrl.copy())
+    name = f"Allegro + 40 mm hex prism (grasp keyframe), {twin_settings} twin settings"
+    return Scene(name, model, _full_state(model, data), data.ctrl.copy())
 
 
 def _full_state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
@@ -224,8 +239,24 @@ def calibrate_height_limit(scene: Scene, space, samples: int, nthread: int, seed
     return float(np.median(first_half.max(axis=1)))
 
 
+def _schedule(chunk_steps: int | None) -> tuple[int, ...]:
+    return DEFAULT_CHUNK_SCHEDULE if chunk_steps is None else (chunk_steps,)
+
+
+def _label(chunk_steps: int | None) -> str:
+    """A chunk setting as a table cell: ``10``, or the default schedule ``2x5, 5x2, 10``."""
+    if chunk_steps is not None:
+        return str(chunk_steps)
+    runs, sizes = [], list(DEFAULT_CHUNK_SCHEDULE)
+    while sizes:
+        count = next((i for i, size in enumerate(sizes) if size != sizes[0]), len(sizes))
+        runs.append(f"{sizes[0]}x{count}" if count > 1 else f"{sizes[0]}")
+        sizes = sizes[count:]
+    return "schedule " + ", ".join(runs)
+
+
 def termination_table(
-    scene: Scene, space, samples: int, nthread: int, repeats: int, seed: int, chunk_sizes: Sequence[int]
+    scene: Scene, space, samples: int, nthread: int, repeats: int, seed: int, chunk_sizes: Sequence[int | None]
 ) -> list[str]:
     limit = calibrate_height_limit(scene, space, samples, nthread, seed)
     task = HoldObjectTask(scene.model, scene.state, height_limit_m=limit)
@@ -246,22 +277,23 @@ def termination_table(
         def oracle(planner: SamplingPlanner) -> None:
             # The steps a terminated run takes (violators up to the end of their chunk),
             # as plain rollouts: what termination costs without any chunk machinery.
-            chunk = planner.config.chunk_steps
+            ends = chunk_ends(_schedule(planner.config.chunk_steps), steps)
             result = planner.last_result
-            stop = np.where(result.violated, (result.violation_step // chunk + 1) * chunk, steps).clip(max=steps)
+            chunk_end = ends[np.searchsorted(ends, result.violation_step + 1).clip(max=ends.size - 1)]
+            stop = np.where(result.violated, chunk_end, steps)
             for nstep in np.unique(stop):
                 bare_rollout(np.flatnonzero(stop == nstep), int(nstep))
 
         jobs = [
             (
-                f"{'no termination' if c == steps else 'termination'} | {c}",
+                f"{'no termination' if c == steps else 'termination'} | {_label(c)}",
                 planner,
                 lambda p=planner: (p.reset(0.0, scene.ctrl), p.update(0.0, scene.state)),
             )
             for c, planner in zip(chunks, planners)
         ]
         jobs += [
-            (f"oracle: same steps, bare rollouts | {p.config.chunk_steps}", None, lambda p=p: oracle(p))
+            (f"oracle: same steps, bare rollouts | {_label(p.config.chunk_steps)}", None, lambda p=p: oracle(p))
             for p in planners[1:]
         ]
         jobs.append(("bound: survivors alone, bare | -", None, lambda: bare_rollout(np.flatnonzero(~violated), steps)))
@@ -314,9 +346,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=[n for n, _ in OPTIMIZERS.values()],
         help="optimisers of table 1 (default: all)",
     )
+    parser.add_argument(
+        "--twin-settings",
+        choices=["default", "baseline"],
+        default="default",
+        help="the twin's settings: TwinConfig()'s, or the scene's own (before issue 17)",
+    )
     args = parser.parse_args(argv)
 
-    scene = load_scene()
+    scene = load_scene(args.twin_settings)
     space = synthetic_space(scene.model, scene.ctrl)
     print(f"# planner benchmark: {scene.name}")
     print(
@@ -326,7 +364,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(machine_info(args.nthread))
     print("\n## planner update vs bare rollout (target ratio <= 1.03)")
     print("\n".join(overhead_table(scene, space, args.samples, args.nthread, args.repeats, args.seed, args.optimizers)))
-    chunks = (5, 10, 25) if args.chunk_sweep else (DEFAULT_CHUNK_STEPS,)
+    chunks = (None, 2, 5, 10, 25) if args.chunk_sweep else (None, 10)
     print("\n## early termination, half the rollouts violate by mid-horizon (target ratio <= 0.7)")
     print(
         "\n".join(

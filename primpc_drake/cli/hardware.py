@@ -1,5 +1,13 @@
 """``primpc hardware``: the hardware diagram on the hand (or its emulator), from the
-command line; ``sim.hardware_run`` runs it and reports."""
+command line; ``sim.hardware_run`` runs it and reports.
+
+Default (the Drake way): this process is the controller and speaks LCM to the driver
+processes. With ``--emulate`` it first starts ``primpc driver emulator`` (``--fault
+KIND@TIME`` passed on) and ``primpc driver allegro`` as child processes and stops them
+all at the end, on Ctrl-C or on a fault; without it the drivers must already run
+(``primpc driver allegro`` on the rig). ``--in-process`` is the older single-process
+loop (driver thread and emulator in this process, 50 ms watchdog under ``--emulate``).
+"""
 
 from __future__ import annotations
 
@@ -27,7 +35,7 @@ def _config_from_args(args: argparse.Namespace):
     if args.emulate:
         config = emulation_config(config)
     timeout_ms = args.position_timeout_ms
-    if timeout_ms is None and args.emulate:
+    if timeout_ms is None and args.emulate and args.in_process:
         timeout_ms = EMULATE_POSITION_TIMEOUT_MS
     if timeout_ms is not None:
         safety = dataclasses.replace(config.driver.safety, position_timeout_s=timeout_ms / 1000.0)
@@ -45,7 +53,35 @@ def _hardware(args: argparse.Namespace) -> int:
 
     if args.json is not None:  # before the hand is driven: a run's metrics must have somewhere to go
         check_output_file(args.json, "--json")
+    if not (isinstance(args.rt_priority, int) and 0 <= args.rt_priority <= 99):
+        raise ValueError(f"--rt-priority must be 0..99, got {args.rt_priority}")
+    if not args.in_process and (args.meshcat or args.meshcat_port is not None):
+        raise ValueError("--meshcat works with --in-process only so far (the LCM controller has no live view yet)")
+    if args.fault and not args.emulate:
+        raise ValueError("--fault needs --emulate (faults are injected by the emulated hand)")
+    if args.fault and args.in_process:
+        raise ValueError("--fault works with the process layout; drop --in-process")
+    if args.fault:
+        from primpc_drake.hardware.emulator_process import parse_fault
+
+        for fault in args.fault:
+            parse_fault(fault)
     config = _config_from_args(args)
+    if not args.in_process:
+        from primpc_drake.sim.hardware_run import format_process_report, run_hardware_processes
+
+        if not args.emulate:
+            print(
+                f"controller on LCM {args.lcm_url or 'udpm://239.255.76.67:7667?ttl=0'}: expects `primpc driver "
+                f"allegro` running (object pose: {config.object_pose.source})",
+                file=sys.stderr,
+            )
+        result = run_hardware_processes(
+            config, emulate=args.emulate, lcm_url=args.lcm_url, faults=tuple(args.fault), rt_priority=args.rt_priority
+        )
+        print(format_process_report(result.metrics))
+        _write_metrics(args.json, result.metrics)
+        return {"completed": 0, "stopped": 0, "faulted": 1, "interrupted": 130}[result.status]
     if not args.emulate:
         print(
             f"driving the hand on CAN {config.driver.bus.interface}:{config.driver.bus.channel} "
@@ -54,12 +90,16 @@ def _hardware(args: argparse.Namespace) -> int:
         )
     result = run_hardware(config, emulate=args.emulate, meshcat=live_meshcat_from_args(args))
     print(format_report(result.metrics, args.emulate))
-    if args.json is not None:
-        path = pathlib.Path(args.json)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(result.metrics, indent=2, default=str))
-        print(f"metrics: {path}")
+    _write_metrics(args.json, result.metrics)
     return {"completed": 0, "stopped": 0, "faulted": 1, "interrupted": 130}[result.status]
+
+
+def _write_metrics(json_path, metrics: dict) -> None:
+    if json_path is not None:
+        path = pathlib.Path(json_path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(metrics, indent=2, default=str))
+        print(f"metrics: {path}")
 
 
 def add_hardware_parser(subparsers) -> argparse.ArgumentParser:
@@ -96,6 +136,29 @@ def add_hardware_parser(subparsers) -> argparse.ArgumentParser:
         help="object pose source (--emulate default: fake_udp)",
     )
     parser.add_argument("--json", default=None, help="also write the metrics as JSON to this file")
+    parser.add_argument(
+        "--in-process",
+        action="store_true",
+        help="the older single-process loop (driver thread, emulator and planner share one GIL)",
+    )
+    parser.add_argument(
+        "--fault",
+        action="append",
+        default=[],
+        metavar="KIND@TIME",
+        help="with --emulate: the emulated hand injects KIND at TIME s after its stream starts "
+        "(kinds: see `primpc driver emulator --help`)",
+    )
+    parser.add_argument(
+        "--lcm-url", default=None, help="LCM URL of the drivers (default: Drake's; private with --emulate)"
+    )
+    parser.add_argument(
+        "--rt-priority",
+        type=int,
+        default=50,
+        help="with --emulate: SCHED_FIFO priority of the emulator and driver processes (default 50; needs root, "
+        "else normal scheduling; 0: off)",
+    )
     add_meshcat_arguments(parser)
     parser.set_defaults(func=_hardware)
     return parser

@@ -35,6 +35,8 @@ def _bench(args: argparse.Namespace) -> int:
         from primpc_drake.bench.diagram_bench import main as bench_main
     elif args.what == "twin":
         from primpc_drake.bench.twin_bench import main as bench_main
+    elif args.what == "closed-loop":
+        from primpc_drake.bench.closed_loop_bench import main as bench_main
     else:
         from primpc_drake.bench.planner_bench import main as bench_main
     return bench_main(args.rest)
@@ -150,12 +152,15 @@ def build_parser() -> argparse.ArgumentParser:
     from primpc_drake.cli.hardware import add_hardware_parser
 
     add_hardware_parser(commands)
+    from primpc_drake.cli.driver import add_driver_parser
+
+    add_driver_parser(commands)
     from primpc_drake.cli.campaign import add_campaign_parser
 
     add_campaign_parser(commands)
 
     bench = commands.add_parser("bench", help="benchmarks (scene step cost, planner overhead)")
-    bench.add_argument("what", choices=["scene", "planner", "diagram", "twin"])
+    bench.add_argument("what", choices=["scene", "planner", "diagram", "twin", "closed-loop"])
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="options passed to the benchmark (see its --help)")
     bench.set_defaults(func=_bench)
     return parser

@@ -21,22 +21,23 @@ Example (``primpc sim hold --config my.yaml``)::
       mpc: {timing: simulated, latency_s: 0.038}
 """
 
-from __future__ import annotations
-
+import copy
 import dataclasses
-import functools
 import math
 import os
 import types
 import typing
 from collections.abc import Mapping
 
+from primpc_drake.core import config_checks as checks
 from primpc_drake.core.paths import read_text_file
 from primpc_drake.core.yaml_text import check_yaml_text
+from primpc_drake.models.cartesian_impedance import CartesianImpedanceConfig
+from primpc_drake.models.perturb import COLLISION_FILTERS, CONES, INTEGRATORS
+from primpc_drake.planning.ensemble import check_risk
 from primpc_drake.planning.optimizers import OPTIMIZERS, CemConfig, OptimizerConfig
 from primpc_drake.planning.planner import PlannerConfig
 from primpc_drake.planning.spline import Interpolation
-from primpc_drake.systems import config_checks as checks
 from primpc_drake.systems.mujoco_plant import PlantSensorsConfig
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
 from primpc_drake.systems.spline_trajectory_source import SplineTrajectorySourceConfig
@@ -44,8 +45,8 @@ from primpc_drake.systems.state_estimator import StateEstimatorConfig
 from primpc_drake.tasks.scenes import SceneConfig
 
 
-@dataclasses.dataclass(frozen=True)
-class PlantConfig:
+@dataclasses.dataclass
+class PlantConfig(checks.Config):
     """The simulated robot: its MuJoCo timestep (s), object mismatch factors, solver
     iterations (0: the scene's) and sensors."""
 
@@ -54,29 +55,89 @@ class PlantConfig:
     mass_scale: float = 1.0
     solver_iterations: int = 0
     sensors: PlantSensorsConfig = dataclasses.field(default_factory=PlantSensorsConfig)
+    # Tasks with an arm (arm-hand): "impedance", joint-level Panda dynamics under the
+    # Franka's Cartesian impedance law (the plant then steps at arm_impedance.period_s);
+    # "mocap_weld", the twin's welded palm. Hand-only tasks ignore both.
+    arm: str = "impedance"
+    arm_impedance: CartesianImpedanceConfig = dataclasses.field(default_factory=CartesianImpedanceConfig)
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         checks.positive(self, "timestep_s", "friction_scale", "mass_scale")
         checks.integer(self, "solver_iterations", 0)
+        checks.one_of(self, "arm", ("impedance", "mocap_weld"))
 
 
-@dataclasses.dataclass(frozen=True)
-class TwinConfig:
+@dataclasses.dataclass
+class TwinEnsembleConfig(checks.Config):
+    """Robust rollouts (``planning.ensemble``): ``num_twins`` twins in all (0 or 1: off) --
+    the twin of :class:`TwinConfig` and ``num_twins - 1`` more whose object friction and
+    mass factors are drawn uniformly from the ranges and whose prism size is the scene's
+    +- up to ``object_af_spread_m``; the planner's N rollouts are spread over them and a
+    candidate's costs reduced by ``risk`` (mean | worst | cvar, over the worst
+    ``cvar_fraction`` of twins). ``seed``: the draw (the same twins every run)."""
+
+    num_twins: int = 0
+    friction_scale_range: list[float] = dataclasses.field(default_factory=lambda: [0.5, 1.5])
+    mass_scale_range: list[float] = dataclasses.field(default_factory=lambda: [0.5, 1.5])
+    object_af_spread_m: float = 0.0
+    risk: str = "mean"
+    cvar_fraction: float = 0.25
+    seed: int = 0
+
+    def check(self) -> None:
+        checks.integer(self, "num_twins", 0, 64)
+        for name in ("friction_scale_range", "mass_scale_range"):
+            checks.length(self, name, 2)
+            low, high = getattr(self, name)
+            if not 0.0 < low <= high:
+                raise ValueError(
+                    f"TwinEnsembleConfig.{name} must be [low, high] with 0 < low <= high, got {[low, high]}"
+                )
+        if not (isinstance(self.object_af_spread_m, int | float) and 0.0 <= self.object_af_spread_m <= 0.005):
+            raise ValueError(
+                f"TwinEnsembleConfig.object_af_spread_m must be in [0, 0.005] m, got {self.object_af_spread_m!r}"
+            )
+        check_risk("TwinEnsembleConfig", self.risk, self.cvar_fraction)
+        checks.integer(self, "seed", 0)
+
+
+@dataclasses.dataclass
+class TwinConfig(checks.Config):
     """The planner's MuJoCo twin: timestep (s), object factors, solver iterations (0: the
-    scene's)."""
+    scene's), and its own physics settings (``models.perturb.with_twin_settings``: which
+    geom pairs collide, friction cone, impratio, line-search and CCD iterations, solver
+    tolerance, 0: the scene's; the integrator), chosen by ``primpc bench twin``
+    (docs/twin_performance.md). ``models.perturb.BASELINE_TWIN_SETTINGS``: the scene's own."""
 
     timestep_s: float = 0.01
     friction_scale: float = 1.0
     mass_scale: float = 1.0
     solver_iterations: int = 0
+    collisions: str = "all"
+    cone: str = "elliptic"
+    impratio: float = 5.0
+    ls_iterations: int = 0
+    ccd_iterations: int = 0
+    solver_tolerance: float = 1e-3
+    integrator: str = "euler"
+    ensemble: TwinEnsembleConfig = dataclasses.field(default_factory=TwinEnsembleConfig)
 
-    def __post_init__(self) -> None:
-        checks.positive(self, "timestep_s", "friction_scale", "mass_scale")
+    def check(self) -> None:
+        checks.positive(self, "timestep_s", "friction_scale", "mass_scale", "impratio")
         checks.integer(self, "solver_iterations", 0)
+        checks.one_of(self, "collisions", COLLISION_FILTERS)
+        checks.one_of(self, "cone", tuple(CONES))
+        checks.integer(self, "ls_iterations", 0)
+        checks.integer(self, "ccd_iterations", 0)
+        checks.one_of(self, "integrator", tuple(INTEGRATORS))
+        if not (isinstance(self.solver_tolerance, int | float) and 0.0 <= self.solver_tolerance < 1.0):
+            raise ValueError(
+                f"TwinConfig.solver_tolerance must be in [0, 1) (0: the scene's), got {self.solver_tolerance!r}"
+            )
 
 
-@dataclasses.dataclass(frozen=True)
-class PlannerSettings:
+@dataclasses.dataclass
+class PlannerSettings(checks.Config):
     """``PlannerConfig`` as YAML fields (seed: the run's seed). ``optimizer``: which one and
     its own knobs, a tagged union (``optimizer: !MppiConfig {temperature: 0.1}``; untagged:
     CEM). ``nthread`` 0: all cores; ``chunk_steps`` 0: the planner's default."""
@@ -91,7 +152,7 @@ class PlannerSettings:
     nthread: int = 0
     chunk_steps: int = 0
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         checks.one_of(self, "interpolation", tuple(i.value for i in Interpolation))
         checks.positive(self, "horizon_s", "failure_cost")
         # Upper bounds: beyond them an update would not fit in memory or in a lifetime.
@@ -120,8 +181,8 @@ class PlannerSettings:
         )
 
 
-@dataclasses.dataclass(frozen=True)
-class ControllerConfig:
+@dataclasses.dataclass
+class ControllerConfig(checks.Config):
     """The controller subdiagram (the part shared by simulation and hardware)."""
 
     estimator: StateEstimatorConfig = dataclasses.field(default_factory=StateEstimatorConfig)
@@ -130,8 +191,8 @@ class ControllerConfig:
     source: SplineTrajectorySourceConfig = dataclasses.field(default_factory=SplineTrajectorySourceConfig)
 
 
-@dataclasses.dataclass(frozen=True)
-class LoggingConfig:
+@dataclasses.dataclass
+class LoggingConfig(checks.Config):
     """What a run writes: state log period (s), plots, the Meshcat replay (frames/s)."""
 
     period_s: float = 0.01
@@ -139,12 +200,12 @@ class LoggingConfig:
     replay: bool = True
     replay_fps: float = 30.0
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         checks.positive(self, "period_s", "replay_fps")
 
 
-@dataclasses.dataclass(frozen=True)
-class RunConfig:
+@dataclasses.dataclass
+class RunConfig(checks.Config):
     """What every closed-loop run has, simulated or on the hand: the task and its options
     (``task_options`` go to the task's factory, see ``tasks.registry``), the scene the
     twin is built from, the twin, the controller subdiagram, the seed (planner and sensor
@@ -159,7 +220,7 @@ class RunConfig:
     twin: TwinConfig = dataclasses.field(default_factory=TwinConfig)
     controller: ControllerConfig = dataclasses.field(default_factory=ControllerConfig)
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         checks.positive(self, "duration_s")
         checks.integer(self, "seed", 0)
         check_task_name(self, "task")
@@ -168,7 +229,7 @@ class RunConfig:
             raise ValueError(f"{type(self).__name__}.duration_s must be >= {MIN_DURATION_S} s, got {self.duration_s!r}")
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass
 class SimulationConfig(RunConfig):
     """One closed-loop simulation: a :class:`RunConfig` plus the simulated robot (``plant``:
     its timestep, mismatch factors and sensors) and what the run folder gets (``logging``)."""
@@ -220,74 +281,8 @@ def check_task_selection(config: object) -> None:
 _SCALARS = (bool, int, float, str)
 
 
-def _resolved_fields(cls: type) -> list[tuple[str, object]]:
-    hints = typing.get_type_hints(cls)
-    return [(f.name, hints[f.name]) for f in dataclasses.fields(cls) if f.init]
-
-
-def _mirror_type(tp: object) -> object:
-    if dataclasses.is_dataclass(tp):
-        return _mirror(tp)
-    origin, args = typing.get_origin(tp), typing.get_args(tp)
-    if origin is tuple:
-        return list[_mirror_type(args[0])]
-    if origin in (list, dict):
-        return origin[tuple(_mirror_type(a) for a in args)] if origin is dict else list[_mirror_type(args[0])]
-    if origin in (typing.Union, types.UnionType):
-        return typing.Union[tuple(_mirror_type(a) for a in args)]  # noqa: UP007
-    return tp
-
-
-@functools.cache
-def _mirror(cls: type) -> type:
-    """A mutable dataclass with ``cls``'s fields and resolved, YAML-loadable types."""
-    originals = {f.name: f for f in dataclasses.fields(cls)}
-
-    def default(name: str):  # cls's own defaults: a tag that picks another union member gets them
-        field = originals[name]
-        if field.default_factory is not dataclasses.MISSING:
-            return dataclasses.field(default_factory=lambda: _to_mirror(field.default_factory()))
-        value = None if field.default is dataclasses.MISSING else _to_mirror(field.default)
-        return (
-            dataclasses.field(default_factory=lambda: value)
-            if isinstance(value, list | dict)
-            else dataclasses.field(default=value)
-        )
-
-    fields = [(name, _mirror_type(tp), default(name)) for name, tp in _resolved_fields(cls)]
-    # The same name as cls: a tagged union's YAML tag is the class name (!MppiConfig).
-    return dataclasses.make_dataclass(cls.__name__, fields)
-
-
-def _to_mirror(value: object) -> object:
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        mirror = _mirror(type(value))()
-        for name, _ in _resolved_fields(type(value)):
-            setattr(mirror, name, _to_mirror(getattr(value, name)))
-        return mirror
-    if isinstance(value, tuple | list):
-        return [_to_mirror(v) for v in value]
-    if isinstance(value, dict):
-        return {k: _to_mirror(v) for k, v in value.items()}
-    return value
-
-
-def _from_mirror(mirror: object, cls: type, path: str) -> object:
-    kwargs = {}
-    for name, tp in _resolved_fields(cls):
-        value = getattr(mirror, name)
-        if dataclasses.is_dataclass(tp):
-            value = _from_mirror(value, tp, f"{path}{name}.")
-        elif dataclasses.is_dataclass(value) and _union_members(tp):
-            value = _from_mirror(value, _union_members(tp)[type(value).__name__], f"{path}{name}.")
-        elif typing.get_origin(tp) is tuple:
-            value = tuple(value)
-        kwargs[name] = value
-    try:
-        return cls(**kwargs)
-    except (TypeError, ValueError) as exc:
-        where = path.rstrip(".") or "(top level)"
-        raise ValueError(f"{where}: {exc}") from None
+def _field_types(cls: type) -> dict[str, object]:
+    return {f.name: f.type for f in dataclasses.fields(cls) if f.init}
 
 
 def _union_members(tp: object) -> dict[str, type]:
@@ -302,47 +297,75 @@ _MOVED = {("PlannerSettings", "num_elites"): "controller.planner.optimizer: !Cem
 
 
 def _scalar_ok(value: object, tp: object) -> bool:
+    """What Drake's loader would take for ``tp`` (YAML 1.1 reads ``1e-3`` as text)."""
+    if typing.get_origin(tp) in (typing.Union, types.UnionType):
+        return any(_scalar_ok(value, a) for a in typing.get_args(tp) if a is not type(None))
+    if isinstance(value, bool):
+        return tp is bool
     if tp is float:
-        if isinstance(value, bool):
-            return False
-        if isinstance(value, int | float):
-            return True
         if isinstance(value, str):
             try:
                 float(value)
             except ValueError:
                 return False
             return True
-        return False
+        return isinstance(value, int | float)
     if tp is int:
-        if isinstance(value, bool):
-            return False
-        if isinstance(value, float):
-            return value.is_integer()
         if isinstance(value, str):
             try:
                 int(value)
             except ValueError:
                 return False
             return True
-        return isinstance(value, int)
-    if tp is bool:
-        return isinstance(value, bool)
+        return isinstance(value, int) or (isinstance(value, float) and value.is_integer())
     if tp is str:
         return isinstance(value, str)
-    return True
+    return tp is not bool
 
 
-def _check_document(document: object, cls: type, path: str, union_member: bool = False) -> None:
-    """Unknown keys and wrongly typed values, each named by its dotted path."""
-    where = path.rstrip(".") or "the top level"
+def _check_value(value: object, tp: object, here: str) -> None:
+    members = _union_members(tp)
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if value is None and type(None) in args:
+        return
+    if dataclasses.is_dataclass(tp):
+        _check_document(value, tp, here)
+    elif members:
+        if not isinstance(value, Mapping):
+            raise ValueError(
+                f"{here}: expected a mapping, tagged with one of {['!' + m for m in members]}, got {value!r}"
+            )
+        tag = str(value.get("_tag", "!" + next(iter(members))))[1:]
+        if tag not in members:
+            raise ValueError(f"{here}: unknown tag !{tag}; one of {['!' + m for m in members]}")
+        _check_document(value, members[tag], here, union_member=True)
+    elif origin is list:
+        if not isinstance(value, list):
+            raise ValueError(f"{here}: expected a list, got {value!r}")
+        for i, item in enumerate(value):
+            _check_value(item, args[0], f"{here}[{i}]")
+    elif origin is dict:
+        if not isinstance(value, Mapping):
+            raise ValueError(f"{here}: expected a mapping, got {value!r}")
+        for key, item in value.items():
+            if not isinstance(item, _SCALARS) or not _scalar_ok(item, args[1]):
+                raise ValueError(f"{here}.{key}: expected a number, bool or string, got {item!r}")
+    elif not isinstance(value, _SCALARS) or not _scalar_ok(value, tp):
+        name = getattr(tp, "__name__", None) or " or ".join(a.__name__ for a in args if a is not type(None))
+        raise ValueError(f"{here}: expected {name}, got {value!r}")
+
+
+def _check_document(document: object, cls: type, path: str = "", union_member: bool = False) -> None:
+    """Unknown keys, missing required keys and wrongly typed values, each named by its
+    dotted path -- Drake's loader would refuse them too, without the path."""
+    where = path or "the top level"
     if not isinstance(document, Mapping):
         raise ValueError(f"{where}: expected a mapping of {cls.__name__} fields, got {document!r}")
-    fields = dict(_resolved_fields(cls))
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     if "_tag" in document and not union_member:
         raise ValueError(
             f"{where}: a tag ({document['_tag']}) belongs only on a choice of types "
-            "(controller.planner.optimizer), not on a {cls.__name__}"
+            f"(controller.planner.optimizer), not on a {cls.__name__}"
         )
     unknown = sorted(set(document) - set(fields) - {"_tag"})
     if unknown:
@@ -351,75 +374,47 @@ def _check_document(document: object, cls: type, path: str, union_member: bool =
             f"{where}: unknown field(s) {unknown} for {cls.__name__}; known: {sorted(fields)}"
             + (f" ({'; '.join(moved)})" if moved else "")
         )
-    for name, value in document.items():
-        if name == "_tag":
-            continue
-        tp, here = fields[name], f"{path}{name}"
-        members = _union_members(tp)
-        if dataclasses.is_dataclass(tp):
-            _check_document(value, tp, here + ".")
-        elif members and not isinstance(value, Mapping):
-            raise ValueError(
-                f"{here}: expected a mapping, tagged with one of {['!' + m for m in members]}, got {value!r}"
-            )
-        elif members:
-            tag = str(value.get("_tag", "!" + next(iter(members))))[1:]
-            if tag not in members:
-                raise ValueError(f"{here}: unknown tag !{tag}; one of {['!' + m for m in members]}")
-            _check_document(value, members[tag], here + ".", union_member=True)
-        elif tp in _SCALARS:
-            if not _scalar_ok(value, tp):
-                raise ValueError(f"{here}: expected {tp.__name__}, got {value!r}")
-        elif typing.get_origin(tp) is tuple:
-            if not isinstance(value, list):
-                raise ValueError(f"{here}: expected a list, got {value!r}")
-            for i, item in enumerate(value):
-                item_type = typing.get_args(tp)[0]
-                if item_type in _SCALARS and not _scalar_ok(item, item_type):
-                    raise ValueError(f"{here}[{i}]: expected {item_type.__name__}, got {item!r}")
-        elif typing.get_origin(tp) is dict:
-            if not isinstance(value, Mapping):
-                raise ValueError(f"{here}: expected a mapping, got {value!r}")
-            for key, item in value.items():
-                if not isinstance(item, _SCALARS):
-                    raise ValueError(f"{here}.{key}: expected a number, bool or string, got {item!r}")
+    for name, field in fields.items():
+        here = f"{path}.{name}" if path else name
+        if name in document:
+            _check_value(document[name], field.type, here)
+        elif field.metadata.get("required"):
+            raise ValueError(f"{here}: required field of {cls.__name__} is missing")
 
 
 def config_from_yaml(
-    data: str | None = None, filename: str | os.PathLike | None = None, schema: type = None, defaults: object = None
+    data: str | None = None,
+    filename: str | os.PathLike | None = None,
+    schema: type = None,
+    defaults: object = None,
+    source: str | None = None,
 ) -> object:
-    """Load ``schema`` (a frozen config dataclass) from YAML text or a file."""
+    """``schema`` (a config dataclass) from YAML text or a file, by Drake's
+    ``yaml_load_typed``; keys left out keep ``defaults`` (else the schema's own). The
+    document is checked first (dotted paths), the loaded tree once after (``check_all``)."""
     from pydrake.common.yaml import yaml_load, yaml_load_typed
 
     if (data is None) == (filename is None):
         raise ValueError("give exactly one of data= and filename=")
     if schema is None:
         schema = type(defaults) if defaults is not None else SimulationConfig
-    defaults = schema() if defaults is None else defaults
-    source = str(filename) if filename is not None else "config"
-    filename = None if filename is None else os.fspath(filename)
+    source = source or ("config" if filename is None else str(filename))
     if filename is not None:
-        data, filename = read_text_file(filename, "config file"), None  # missing, a folder, binary: say so
+        data = read_text_file(filename, "config file")  # missing, a folder, binary: say so
     check_yaml_text(data, source)
     try:
-        document = yaml_load(data=data, filename=filename)
+        document = yaml_load(data=data)
     except Exception as exc:  # noqa: BLE001 -- yaml syntax errors of any kind
         raise ValueError(f"{source}: not valid YAML: {exc}") from None
-    if document is None:
-        document = {}
     try:
-        _check_document(document, schema, "")
-    except ValueError as exc:
-        raise ValueError(f"{source}: {exc}") from None
-    mirror = _mirror(schema)
-    try:
-        if document:
-            loaded = yaml_load_typed(schema=mirror, data=data, filename=filename, defaults=_to_mirror(defaults))
-        else:
-            loaded = _to_mirror(defaults)
-        return _from_mirror(loaded, schema, "")
+        _check_document({} if document is None else document, schema)
+        with checks.deferred():
+            start = copy.deepcopy(defaults) if defaults is not None else schema()
+            loaded = yaml_load_typed(schema=schema, data=data, defaults=start) if document else start
+        checks.check_all(loaded)
     except (RuntimeError, ValueError, TypeError) as exc:
         raise ValueError(f"{source}: {exc}") from None
+    return loaded
 
 
 def load_simulation_config(filename: str | os.PathLike, defaults: SimulationConfig | None = None) -> SimulationConfig:
@@ -431,7 +426,7 @@ def config_to_yaml(config: object) -> str:
     """YAML text of a config dataclass (round-trips through :func:`config_from_yaml`)."""
     from pydrake.common.yaml import yaml_dump_typed
 
-    return yaml_dump_typed(_to_mirror(config), schema=_mirror(type(config)))
+    return yaml_dump_typed(config)
 
 
 def config_as_dict(config: object) -> dict:

@@ -45,8 +45,6 @@ Example YAML (``primpc hardware --config hw.yaml``)::
       mpc: {timing: realtime}
 """
 
-from __future__ import annotations
-
 import contextlib
 import dataclasses
 import os
@@ -58,6 +56,7 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
+from primpc_drake.core import config_checks as checks
 from primpc_drake.diagrams.config import ControllerConfig, RunConfig, config_from_yaml
 from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, connect_plant, initial_command
 from primpc_drake.diagrams.live_view import LiveView, LiveViewConfig, prepare_live_view
@@ -68,7 +67,6 @@ from primpc_drake.hardware.mocap_source import MocapConfig
 from primpc_drake.hardware.pose_sources import ConstantPoseSource, StreamedPoseSource
 from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.task import Task
-from primpc_drake.systems import config_checks as checks
 from primpc_drake.systems.allegro_hardware import (
     AllegroHardwareConfig,
     AllegroHardwareInterface,
@@ -82,18 +80,18 @@ POSE_SOURCES = ("mocap", "fake_udp", "constant")
 DRIVER_JOINT_NAMES = tuple(f"{finger}a{j}" for finger in ("ff", "mf", "rf", "th") for j in range(4))
 
 
-@dataclasses.dataclass(frozen=True)
-class ObjectPoseConfig:
+@dataclasses.dataclass
+class ObjectPoseConfig(checks.Config):
     """Where the object pose comes from (module docstring): ``source`` one of
     :data:`POSE_SOURCES`; ``fixed_pose`` (7, or empty = the twin keyframe's) for
     ``fake_udp`` / ``constant``; ``fake_rate_hz`` the fake server's rate."""
 
     source: str = "mocap"
     mocap: MocapConfig = dataclasses.field(default_factory=MocapConfig)
-    fixed_pose: tuple[float, ...] = ()
+    fixed_pose: list[float] = dataclasses.field(default_factory=list)
     fake_rate_hz: float = 100.0
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         checks.one_of(self, "source", POSE_SOURCES)
         checks.positive(self, "fake_rate_hz")
         pose = tuple(self.fixed_pose)
@@ -111,7 +109,7 @@ def _default_controller() -> ControllerConfig:
     return ControllerConfig(mpc=SamplingMpcConfig(timing="realtime"))
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass
 class HardwareConfig(RunConfig):
     """One run on the hand: a ``RunConfig`` (the twin and the controller are built by the
     same code as in simulation; real-time MPC timing by default) plus ``driver``, the
@@ -125,8 +123,8 @@ class HardwareConfig(RunConfig):
     interface: AllegroHardwareConfig = dataclasses.field(default_factory=AllegroHardwareConfig)
     object_pose: ObjectPoseConfig = dataclasses.field(default_factory=ObjectPoseConfig)
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
+    def check(self) -> None:
+        super().check()
         timing = self.controller.mpc.timing
         if timing not in ("realtime", "off"):
             raise ValueError(
@@ -188,7 +186,7 @@ class HardwareDiagram:
         finally:
             self.hardware.close()
 
-    def __enter__(self) -> HardwareDiagram:
+    def __enter__(self) -> "HardwareDiagram":
         return self
 
     def __exit__(self, *exc_info: object) -> None:

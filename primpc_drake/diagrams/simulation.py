@@ -27,16 +27,20 @@ first): a signal that changes at t shows its new value from the next row on.
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import mujoco
+import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from primpc_drake.diagrams.config import PlantConfig, SimulationConfig, TwinConfig
 from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, connect_plant
 from primpc_drake.diagrams.live_view import LiveView, LiveViewConfig, prepare_live_view
-from primpc_drake.models.perturb import perturb_object, with_solver
+from primpc_drake.models.cartesian_impedance import CartesianImpedance
+from primpc_drake.models.perturb import perturb_object, with_solver, with_twin_settings
 from primpc_drake.planning.action_spaces import ActionSpace
+from primpc_drake.planning.ensemble import TwinEnsemble
 from primpc_drake.planning.task import Task
 from primpc_drake.systems.mujoco_plant import CTRL, MujocoPlant, MujocoPlantConfig, command_layout
 from primpc_drake.systems.plan_message import PLAN_INFO_FIELDS
@@ -142,9 +146,56 @@ def scene_model(entry: TaskEntry, config: SimulationConfig, part: PlantConfig | 
     model = entry.build_scene(config.scene, part.timestep_s)
     if part.friction_scale != 1.0 or part.mass_scale != 1.0:
         model = perturb_object(model, friction_scale=part.friction_scale, mass_scale=part.mass_scale)
+    if isinstance(part, TwinConfig):  # the plant keeps the scene's (reference) settings
+        return with_twin_settings(
+            model,
+            collisions=part.collisions,
+            cone=part.cone,
+            impratio=part.impratio,
+            solver_iterations=part.solver_iterations,
+            ls_iterations=part.ls_iterations,
+            ccd_iterations=part.ccd_iterations,
+            solver_tolerance=part.solver_tolerance,
+            integrator=part.integrator,
+        )
     if part.solver_iterations:
         model = with_solver(model, iterations=part.solver_iterations)
     return model
+
+
+def twin_ensemble(entry: TaskEntry, config: SimulationConfig) -> TwinEnsemble | None:
+    """The further twins of ``config.twin.ensemble`` (None when it is off): the scene at a
+    drawn prism size, the twin's settings, the object's friction and mass drawn factors
+    times the twin's own -- the same twins for the same ``ensemble.seed``."""
+    spec = config.twin.ensemble
+    if spec.num_twins <= 1:
+        return None
+    rng = np.random.default_rng(spec.seed)
+    models = []
+    for _ in range(spec.num_twins - 1):
+        friction = float(rng.uniform(*spec.friction_scale_range))
+        mass = float(rng.uniform(*spec.mass_scale_range))
+        spread = float(rng.uniform(-spec.object_af_spread_m, spec.object_af_spread_m))
+        scene = dataclasses.replace(config.scene, object_af_m=config.scene.object_af_m + spread)
+        twin = dataclasses.replace(
+            config.twin, friction_scale=config.twin.friction_scale * friction, mass_scale=config.twin.mass_scale * mass
+        )
+        models.append(scene_model(entry, dataclasses.replace(config, scene=scene), twin))
+    return TwinEnsemble(tuple(models), spec.risk, spec.cvar_fraction)
+
+
+def plant_scene_model(entry: TaskEntry, config: SimulationConfig) -> tuple[mujoco.MjModel, CartesianImpedance | None]:
+    """The plant's model, and its arm's impedance law when the task has a joint-level arm
+    (``TaskEntry.build_arm_plant``) and ``PlantConfig.arm`` is "impedance": that model
+    steps at the law's period (1 ms, the Franka's rate) instead of ``timestep_s``."""
+    part = config.plant
+    if entry.build_arm_plant is None or part.arm != "impedance":
+        return scene_model(entry, config, part), None
+    from primpc_drake.models.arm_hand_task_scene import panda_impedance
+
+    arm_entry = dataclasses.replace(entry, build_scene=entry.build_arm_plant)
+    model = scene_model(arm_entry, config, dataclasses.replace(part, timestep_s=part.arm_impedance.period_s))
+    return model, panda_impedance(model, part.arm_impedance)
 
 
 def build_simulation_diagram(
@@ -161,10 +212,15 @@ def build_simulation_diagram(
         that retune the planner (``diagrams.live_view``).
     """
     entry = get_task(config.task)
-    plant_model = scene_model(entry, config, config.plant)
+    plant_model, arm = plant_scene_model(entry, config)
     twin_model = scene_model(entry, config, config.twin)
     task, space = entry.make(twin_model, config.task_options)
     controller_config = config.controller
+    ensemble = twin_ensemble(entry, config)
+    if ensemble is not None and planner_factory is None:
+        from primpc_drake.planning.planner import SamplingPlanner
+
+        planner_factory = functools.partial(SamplingPlanner, ensemble=ensemble)
 
     builder = DiagramBuilder()
     plant_config = MujocoPlantConfig(
@@ -174,7 +230,8 @@ def build_simulation_diagram(
         seed=config.seed,
     )
     plant = builder.AddNamedSystem(
-        "mujoco_plant", MujocoPlant(plant_model, plant_config, entry.keyframe, control_spec=space.control_spec)
+        "mujoco_plant",
+        MujocoPlant(plant_model, plant_config, entry.keyframe, control_spec=space.control_spec, arm=arm),
     )
     # A task's own first command (arm-hand: keyframe ctrl + mocap pose); passed only when
     # given, so hand tasks build the controller with exactly the hardware diagram's call.

@@ -23,17 +23,20 @@ Trial k of every condition uses seed ``seed + k`` and the same initial placement
 random numbers: conditions differ by the condition, not by luck of the draw).
 """
 
-from __future__ import annotations
-
 import dataclasses
 import math
 import os
 import re
 
+from primpc_drake.core.config_checks import Config, required
 from primpc_drake.core.paths import read_text_file
-from primpc_drake.core.typed_values import from_mapping
-from primpc_drake.core.yaml_text import check_yaml_text
-from primpc_drake.diagrams.config import SimulationConfig, check_task_name, config_from_yaml
+from primpc_drake.diagrams.config import (
+    SimulationConfig,
+    TwinEnsembleConfig,
+    check_task_name,
+    check_task_options_values,
+    config_from_yaml,
+)
 
 # Which table columns, tests and figure an experiment gets (see report.py / figures.py).
 EXPERIMENT_KINDS = (
@@ -65,8 +68,8 @@ def _positive_or_none(owner: str, value: object) -> None:
         raise ValueError(f"{owner} must be a number > 0 (or left out), got {value!r}")
 
 
-@dataclasses.dataclass(frozen=True)
-class ConditionConfig:
+@dataclasses.dataclass
+class ConditionConfig(Config):
     """One closed-loop setting. Fields left out (None) keep the campaign's ``base``.
 
     Attributes:
@@ -80,6 +83,11 @@ class ConditionConfig:
       object_af_m: prism across-flats size, m (the primitive stays the 40 mm one).
       twin_friction_scale / twin_mass_scale: model mismatch, multiplies the planner
         twin's object friction / mass (the plant is unchanged).
+      plant_friction_scale / plant_mass_scale: model mismatch the other way round,
+        multiplies the simulated robot's object friction / mass (the twin is unchanged):
+        the world is not what the planner believes.
+      twin_ensemble: robust rollouts for this condition (``TwinConfig.ensemble``);
+        None keeps the base's.
       trials / duration_s: override the campaign's trial count / simulated seconds.
       vary_placement: draw each trial's object placement (False for scenes whose start
         does not come from ``scene.object_offset_m``, e.g. grasping from the table).
@@ -87,7 +95,7 @@ class ConditionConfig:
         "100% (86/86), 18.8 deg/s"); the report shows it beside our numbers.
     """
 
-    name: str
+    name: str = required("")
     label: str = ""
     group: str = ""
     task: str = "rotation"
@@ -96,16 +104,20 @@ class ConditionConfig:
     object_af_m: float | None = None
     twin_friction_scale: float = 1.0
     twin_mass_scale: float = 1.0
+    plant_friction_scale: float = 1.0
+    plant_mass_scale: float = 1.0
+    twin_ensemble: TwinEnsembleConfig | None = None
     trials: int | None = None
     duration_s: float | None = None
     vary_placement: bool = True
     paper: str = ""
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         _check_name("ConditionConfig.name", self.name)
         if not isinstance(self.paper, str):
             raise ValueError(f"ConditionConfig.paper must be text, got {self.paper!r}")
         check_task_name(self, "task")
+        check_task_options_values(self)
         if self.num_samples is not None and (
             isinstance(self.num_samples, bool)
             or not isinstance(self.num_samples, int)
@@ -120,7 +132,7 @@ class ConditionConfig:
             raise ValueError(f"ConditionConfig.trials must be an integer >= 1 and <= 10000, got {self.trials!r}")
         for name in ("object_af_m", "duration_s"):
             _positive_or_none(f"ConditionConfig.{name}", getattr(self, name))
-        for name in ("twin_friction_scale", "twin_mass_scale"):
+        for name in ("twin_friction_scale", "twin_mass_scale", "plant_friction_scale", "plant_mass_scale"):
             _positive_or_none(f"ConditionConfig.{name}", getattr(self, name))
 
     @property
@@ -132,8 +144,8 @@ class ConditionConfig:
         return self.group or self.display
 
 
-@dataclasses.dataclass(frozen=True)
-class ExperimentConfig:
+@dataclasses.dataclass
+class ExperimentConfig(Config):
     """One table (and figure) of the report.
 
     Attributes:
@@ -146,14 +158,14 @@ class ExperimentConfig:
         ablations that never complete a turn).
     """
 
-    name: str
-    kind: str
-    conditions: tuple[str, ...]
+    name: str = required("")
+    kind: str = required("")
+    conditions: list[str] = required(default_factory=list)
     title: str = ""
     reference: str = ""
-    pooled: tuple[str, ...] = ()
+    pooled: list[str] = dataclasses.field(default_factory=list)
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         _check_name("ExperimentConfig.name", self.name)
         if self.kind not in EXPERIMENT_KINDS:
             raise ValueError(f"ExperimentConfig.kind must be one of {EXPERIMENT_KINDS}, got {self.kind!r}")
@@ -169,8 +181,8 @@ class ExperimentConfig:
             raise ValueError(f"ExperimentConfig.pooled of {self.name!r}: {stray} are not among its conditions")
 
 
-@dataclasses.dataclass(frozen=True)
-class CampaignConfig:
+@dataclasses.dataclass
+class CampaignConfig(Config):
     """Conditions x trials, plus the experiments the report builds from them.
 
     Attributes:
@@ -189,8 +201,8 @@ class CampaignConfig:
       conditions / experiments: see :class:`ConditionConfig` / :class:`ExperimentConfig`.
     """
 
-    name: str
-    conditions: tuple[ConditionConfig, ...]
+    name: str = required("")
+    conditions: list[ConditionConfig] = required(default_factory=list)
     description: str = ""
     seed: int = 0
     trials: int = 10
@@ -198,9 +210,9 @@ class CampaignConfig:
     placement_radius_m: float = 0.0125
     threads_per_trial: int = 1
     base: SimulationConfig = dataclasses.field(default_factory=SimulationConfig)
-    experiments: tuple[ExperimentConfig, ...] = ()
+    experiments: list[ExperimentConfig] = dataclasses.field(default_factory=list)
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         _check_name("CampaignConfig.name", self.name)
         for name, low, high in (("seed", 0, None), ("trials", 1, 10_000), ("threads_per_trial", 1, 256)):
             value = getattr(self, name)
@@ -234,9 +246,14 @@ class CampaignConfig:
                     raise ValueError(f"CampaignConfig.conditions[{condition.name}]: {exc}") from None
         for condition in self.conditions:  # before anything runs, so no trial fails on its input
             try:
-                check_task_options(condition.task, {**dict(self.base.task_options), **dict(condition.task_options)})
+                typed = check_task_options(
+                    condition.task, {**dict(self.base.task_options), **dict(condition.task_options)}
+                )
             except ValueError as exc:
                 raise ValueError(f"CampaignConfig.conditions[{condition.name}]: {exc}") from None
+            for key, value in condition.task_options.items():  # YAML 1.1 reads 1e-3 as text
+                if isinstance(value, str) and isinstance(getattr(typed, key, None), float):
+                    condition.task_options[key] = getattr(typed, key)
         for experiment in self.experiments:
             missing = [c for c in experiment.conditions if c not in names]
             if missing:
@@ -258,22 +275,13 @@ class CampaignConfig:
         return condition.duration_s or self.duration_s
 
 
-def _load_base(value: object, path: str) -> SimulationConfig:
+def campaign_from_mapping(document: object, source: str = "campaign") -> CampaignConfig:
+    """:class:`CampaignConfig` from parsed YAML (a mapping, tags as ``_tag`` keys)."""
     from pydrake.common.yaml import yaml_dump
 
-    try:  # Drake's dump writes a mapping's "_tag" back as its YAML tag
-        return config_from_yaml(data=yaml_dump(value or {}), schema=SimulationConfig)
-    except ValueError as exc:
-        # config_from_yaml names the field relative to the SimulationConfig ("config: x.y").
-        raise ValueError(f"{path}: {str(exc).removeprefix('config: ')}") from None
-
-
-def campaign_from_mapping(document: object, source: str = "campaign") -> CampaignConfig:
-    """:class:`CampaignConfig` from parsed YAML; errors start with ``source`` and the field."""
-    try:
-        return from_mapping(CampaignConfig, document, "", {SimulationConfig: _load_base})
-    except ValueError as exc:
-        raise ValueError(f"{source}: {exc}") from None
+    if not isinstance(document, dict):
+        raise ValueError(f"{source}: expected a mapping of CampaignConfig fields, got {document!r}")
+    return campaign_from_text(yaml_dump(document), source)
 
 
 def load_campaign(filename: str | os.PathLike) -> CampaignConfig:
@@ -283,13 +291,6 @@ def load_campaign(filename: str | os.PathLike) -> CampaignConfig:
 
 
 def campaign_from_text(text: str, source: str) -> CampaignConfig:
-    """:class:`CampaignConfig` from YAML text: keys given twice are refused, tags (an
-    optimizer's ``!MppiConfig``) read as in ``--config`` files."""
-    from pydrake.common.yaml import yaml_load
-
-    check_yaml_text(text, source)
-    try:
-        document = yaml_load(data=text)
-    except Exception as exc:  # noqa: BLE001 -- the YAML parser's many error types
-        raise ValueError(f"{source}: not valid YAML: {' '.join(str(exc).split())}") from None
-    return campaign_from_mapping(document, source)
+    """:class:`CampaignConfig` from YAML text, loaded and checked as ``--config`` files are
+    (keys given twice refused, an optimizer's ``!MppiConfig`` tag read)."""
+    return config_from_yaml(data=text, schema=CampaignConfig, source=source)

@@ -61,6 +61,16 @@ def needs_run(record: dict | None, spec: TrialSpec, retry_failed: bool = False) 
     return True
 
 
+def software_versions() -> dict[str, str]:
+    """What produced a trial: Python, MuJoCo, Drake (a result is only comparable with
+    results of the same physics; constraints.txt pins the committed ones)."""
+    import importlib.metadata
+    import platform
+
+    version = importlib.metadata.version
+    return {"python": platform.python_version(), "mujoco": version("mujoco"), "drake": version("drake")}
+
+
 def not_run_record(spec: TrialSpec, kind: str, message: str) -> dict:
     return {
         **spec.as_dict(),
@@ -133,6 +143,7 @@ def execute_trial(spec: TrialSpec, trial_dir: str | os.PathLike, capture_output:
         "failure": None,
         "sim_status": None,
         "host": socket.gethostname(),
+        "versions": software_versions(),
         "started_at": _now(),
     }
     started = time.perf_counter()

@@ -89,10 +89,17 @@ def trial_config(campaign: CampaignConfig, condition: ConditionConfig, index: in
         base.twin,
         friction_scale=base.twin.friction_scale * condition.twin_friction_scale,
         mass_scale=base.twin.mass_scale * condition.twin_mass_scale,
+        ensemble=base.twin.ensemble if condition.twin_ensemble is None else condition.twin_ensemble,
+    )
+    plant = dataclasses.replace(
+        base.plant,
+        friction_scale=base.plant.friction_scale * condition.plant_friction_scale,
+        mass_scale=base.plant.mass_scale * condition.plant_mass_scale,
     )
     return dataclasses.replace(
         base,
         task=condition.task,
+        plant=plant,
         duration_s=campaign.duration_of(condition),
         seed=campaign.seed + index,
         scene=scene,

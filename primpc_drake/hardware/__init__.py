@@ -10,6 +10,9 @@ No Drake in here (the Drake hardware-interface systems wrap these objects elsewh
 * ``MocapSource`` (``mocap_source``): NatNet or generic pose-over-UDP, ``latest_pose()``.
 * ``FrankaAdapter`` (``franka_adapter``): joint or EE targets over an ``ArmBackend``;
   ``FrankyBackend`` needs the optional extra ``primpc-drake[franka]``.
+* Driver processes on LCM (Drake's ``lcmt_*`` messages, ``lcm_udp``; no pydrake):
+  ``allegro_lcm_driver``, ``franka_lcm_driver``, ``emulator_process``, started together by
+  ``processes``; ``fault_table`` measures the safety rules (docs/hardware.md).
 """
 
 from primpc_drake.hardware.allegro_config import AllegroDriverConfig, CanBusConfig, PdGainsConfig, SafetyConfig

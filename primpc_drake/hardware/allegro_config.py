@@ -5,14 +5,13 @@ Defaults are the protocol's and the public drivers' values (see ``allegro_protoc
 (``socketcan``, ``pcan``, ``kvaser``, ``virtual`` for the emulator, ...).
 """
 
-from __future__ import annotations
-
 import dataclasses
 import math
 
 import can
 import numpy as np
 
+from primpc_drake.core.config_checks import Config
 from primpc_drake.hardware.allegro_limits import (
     DEFAULT_KD_NMS_PER_RAD,
     DEFAULT_KP_NM_PER_RAD,
@@ -36,8 +35,8 @@ def _vector16(owner: str, name: str, value: tuple) -> np.ndarray:
     return array
 
 
-@dataclasses.dataclass(frozen=True)
-class CanBusConfig:
+@dataclasses.dataclass
+class CanBusConfig(Config):
     """Which CAN adapter to open, e.g. ``CanBusConfig("pcan", "PCAN_USBBUS1")``,
     ``CanBusConfig("socketcan", "can0")`` or ``CanBusConfig("virtual", "sim")``.
 
@@ -50,9 +49,9 @@ class CanBusConfig:
     channel: str = "can0"
     bitrate_bps: int = BITRATE_BPS  # the hand runs at 1 Mbit/s only (pcan.cpp CAN_BAUD_1M)
     hand_id: int = 0  # low two bits of every wire id
-    extra_kwargs: tuple[tuple[str, object], ...] = ()
+    extra_kwargs: dict[str, str | int | float | bool] = dataclasses.field(default_factory=dict)
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         if not self.interface or not isinstance(self.interface, str):
             raise ValueError(f"CanBusConfig.interface must name a python-can interface, got {self.interface!r}")
         if not 0 <= self.hand_id <= MAX_HAND_ID:
@@ -67,19 +66,24 @@ class CanBusConfig:
         kwargs = dict(self.extra_kwargs)
         if self.interface != "virtual":
             kwargs.setdefault("bitrate", self.bitrate_bps)
-        return can.Bus(interface=self.interface, channel=self.channel, **kwargs)
+        bus = can.Bus(interface=self.interface, channel=self.channel, **kwargs)
+        if self.interface == "udp_multicast":  # it hands a node its own frames back
+            from primpc_drake.hardware.can_buses import OwnFrameFilteringBus
+
+            return OwnFrameFilteringBus(bus)
+        return bus
 
 
-@dataclasses.dataclass(frozen=True)
-class PdGainsConfig:
+@dataclasses.dataclass
+class PdGainsConfig(Config):
     """Host-side PD gains and torque clamps, per joint in driver order."""
 
-    kp_nm_per_rad: tuple[float, ...] = DEFAULT_KP_NM_PER_RAD
-    kd_nms_per_rad: tuple[float, ...] = DEFAULT_KD_NMS_PER_RAD
-    torque_limit_nm: tuple[float, ...] = tuple(float(t) for t in TORQUE_LIMIT_NM)
+    kp_nm_per_rad: list[float] = dataclasses.field(default_factory=lambda: list(DEFAULT_KP_NM_PER_RAD))
+    kd_nms_per_rad: list[float] = dataclasses.field(default_factory=lambda: list(DEFAULT_KD_NMS_PER_RAD))
+    torque_limit_nm: list[float] = dataclasses.field(default_factory=lambda: [float(t) for t in TORQUE_LIMIT_NM])
     velocity_cutoff_hz: float = 30.0  # v4_spec.hpp LOWPASS_FILTER_CUTOFF_FREQ
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         kp = _vector16("PdGainsConfig", "kp_nm_per_rad", self.kp_nm_per_rad)
         kd = _vector16("PdGainsConfig", "kd_nms_per_rad", self.kd_nms_per_rad)
         limit = _vector16("PdGainsConfig", "torque_limit_nm", self.torque_limit_nm)
@@ -93,8 +97,8 @@ class PdGainsConfig:
         _finite_positive("PdGainsConfig", "velocity_cutoff_hz", self.velocity_cutoff_hz)
 
 
-@dataclasses.dataclass(frozen=True)
-class SafetyConfig:
+@dataclasses.dataclass
+class SafetyConfig(Config):
     """Watchdogs and target clamps. Defaults are the issue's rules.
 
     On a loaded host a 10 ms position watchdog is tight for Python threads; tests that
@@ -105,12 +109,20 @@ class SafetyConfig:
     command_timeout_periods: float = 2.0  # no fresh target for longer -> hold position
     position_timeout_s: float = 0.010  # any finger silent for longer -> fault
     startup_timeout_s: float = 0.5  # no complete position set this long after start -> fault
-    info_request_period_s: float = 0.1  # HAND_INFO polling, to see fault bits while running
+    # HAND_INFO polling, to see fault bits while running: a fault bit stops torque within
+    # this + one answer + one period (6 + 3 + 3 = 12 ms <= the 20 ms rule, docs/hardware.md).
+    info_request_period_s: float = 0.006
+    info_timeout_s: float = 0.05  # no HAND_INFO answer for longer -> fault (fault bits unseen); 0: off
+    # Frozen encoders: a finger's position frames bit-identical this long, and its torque
+    # >= frozen_torque_min_nm now -> fault (a live encoder dithers by >= 1 count); 0: off.
+    frozen_encoder_s: float = 0.05
+    frozen_torque_min_nm: float = 0.005
+    send_retry_s: float = 0.001  # a failed send is retried this long (TX buffer full); then fault
     require_hand_version: int | None = 4  # 1200 PWM/N m only holds for v4; None skips the check
-    joint_lower_rad: tuple[float, ...] = tuple(float(v) for v in JOINT_LOWER_RAD)
-    joint_upper_rad: tuple[float, ...] = tuple(float(v) for v in JOINT_UPPER_RAD)
+    joint_lower_rad: list[float] = dataclasses.field(default_factory=lambda: [float(v) for v in JOINT_LOWER_RAD])
+    joint_upper_rad: list[float] = dataclasses.field(default_factory=lambda: [float(v) for v in JOINT_UPPER_RAD])
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         for name in (
             "control_period_s",
             "command_timeout_periods",
@@ -119,6 +131,13 @@ class SafetyConfig:
             "info_request_period_s",
         ):
             _finite_positive("SafetyConfig", name, getattr(self, name))
+        for name in ("info_timeout_s", "frozen_encoder_s", "frozen_torque_min_nm", "send_retry_s"):
+            _finite_positive("SafetyConfig", name, getattr(self, name), allow_zero=True)
+        if 0 < self.info_timeout_s <= self.info_request_period_s:
+            raise ValueError(
+                f"SafetyConfig.info_timeout_s must be 0 (off) or > info_request_period_s "
+                f"({self.info_request_period_s} s), got {self.info_timeout_s!r}"
+            )
         if self.position_timeout_s < self.control_period_s:
             # Shorter than one position period, every frame is late: a fault on the first.
             raise ValueError(
@@ -135,8 +154,8 @@ class SafetyConfig:
         return self.command_timeout_periods * self.control_period_s
 
 
-@dataclasses.dataclass(frozen=True)
-class AllegroDriverConfig:
+@dataclasses.dataclass
+class AllegroDriverConfig(Config):
     """Everything the driver needs."""
 
     bus: CanBusConfig = dataclasses.field(default_factory=CanBusConfig)
@@ -147,7 +166,7 @@ class AllegroDriverConfig:
     recv_poll_s: float = 0.0005  # longest blocking recv in the loop, bounds watchdog latency
     jitter_window: int = 4096  # periods kept for jitter percentiles
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         if not (isinstance(self.position_period_ms, int) and 1 <= self.position_period_ms <= 100):
             raise ValueError(f"AllegroDriverConfig.position_period_ms must be 1..100, got {self.position_period_ms!r}")
         _finite_positive("AllegroDriverConfig", "startup_gap_s", self.startup_gap_s, allow_zero=True)

@@ -12,10 +12,18 @@ the watchdogs and returns what to send. Rules (``SafetyConfig``):
 * no fresh target for ``command_timeout_periods`` periods (default 2 x 3 ms) -> hold the
   position measured when the hold began (state HOLDING);
 * any finger silent > ``position_timeout_s`` (10 ms), no complete position set within
-  ``startup_timeout_s`` of start, a bus error (error frame or adapter exception), a
-  fault bit in a HAND_INFO answer, a non-finite torque or an unsupported hand version ->
-  FAULTED (latched): zero torque for every finger, then SYSTEM_OFF, sent once; no torque
-  afterwards. ``status().message`` says why.
+  ``startup_timeout_s`` of start, a bus error (error frame or adapter exception; a send
+  is retried for ``send_retry_s`` first, so one full TX buffer is not a fault), a
+  fault bit in a HAND_INFO answer (polled every ``info_request_period_s``), no HAND_INFO
+  answer for ``info_timeout_s``, a finger's frames bit-identical for ``frozen_encoder_s``
+  while its torque is on (frozen encoders), a non-finite torque or an unsupported hand
+  version -> FAULTED (latched): zero torque for every finger, then SYSTEM_OFF, sent once;
+  no torque afterwards. ``status().message`` says why, and ``fault_kind`` names the rule.
+  Where the bus itself may be down, the message says the hand may still be energised
+  and how to make it safe (:data:`ENERGISED_HINT`).
+* commands: position targets (``set_targets``, the PD tracks them), or a torque command
+  (``set_command(None, tau)``, PD off) or position + feed-forward torque; torques are
+  clamped to the limits like the PD's, and stale commands hold position either way.
 * malformed frames (wrong DLC, unknown id, extended id, unexpected RTR) are counted by
   reason and ignored.
 """
@@ -35,6 +43,7 @@ from primpc_drake.hardware.allegro_protocol import (
     JOINTS_PER_FINGER,
     NUM_FINGERS,
     NUM_JOINTS,
+    TORQUE_TO_PWM_V4,
     FrameError,
     HandInfo,
     Req,
@@ -57,6 +66,11 @@ _ALL_FINGERS = (1 << NUM_FINGERS) - 1
 # Timeouts compare clock differences; this absorbs float accumulation so "> 2 periods"
 # does not fire at exactly 2 periods of a simulated clock.
 _EPS_S = 1e-6
+ENERGISED_HINT = (
+    "the hand may still be energised (servo on, holding its last torque): the zero-torque and "
+    "SYSTEM_OFF frames may not have reached it. Make it safe: switch off the hand's 12 V supply "
+    "(or press its e-stop), then check the CAN adapter, cable and termination before restarting"
+)
 
 
 class AllegroControlCore:
@@ -88,6 +102,14 @@ class AllegroControlCore:
         self._target_time_s = -math.inf  # caller's time stamp of the last accepted target
         self._target_rx_s = -math.inf  # our clock when it arrived
         self._hold_q: np.ndarray | None = None
+        self._ff_torque = np.zeros(NUM_JOINTS)  # feed-forward torque of the last command (N m)
+        self._torque_only = False  # the last command was a torque command (PD off)
+        self._finger_q_prev = np.full((NUM_FINGERS, JOINTS_PER_FINGER), math.nan)
+        self._finger_changed_s = np.full(NUM_FINGERS, math.nan)  # last time a finger's values changed
+        self._finger_torque_on = np.zeros(NUM_FINGERS, dtype=bool)  # last batch: |torque| >= frozen_torque_min_nm
+        self._info_rx_s = math.nan  # last HAND_INFO answer
+        self.fault_kind = ""  # which rule faulted ("" while not faulted)
+        self.fault_time_s = math.nan
 
         self._state = DriverState.STOPPED
         self._message = "not started"
@@ -113,8 +135,12 @@ class AllegroControlCore:
         self._clamped = 0
         self._nonfinite_torques = 0
         self._send_errors = 0
+        self._send_retries = 0  # frames that failed once and went out on a retry (transient)
         self.last_rejection = ""
         self._command_jitter = JitterTracker(safety.control_period_s, config.jitter_window)
+        # Position set complete -> its torque batch out: the driver's own share of the latency.
+        self._reaction_s: collections.deque[float] = collections.deque(maxlen=config.jitter_window)
+        self._cycle_done_s = math.nan
         self._target_jitter = JitterTracker(safety.control_period_s, config.jitter_window)
 
     # ------------------------------------------------------------------ lifecycle
@@ -142,6 +168,7 @@ class AllegroControlCore:
 
     def begin(self, now_s: float) -> None:
         self._started_s = now_s
+        self._info_rx_s = now_s  # the startup sequence requested one
         self._next_info_s = now_s + self.config.safety.info_request_period_s
         self._set_state(DriverState.HOLDING, "waiting for position frames from the hand", now_s)
 
@@ -157,8 +184,10 @@ class AllegroControlCore:
         self._frames_received += 1
         if msg.is_error_frame:
             self.fault(
-                f"CAN bus error: error frame received (id 0x{msg.arbitration_id:x}, data {bytes(msg.data).hex()})",
+                f"CAN bus error: error frame received (id 0x{msg.arbitration_id:x}, data {bytes(msg.data).hex()}); "
+                + ENERGISED_HINT,
                 now_s,
+                kind="bus_error",
             )
             return
         if msg.is_extended_id:
@@ -193,14 +222,50 @@ class AllegroControlCore:
             self._malformed["wrong_dlc"] += 1
 
     def handle_bus_error(self, description: str, now_s: float) -> None:
-        self.fault(f"CAN bus error: {description}", now_s)
+        self.fault(f"CAN bus error: {description}; {ENERGISED_HINT}", now_s, kind="bus_error")
 
     def note_sent(self, count: int) -> None:
         self._frames_sent += count
 
+    def note_send_retry(self) -> None:
+        self._send_retries += 1
+
     def note_send_error(self, description: str, now_s: float) -> None:
         self._send_errors += 1
         self.handle_bus_error(f"send failed: {description}", now_s)
+
+    def set_command(self, q_rad: np.ndarray | None, torque_nm: np.ndarray | None, time_s: float, now_s: float) -> bool:
+        """A position target, a torque command (``q_rad`` None: PD off) or both (PD + feed-forward).
+
+        Same rules as :meth:`set_targets` (non-finite or out-of-order -> rejected, positions
+        clipped into the limits); torques are clamped at the bus like the PD's."""
+        if q_rad is None and torque_nm is None:
+            raise ValueError("set_command needs positions, torques or both")
+        tau = np.zeros(NUM_JOINTS) if torque_nm is None else np.asarray(torque_nm, dtype=float)
+        if tau.shape != (NUM_JOINTS,):
+            raise ValueError(f"torque command must have shape ({NUM_JOINTS},), got {tau.shape}")
+        if self._state is DriverState.FAULTED:
+            return False
+        if not np.all(np.isfinite(tau)):
+            self._reject(
+                f"non-finite torque command at time {time_s!r}: joints {np.flatnonzero(~np.isfinite(tau)).tolist()}"
+            )
+            return False
+        if q_rad is None:
+            if not math.isfinite(time_s) or time_s < self._target_time_s:
+                self._reject(f"out-of-order or non-finite torque command time {time_s!r}")
+                return False
+            self._accepted += 1
+            self._target_time_s = time_s
+            self._target_rx_s = now_s
+            self._target_jitter.mark(now_s)
+            self._torque_only = True
+            self._ff_torque = tau
+            return True
+        if not self.set_targets(q_rad, time_s, now_s):
+            return False
+        self._ff_torque = tau
+        return True
 
     def set_targets(self, q_rad: np.ndarray, time_s: float, now_s: float) -> bool:
         """Accept a 16-joint position target; False if it was rejected or the driver faulted."""
@@ -218,6 +283,8 @@ class AllegroControlCore:
         clipped, changed = clamp_to_joint_limits(q, self._lower, self._upper)
         self._clamped += int(changed)
         self._accepted += 1
+        self._torque_only = False
+        self._ff_torque = np.zeros(NUM_JOINTS)
         self._target = clipped
         self._target_time_s = time_s
         self._target_rx_s = now_s
@@ -250,16 +317,22 @@ class AllegroControlCore:
             out.extend(torque_frames(pwm, self.hand_id))
             self.last_pwm = pwm
             self._command_jitter.mark(now_s)
+            self._reaction_s.append(now_s - self._cycle_done_s)
+            threshold_pwm = self.config.safety.frozen_torque_min_nm * TORQUE_TO_PWM_V4
+            on = np.abs(pwm.astype(float)).reshape(NUM_FINGERS, JOINTS_PER_FINGER).max(axis=1) >= threshold_pwm
+            self._finger_torque_on = on
         if now_s >= self._next_info_s:
             out.append(encode_request(Req.HAND_INFO, hand_id=self.hand_id))
             self._next_info_s = now_s + self.config.safety.info_request_period_s
         return out
 
-    def fault(self, message: str, now_s: float) -> None:
+    def fault(self, message: str, now_s: float, kind: str = "other") -> None:
         """Latch FAULTED; the first cause is kept (later ones are consequences)."""
         if self._state is DriverState.FAULTED:
             return
         was_running = self._state is not DriverState.STOPPED
+        self.fault_kind = kind
+        self.fault_time_s = now_s
         self._set_state(DriverState.FAULTED, message, now_s)
         self._pending_torque = None
         self._fault_frames_pending = was_running
@@ -281,6 +354,7 @@ class AllegroControlCore:
                     f"no position frames from the hand ({', '.join(missing)}) within "
                     f"{safety.startup_timeout_s * 1e3:.0f} ms of start: check power, cable and CAN id",
                     now_s,
+                    kind="startup",
                 )
             return
         silent_s = now_s - self._finger_rx_s
@@ -288,9 +362,32 @@ class AllegroControlCore:
         if silent_s[worst] > safety.position_timeout_s + _EPS_S:
             self.fault(
                 f"no position frames from the {FINGER_NAMES[worst]} finger for {silent_s[worst] * 1e3:.2f} ms "
-                f"(limit {safety.position_timeout_s * 1e3:.1f} ms)",
+                f"(limit {safety.position_timeout_s * 1e3:.1f} ms); if the bus is down, {ENERGISED_HINT}",
                 now_s,
+                kind="position_timeout",
             )
+            return
+        if safety.info_timeout_s > 0 and now_s - self._info_rx_s > safety.info_timeout_s + _EPS_S:
+            self.fault(
+                f"no HAND_INFO answer for {(now_s - self._info_rx_s) * 1e3:.1f} ms (limit "
+                f"{safety.info_timeout_s * 1e3:.0f} ms): the hand's fault bits cannot be seen",
+                now_s,
+                kind="info_timeout",
+            )
+            return
+        if safety.frozen_encoder_s > 0:
+            # Up to the newest frame (a silent finger is the position watchdog's business), and
+            # only a finger whose motors push now: unchanged values under torque mean no motion seen.
+            frozen_for_s = np.where(self._finger_torque_on, self._finger_rx_s - self._finger_changed_s, -math.inf)
+            finger = int(np.argmax(frozen_for_s))
+            if frozen_for_s[finger] > safety.frozen_encoder_s + _EPS_S:
+                self.fault(
+                    f"frozen encoders: the {FINGER_NAMES[finger]} finger's positions have not changed by a "
+                    f"single count for {frozen_for_s[finger] * 1e3:.1f} ms while its motors push "
+                    f"(limit {safety.frozen_encoder_s * 1e3:.0f} ms): its readings cannot be trusted",
+                    now_s,
+                    kind="frozen_encoder",
+                )
 
     def _on_finger_pose(self, finger: int, q: np.ndarray, now_s: float) -> None:
         bit = 1 << finger
@@ -299,6 +396,9 @@ class AllegroControlCore:
             # what we have rather than stalling the loop on one dropped frame.
             self._complete_cycle(now_s, incomplete=True)
         self._q[finger * JOINTS_PER_FINGER : (finger + 1) * JOINTS_PER_FINGER] = q
+        if not np.array_equal(q, self._finger_q_prev[finger]):
+            self._finger_changed_s[finger] = now_s
+            self._finger_q_prev[finger] = q
         self._finger_rx_s[finger] = now_s
         self._q_stamp_s = now_s
         self._seen_mask |= bit
@@ -308,9 +408,12 @@ class AllegroControlCore:
 
     def _on_hand_info(self, info: HandInfo, now_s: float) -> None:
         self.hand_info = info
+        self._info_rx_s = now_s
         if info.faults:
             self.fault(
-                f"hand reports a fault in its info frame: {info.fault_text()} (status 0x{int(info.status):02x})", now_s
+                f"hand reports a fault in its info frame: {info.fault_text()} (status 0x{int(info.status):02x})",
+                now_s,
+                kind="fault_bit",
             )
             return
         required = self.config.safety.require_hand_version
@@ -319,6 +422,7 @@ class AllegroControlCore:
                 f"unsupported hand version {info.hand_version} (hardware 0x{info.hardware_version:04x}); this "
                 f"driver's PWM scaling is for v{required}",
                 now_s,
+                kind="hand_version",
             )
 
     def _complete_cycle(self, now_s: float, incomplete: bool) -> None:
@@ -331,15 +435,26 @@ class AllegroControlCore:
         if self._state in (DriverState.FAULTED, DriverState.STOPPED):
             return
         target = self._select_target(now_s)
-        tau = self._pd.torque(target, self._q)
+        if target is None:  # a fresh torque command: PD off
+            tau = np.clip(self._ff_torque, -self._torque_limit, self._torque_limit)
+        elif self._state is DriverState.OK:  # fresh position target (+ feed-forward)
+            tau = np.clip(self._pd.torque(target, self._q) + self._ff_torque, -self._torque_limit, self._torque_limit)
+        else:
+            tau = self._pd.torque(target, self._q)
         if not np.all(np.isfinite(tau)):
             self._nonfinite_torques += int(np.count_nonzero(~np.isfinite(tau)))
-            self.fault("non-finite torque computed (PD state corrupted): zero torque sent", now_s)
+            self.fault("non-finite torque computed (PD state corrupted): zero torque sent", now_s, kind="nonfinite")
             return
         self._pending_torque = tau
+        self._cycle_done_s = now_s
 
-    def _select_target(self, now_s: float) -> np.ndarray:
-        if self._target is None:
+    def _select_target(self, now_s: float) -> np.ndarray | None:
+        """The position the PD tracks; None for a fresh torque command (PD off)."""
+        if self._torque_only and now_s - self._target_rx_s <= self.config.safety.command_timeout_s + _EPS_S:
+            self._hold_q = None
+            self._set_state(DriverState.OK, "applying torque commands", now_s)
+            return None
+        if self._target is None and not self._torque_only:
             if self._hold_q is None:
                 self._hold_q = np.clip(self._q, self._lower, self._upper)
             self._set_state(DriverState.HOLDING, "holding position: no target received yet", now_s)
@@ -363,6 +478,14 @@ class AllegroControlCore:
 
     def status(self) -> DriverStatus:
         return DriverStatus(self._state, self._message, self._since_s)
+
+    @property
+    def control_cycles(self) -> int:
+        return self._cycles
+
+    def reaction_latency_s(self) -> np.ndarray:
+        """For each torque batch: its send time minus the arrival of the position set it answers."""
+        return np.fromiter(self._reaction_s, dtype=float)
 
     def latest_positions(self) -> tuple[np.ndarray, float]:
         """Joint angles (rad, driver order) and the clock time of the newest frame; NaN before any."""
@@ -395,6 +518,7 @@ class AllegroControlCore:
             targets_clamped=self._clamped,
             nonfinite_torques=self._nonfinite_torques,
             send_errors=self._send_errors,
+            send_retries=self._send_retries,
             last_rejection=self.last_rejection,
             command_period_jitter=self._command_jitter.stats(),
             target_period_jitter=self._target_jitter.stats(),

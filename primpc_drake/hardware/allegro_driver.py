@@ -108,6 +108,34 @@ class AllegroHandDriver:
         with self._lock:
             return self._core.set_targets(q_rad, float(time_s), self._clock())
 
+    def set_command(self, q_rad: np.ndarray | None, torque_nm: np.ndarray | None, time_s: float) -> bool:
+        """Position target, torque command (``q_rad`` None) or both (PD + feed-forward torque)."""
+        with self._lock:
+            return self._core.set_command(q_rad, torque_nm, float(time_s), self._clock())
+
+    @property
+    def control_cycles(self) -> int:
+        """PD cycles run so far (one per position set from the hand); cheap, unlike ``stats()``."""
+        with self._lock:
+            return self._core.control_cycles
+
+    def reaction_latency_s(self) -> np.ndarray:
+        """Per torque batch: send time - arrival of the position set it answers (s)."""
+        with self._lock:
+            return self._core.reaction_latency_s()
+
+    @property
+    def fault_kind(self) -> str:
+        """Which rule faulted (``"position_timeout"``, ``"fault_bit"``, ...); "" while not faulted."""
+        with self._lock:
+            return self._core.fault_kind
+
+    @property
+    def fault_time_s(self) -> float:
+        """Driver-clock time of the fault (NaN: none)."""
+        with self._lock:
+            return self._core.fault_time_s
+
     def latest_positions(self) -> tuple[np.ndarray, float]:
         """(q (16,) rad, driver-clock stamp s of the newest position frame); NaNs before any."""
         with self._lock:
@@ -204,24 +232,45 @@ class AllegroHandDriver:
     def _send(self, frames: list[can.Message], report_errors: bool = True) -> None:
         sent = 0
         for frame in frames:
-            try:
-                self._bus.send(frame)
+            error = self._send_one(frame)
+            if error is None:
                 sent += 1
-            except (can.CanError, OSError) as exc:
-                if report_errors:
-                    with self._lock:
-                        self._core.note_send_error(str(exc), self._clock())
-                        # Try the fault frames right away (they were just queued).
-                        retry = self._core.update(self._clock())
-                    for safety_frame in retry:
-                        try:
-                            self._bus.send(safety_frame)
-                            sent += 1
-                        except (can.CanError, OSError):
-                            break
-                break
+                continue
+            if report_errors:
+                retry_ms = self.config.safety.send_retry_s * 1e3
+                with self._lock:
+                    self._core.note_send_error(
+                        f"{error} (still failing after {retry_ms:g} ms of retries)", self._clock()
+                    )
+                    # Try the fault frames right away (they were just queued).
+                    retry = self._core.update(self._clock())
+                for safety_frame in retry:
+                    if self._send_one(safety_frame) is not None:
+                        break
+                    sent += 1
+            break
         with self._lock:
             self._core.note_sent(sent)
+
+    def _send_one(self, frame: can.Message) -> str | None:
+        """Send, retrying a failure for ``safety.send_retry_s`` (a full TX buffer clears in
+        well under a period); None when sent, else the last error."""
+        deadline_s = None
+        while True:
+            try:
+                self._bus.send(frame)
+            except (can.CanError, OSError) as exc:
+                now_s = time.monotonic()
+                if deadline_s is None:
+                    deadline_s = now_s + self.config.safety.send_retry_s
+                if now_s >= deadline_s:
+                    return f"{type(exc).__name__}: {exc}"
+                time.sleep(5e-5)
+                continue
+            if deadline_s is not None:
+                with self._lock:
+                    self._core.note_send_retry()
+            return None
 
     def _flush_rx(self) -> None:
         # Like command_can_flush: drop whatever an earlier session left queued.

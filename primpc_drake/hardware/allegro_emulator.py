@@ -16,7 +16,14 @@ Two ways to run it:
 
 Fault injection: ``drop_position_frames``, ``silence``, ``set_fault_bits``,
 ``send_garbage`` (wrong DLC, unknown id, extended id), ``inject_bus_error`` (error
-frame). Everything received is logged (``received``) and every torque frame is checked
+frame), ``freeze_encoders`` (frames keep coming, values stuck), ``bus_off`` (the bus
+dies: nothing in, nothing out, the hand keeps its last torque with the servo on);
+:data:`FAULT_KINDS` / :meth:`inject` name them all for ``--fault KIND@TIME``. Streamed
+positions carry ``encoder_noise_counts`` of uniform dither, as a real encoder's ADC
+does (the frozen-encoder rule relies on it; RTR answers are noise-free). Each time the
+applied torque drops to zero (servo off or all-zero PWM) the time is appended to
+``torque_off_s`` (fault-table measurements). Everything received is logged
+(``received``) and every torque frame is checked
 against the hardware PWM limits (``pwm_limit_violations``), so tests can assert what
 reached the bus.
 """
@@ -38,6 +45,7 @@ from primpc_drake.hardware.allegro_protocol import (
     JOINTS_PER_FINGER,
     NUM_FINGERS,
     NUM_JOINTS,
+    RAD_PER_COUNT,
     TORQUE_TO_PWM_V4,
     Cmd,
     FrameError,
@@ -55,6 +63,7 @@ from primpc_drake.hardware.allegro_protocol import (
     wire_id,
 )
 from primpc_drake.hardware.clock import Clock, monotonic_clock
+from primpc_drake.hardware.emulator_faults import FAULT_KINDS
 from primpc_drake.hardware.emulator_model import (
     EmulatorModelConfig,
     actuated_qpos_indices,
@@ -78,7 +87,8 @@ class EmulatorConfig:
     temperature_c: int = 30
     serial_bytes: bytes = b"EMU00001"
     log_length: int = 100_000  # received frames kept for inspection
-    seed: int = 0  # random frame drops
+    seed: int = 0  # random frame drops, encoder noise
+    encoder_noise_counts: int = 1  # uniform dither of streamed positions, +-counts (0: exact)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -129,6 +139,12 @@ class AllegroHandEmulator:
         self._silent_ticks: int | None = 0  # None = silent until resume()
         self._fault_bits = StatusBit(0)
         self._temperature_ticks = 0
+        self._frozen_q: np.ndarray | None = None
+        self._bus_off = False
+        self.torque_off_s: list[float] = []  # clock times the applied torque dropped to zero
+        self.injected: list[tuple[str, float]] = []  # (kind, clock time) of each inject()
+        # Real-time mode: how late each tick's stream went out after its deadline (s).
+        self.tick_lateness_s: collections.deque[float] = collections.deque(maxlen=1 << 18)
 
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
@@ -186,6 +202,47 @@ class AllegroHandEmulator:
             self.drop_position_frames()
             self._silent_ticks = 0
             self._fault_bits = StatusBit(0)
+            self._frozen_q = None
+            self._bus_off = False
+
+    def freeze_encoders(self) -> None:
+        """Keep streaming position frames, every one with the values streamed last (no noise)."""
+        with self._lock:
+            self._frozen_q = self.data.qpos[self._qpos_index].copy()
+
+    def bus_off(self) -> None:
+        """The bus dies: nothing is received or sent any more; servo and PWM stay as they are."""
+        with self._lock:
+            self._bus_off = True
+
+    def inject(self, kind: str) -> None:
+        """Inject one of :data:`FAULT_KINDS` now (``--fault KIND@TIME``)."""
+        if kind not in FAULT_KINDS:
+            raise ValueError(f"unknown emulator fault {kind!r}; known: {', '.join(FAULT_KINDS)}")
+        with self._lock:
+            self.injected.append((kind, self._clock()))
+            if kind == "drop_positions":
+                self.drop_position_frames(fingers=(0,), forever=True)
+            elif kind == "silence":
+                self.silence(None)
+            elif kind == "high_temperature":
+                self.set_fault_bits(StatusBit.HIGH_TEMPERATURE_FAULT)
+            elif kind == "internal_communication":
+                self.set_fault_bits(StatusBit.INTERNAL_COMMUNICATION_FAULT)
+            elif kind == "freeze_encoders":
+                self.freeze_encoders()
+            elif kind == "bus_error":
+                self.inject_bus_error()
+            elif kind == "bus_off":
+                self.bus_off()
+            else:
+                for garbage in ("wrong_dlc", "unknown_id", "extended_id"):
+                    self.send_garbage(garbage)
+
+    @property
+    def torque_applied(self) -> bool:
+        """Servo on and some PWM nonzero: the motors push."""
+        return bool(self.servo_on and np.any(self.pwm != 0))
 
     def send_garbage(self, kind: str) -> None:
         """One bad frame: 'wrong_dlc' (5-byte position frame), 'unknown_id', 'extended_id'."""
@@ -222,6 +279,10 @@ class AllegroHandEmulator:
                 return handled
             self._handle(msg)
             handled += 1
+
+    def _send(self, msg: can.Message) -> None:
+        if not self._bus_off:
+            self._bus.send(msg)
 
     def tick(self) -> None:
         """Handle received frames, step one position period, stream the positions."""
@@ -269,6 +330,7 @@ class AllegroHandEmulator:
             now = time.monotonic()
             if now >= next_s:
                 self.tick()
+                self.tick_lateness_s.append(time.monotonic() - next_s)
                 next_s += period_s
                 if now - next_s > 5 * period_s:
                     next_s = now + period_s  # far behind (host stalled): resync, do not burst
@@ -301,12 +363,18 @@ class AllegroHandEmulator:
         self.sim_time_s += substeps * self.model.opt.timestep
 
     def _stream_positions(self) -> None:
-        q = self.data.qpos[self._qpos_index]
+        if self._frozen_q is not None:
+            q = self._frozen_q
+        else:
+            q = self.data.qpos[self._qpos_index]
+            noise = self.config.encoder_noise_counts
+            if noise > 0:
+                q = q + self._rng.integers(-noise, noise + 1, size=q.shape) * RAD_PER_COUNT
         for finger in range(NUM_FINGERS):
             if self._should_drop(finger):
                 self.position_frames_dropped += 1
                 continue
-            self._bus.send(
+            self._send(
                 encode_finger_pose(
                     finger, q[finger * JOINTS_PER_FINGER : (finger + 1) * JOINTS_PER_FINGER], self.hand_id
                 )
@@ -328,9 +396,17 @@ class AllegroHandEmulator:
         if self._temperature_ticks * period_s * 1000.0 >= self.period_ms[2]:
             self._temperature_ticks = 0
             for finger in range(NUM_FINGERS):
-                self._bus.send(encode_temperature(finger, (self.config.temperature_c,) * 4, self.hand_id))
+                self._send(encode_temperature(finger, (self.config.temperature_c,) * 4, self.hand_id))
 
     def _handle(self, msg: can.Message) -> None:
+        if self._bus_off:
+            return  # a dead bus delivers nothing
+        was_pushing = self.torque_applied
+        self._handle_frame(msg)
+        if was_pushing and not self.torque_applied:
+            self.torque_off_s.append(self._clock())
+
+    def _handle_frame(self, msg: can.Message) -> None:
         if msg.is_error_frame or msg.is_extended_id:
             self.malformed_received += 1
             return
@@ -378,18 +454,16 @@ class AllegroHandEmulator:
                 self.config.temperature_c,
                 status,
             )
-            self._bus.send(encode_hand_info(info, self.hand_id))
+            self._send(encode_hand_info(info, self.hand_id))
         elif message_id == Req.SERIAL:
-            self._bus.send(encode_serial(self.config.serial_bytes, self.hand_id))
+            self._send(encode_serial(self.config.serial_bytes, self.hand_id))
         elif Req.FINGER_POSE <= message_id < Req.FINGER_POSE + NUM_FINGERS:
             finger = message_id - Req.FINGER_POSE
             q = self.data.qpos[self._qpos_index][finger * JOINTS_PER_FINGER : (finger + 1) * JOINTS_PER_FINGER]
-            self._bus.send(encode_finger_pose(finger, q, self.hand_id))
+            self._send(encode_finger_pose(finger, q, self.hand_id))
         elif message_id == Req.IMU:
-            self._bus.send(encode_imu((0, 0, 0), self.hand_id))
+            self._send(encode_imu((0, 0, 0), self.hand_id))
         elif Req.TEMPERATURE <= message_id < Req.TEMPERATURE + NUM_FINGERS:
-            self._bus.send(
-                encode_temperature(message_id - Req.TEMPERATURE, (self.config.temperature_c,) * 4, self.hand_id)
-            )
+            self._send(encode_temperature(message_id - Req.TEMPERATURE, (self.config.temperature_c,) * 4, self.hand_id))
         else:
             self.malformed_received += 1

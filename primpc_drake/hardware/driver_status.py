@@ -87,7 +87,8 @@ class DriverStats:
     targets_rejected: int  # non-finite, out-of-order time stamp: never used
     targets_clamped: int  # accepted after clipping into the joint limits
     nonfinite_torques: int  # entries replaced by 0 before the bus (also faults)
-    send_errors: int
+    send_errors: int  # sends that still failed after the retry window (these fault)
     last_rejection: str  # why the most recent rejected target was rejected ("" if none)
     command_period_jitter: JitterStats  # between torque-command batches sent to the hand
     target_period_jitter: JitterStats  # between set_position_targets calls
+    send_retries: int = 0  # frames that failed once and went out on a retry (transient errors)

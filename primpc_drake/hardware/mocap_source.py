@@ -8,8 +8,6 @@ latency is the sender's to report). A fixed ``world_from_mocap`` transform maps 
 mocap frame (Motive is Y-up by default) into the world frame.
 """
 
-from __future__ import annotations
-
 import dataclasses
 import math
 import socket
@@ -18,6 +16,7 @@ import threading
 
 import numpy as np
 
+from primpc_drake.core.config_checks import Config
 from primpc_drake.core.quaternions import normalize_quat, quat_mul, quat_to_matrix
 from primpc_drake.hardware.clock import Clock, monotonic_clock
 from primpc_drake.hardware.natnet_packet import NatNetParseError, check_version, parse_natnet_packet
@@ -27,20 +26,20 @@ NATNET_MULTICAST_GROUP = "239.255.42.99"  # Motive's default
 NATNET_DATA_PORT = 1511
 
 
-@dataclasses.dataclass(frozen=True)
-class MocapConfig:
+@dataclasses.dataclass
+class MocapConfig(Config):
     protocol: str = "natnet"  # "natnet" | "pose_udp"
     bind_address: str = "0.0.0.0"
     port: int = NATNET_DATA_PORT  # 0 picks a free port (tests)
     multicast_group: str | None = NATNET_MULTICAST_GROUP  # None: unicast
     rigid_body_id: int = 1
-    natnet_version: tuple[int, int] = (3, 1)  # Motive's bitstream version
+    natnet_version: list[int] = dataclasses.field(default_factory=lambda: [3, 1])  # Motive's bitstream version
     stale_after_s: float = 0.1
-    world_from_mocap_pos_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    world_from_mocap_quat_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    world_from_mocap_pos_m: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    world_from_mocap_quat_wxyz: list[float] = dataclasses.field(default_factory=lambda: [1.0, 0.0, 0.0, 0.0])
     recv_timeout_s: float = 0.05  # bounds how long stop() waits for the thread
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         if self.protocol not in ("natnet", "pose_udp"):
             raise ValueError(f"MocapConfig.protocol must be 'natnet' or 'pose_udp', got {self.protocol!r}")
         if not 0 <= self.port <= 65535:
@@ -105,7 +104,7 @@ class MocapSource:
             self._socket.close()
             self._socket = None
 
-    def __enter__(self) -> MocapSource:
+    def __enter__(self) -> "MocapSource":
         self.start()
         return self
 

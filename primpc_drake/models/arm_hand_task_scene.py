@@ -2,20 +2,22 @@
 
 Built on ``arm_hand_scene.build_arm_hand_spec`` with these changes (why, in order):
 
-* **The arm is an ideal Cartesian impedance controller.** The paper commands the Franka
-  with a desired end-effector pose (eq. 7) that its Cartesian impedance controller
-  tracks. We model that controller, in the planner twin *and* the simulated plant, by
-  the mocap body ``ee_target`` welded to the palm (``ee_weld`` active): the arm's links
-  follow the palm through the weld; the Panda's joint actuators keep their ranges but
-  get zero gains (no force), so they only tell the encoders which joints to report
-  (the twin needs the arm's measured joint angles, or every rollout would start with
-  the weld yanking the arm from its keyframe posture); and the arm links get gravity
-  compensation (``gravcomp`` 1), as the Franka compensates its own weight, so the weld
-  does not sag under them. One scene for both keeps the registry's single builder and
-  makes the arm part of the model the same in plant and twin: the mismatch studied is
-  the hand-object contact, not the arm controller. A plant with joint-level arm
-  dynamics (menagerie's position actuators behind an IK / impedance law) is the
-  hardware-faithful alternative; it belongs to the plant side.
+* **Twin: the arm is an ideal Cartesian impedance controller.** The paper commands the
+  Franka with a desired end-effector pose (eq. 7) that its Cartesian impedance
+  controller tracks. The planner twin models that controller by the mocap body
+  ``ee_target`` welded to the palm (``ee_weld`` active): the arm's links follow the palm
+  through the weld; the Panda's joint actuators keep their ranges but get zero gains (no
+  force), so they only tell the encoders which joints to report (the twin needs the
+  arm's measured joint angles, or every rollout would start with the weld yanking the
+  arm from its keyframe posture); and the arm links get gravity compensation
+  (``gravcomp`` 1) so the weld does not sag under them. Cheap, and what the planner
+  needs; what it costs in prediction is measured in docs/arm_hand.md.
+* **Plant (``joint_level_arm``): the arm is a Panda.** No weld; the seven actuators are
+  joint-torque motors (gain 1, ctrl and force range the Franka's 87 / 12 Nm), the links
+  carry their own weight (``gravcomp`` 0), and ``models.cartesian_impedance`` -- the
+  Franka's law, through :func:`panda_impedance` -- computes the torques from the
+  commanded mocap pose every 1 ms step (``systems.mujoco_plant``). Everything else
+  (qpos layout, hand, keyframe, mocap body as a target marker) is the twin's.
 * **The weld's relative pose is the identity** (anchor 0, relpose 0 / 1 0 0 0): the
   mocap pose *is* the desired palm pose (the base scene sets the weld's relative pose to
   the identity).
@@ -43,6 +45,11 @@ import mujoco
 import numpy as np
 
 from primpc_drake.models.arm_hand_scene import ARM_PREFIX, PANDA_HOME_RAD, ArmHandSceneConfig, build_arm_hand_spec
+from primpc_drake.models.cartesian_impedance import (
+    PANDA_TORQUE_LIMITS_NM,
+    CartesianImpedance,
+    CartesianImpedanceConfig,
+)
 from primpc_drake.models.grasp_scene import OPEN_POSTURE
 from primpc_drake.models.hand_scene import HAND_PREFIX, HandSceneConfig, build_hand_model
 
@@ -53,6 +60,8 @@ class ArmHandTaskSceneConfig:
 
     scene: ArmHandSceneConfig = dataclasses.field(default_factory=ArmHandSceneConfig)
     object_yaw_deg: float = 90.0
+    joint_level_arm: bool = False
+    ee_weld_timeconst_s: float = 0.02
 
     def __post_init__(self) -> None:
         if not isinstance(self.scene, ArmHandSceneConfig):
@@ -61,6 +70,15 @@ class ArmHandTaskSceneConfig:
             )
         if isinstance(self.object_yaw_deg, bool) or not math.isfinite(self.object_yaw_deg):
             raise ValueError(f"ArmHandTaskSceneConfig.object_yaw_deg must be finite, got {self.object_yaw_deg!r}")
+        if (
+            isinstance(self.ee_weld_timeconst_s, bool)
+            or not isinstance(self.ee_weld_timeconst_s, int | float)
+            or not (math.isfinite(self.ee_weld_timeconst_s) and self.ee_weld_timeconst_s > 0)
+        ):
+            value = self.ee_weld_timeconst_s
+            raise ValueError(f"ArmHandTaskSceneConfig.ee_weld_timeconst_s must be a finite number > 0, got {value!r}")
+        if not isinstance(self.joint_level_arm, bool):
+            raise ValueError(f"ArmHandTaskSceneConfig.joint_level_arm must be a bool, got {self.joint_level_arm!r}")
 
 
 def _yaw_quat(deg: float) -> np.ndarray:
@@ -70,15 +88,27 @@ def _yaw_quat(deg: float) -> np.ndarray:
 
 def build_arm_hand_task_scene(config: ArmHandTaskSceneConfig = ArmHandTaskSceneConfig()) -> mujoco.MjModel:
     """The compiled scene of the module docstring with keyframe ``home``."""
-    spec = build_arm_hand_spec(dataclasses.replace(config.scene, ee_weld_active=True))
+    joint_level = config.joint_level_arm
+    spec = build_arm_hand_spec(dataclasses.replace(config.scene, ee_weld_active=not joint_level))
+    arm_index = 0
     for actuator in spec.actuators:
         if actuator.name.startswith(ARM_PREFIX):
-            actuator.gainprm[0] = 0.0
             actuator.biasprm[:3] = [0.0, 0.0, 0.0]
+            if joint_level:  # a joint-torque motor: ctrl = torque (Nm), Franka's limits
+                limit = PANDA_TORQUE_LIMITS_NM[arm_index]
+                actuator.gainprm[0] = 1.0
+                actuator.ctrlrange = [-limit, limit]
+                actuator.forcerange = [-limit, limit]
+            else:
+                actuator.gainprm[0] = 0.0
+            arm_index += 1
     for body in spec.bodies:
         if body.name.startswith(ARM_PREFIX):
-            body.gravcomp = 1.0
+            # Twin: the weld carries the arm, gravity compensated. Joint-level plant: the
+            # impedance law adds the bias torques itself (gravity of links and hand).
+            body.gravcomp = 0.0 if joint_level else 1.0
     spec.body("object").quat = _yaw_quat(config.object_yaw_deg)
+    spec.equality("ee_weld").solref = [config.ee_weld_timeconst_s, 1.0]
     spec.add_sensor(
         name="object_table_contact",
         type=mujoco.mjtSensor.mjSENS_CONTACT,
@@ -108,6 +138,14 @@ def build_arm_hand_task_scene(config: ArmHandTaskSceneConfig = ArmHandTaskSceneC
         name="home", qpos=qpos.tolist(), ctrl=ctrl.tolist(), mpos=palm.xpos.tolist(), mquat=palm.xquat.tolist()
     )
     return spec.compile()
+
+
+def panda_impedance(model: mujoco.MjModel, config: CartesianImpedanceConfig) -> CartesianImpedance:
+    """The Franka's Cartesian impedance law on a joint-level scene's Panda
+    (``joint_level_arm``), tracking the palm body frame -- the frame the twin's weld and
+    the controller's end-effector pose command use."""
+    joints = [f"{ARM_PREFIX}joint{i + 1}" for i in range(7)]
+    return CartesianImpedance(model, config, joints, f"{HAND_PREFIX}palm")
 
 
 def initial_command(model: mujoco.MjModel, keyframe: str = "home") -> np.ndarray:

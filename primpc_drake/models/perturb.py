@@ -1,4 +1,4 @@
-"""Twin/plant differences: solver settings and object model mismatch.
+"""Twin/plant differences: solver settings, collision filter and object model mismatch.
 
 The paper runs model mismatch by scaling the twin's object friction or mass by 0.5 and
 1.5. ``perturb_object`` scales exactly those parameters on a copy of a compiled model:
@@ -7,6 +7,15 @@ coefficient is the one MuJoCo uses against the fingertips) and the object body's
 together with its rotational inertia (a uniform density change keeps the inertia's
 shape). No other primary parameter changes; the constants MuJoCo derives from
 masses (``mj_setConst``) are recomputed to match.
+
+``with_twin_settings`` gives a planner twin its own physics settings, cheaper than (or
+simply different from) the plant it predicts: which geoms may collide
+(``COLLISION_FILTERS``), the friction cone, impratio, the solver's tolerance and its,
+the line search's and the convex-collision (CCD) search's iteration limits, and the
+integrator. The plant never gets these (it is the reference physics);
+``BASELINE_TWIN_SETTINGS`` are the scene's own values, which every twin had before they
+were options. ``primpc bench twin`` chooses among them (cost per step and the replay
+gap on logged runs); the measurements are in docs/twin_performance.md.
 """
 
 from __future__ import annotations
@@ -15,6 +24,7 @@ import copy
 import math
 
 import mujoco
+import numpy as np
 
 
 def check_factor(name: str, value: float) -> float:
@@ -60,4 +70,132 @@ def with_solver(
         if int(iterations) != iterations or iterations < 1:
             raise ValueError(f"iterations must be an integer >= 1, got {iterations!r}")
         changed.opt.iterations = int(iterations)
+    return changed
+
+
+# Collision filters of a twin (geom contype / conaffinity, set on a compiled copy):
+#   "all": the scene's own (every pair but parent/child and the scene's excludes).
+#   "object": the object against everything, hand and arm links against the world (the
+#       table, floor), no hand-hand or arm-hand pairs.
+#   "object+neighbours": "object" plus the pairs that touch in rotation: the medial,
+#       distal and tip links of neighbouring fingers (ff-mf, mf-rf) and the thumb tip
+#       against the three finger tips.
+COLLISION_FILTERS = ("all", "object", "object+neighbours")
+CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+INTEGRATORS = {
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+# Every twin's settings before they were options: the scene's (models.hand_scene).
+BASELINE_TWIN_SETTINGS = {
+    "collisions": "all",
+    "cone": "elliptic",
+    "impratio": 10.0,
+    "solver_iterations": 0,
+    "ls_iterations": 0,
+    "ccd_iterations": 0,
+    "solver_tolerance": 0.0,
+    "integrator": "implicitfast",
+}
+
+_OBJECT, _WORLD, _LINK = 1, 2, 4  # contype/conaffinity bits
+_NEIGHBOUR_A, _NEIGHBOUR_B, _THUMB_TIP = 8, 16, 32
+_FINGER_LINKS = ("medial", "distal", "tip")
+
+
+def collision_filter_bits(
+    model: mujoco.MjModel, collisions: str, object_body: str = "object", hand_prefix: str = "hand/"
+) -> np.ndarray:
+    """(ngeom, 2) contype, conaffinity of the filter ``collisions`` (COLLISION_FILTERS).
+    Links are the hand's (names from ``hand_prefix``, the palm too, even when it is fixed)
+    and every other moving body's; the world is the rest. Geoms that collide with nothing
+    in ``model`` (visual geoms) keep 0, 0."""
+    if collisions not in COLLISION_FILTERS:
+        raise ValueError(f"collisions must be one of {list(COLLISION_FILTERS)}, got {collisions!r}")
+    bits = np.stack([model.geom_contype, model.geom_conaffinity], axis=1).astype(np.int32)
+    if collisions == "all":
+        return bits
+    object_id = model.body(object_body).id
+    for geom in range(model.ngeom):
+        if bits[geom, 0] == 0 and bits[geom, 1] == 0:
+            continue
+        body = int(model.geom_bodyid[geom])
+        if body == object_id:
+            bits[geom] = _OBJECT, _WORLD | _LINK
+        elif model.body_weldid[body] == 0 and not model.body(body).name.startswith(hand_prefix):
+            bits[geom] = _WORLD, _OBJECT | _LINK  # fixed to the world: table, floor
+        else:
+            bits[geom] = _LINK, _OBJECT | _WORLD
+            if collisions == "object+neighbours":
+                bits[geom] |= _neighbour_bits(model.body(body).name)
+    return bits
+
+
+def _neighbour_bits(body_name: str) -> np.ndarray:
+    """Extra (contype, conaffinity) bits of a hand link: ff and rf links pair with mf's
+    (never with each other), the thumb tip with the three finger tips."""
+    leaf = body_name.rsplit("/", 1)[-1]
+    finger, _, link = leaf.partition("_")
+    extra = np.zeros(2, dtype=np.int32)
+    if link not in _FINGER_LINKS:
+        return extra
+    if finger == "ff":
+        extra[0] |= _NEIGHBOUR_A
+    elif finger == "rf":
+        extra[0] |= _NEIGHBOUR_B
+    elif finger == "mf":
+        extra[1] |= _NEIGHBOUR_A | _NEIGHBOUR_B
+    if link == "tip":
+        if finger == "th":
+            extra[0] |= _THUMB_TIP
+        elif finger in ("ff", "mf", "rf"):
+            extra[1] |= _THUMB_TIP
+    return extra
+
+
+def with_twin_settings(
+    model: mujoco.MjModel,
+    collisions: str = "all",
+    cone: str = "elliptic",
+    impratio: float = 10.0,
+    solver_iterations: int = 0,
+    ls_iterations: int = 0,
+    ccd_iterations: int = 0,
+    solver_tolerance: float = 0.0,
+    integrator: str = "implicitfast",
+) -> mujoco.MjModel:
+    """A copy of ``model`` with a twin's collision filter (``COLLISION_FILTERS``), friction
+    cone (``CONES``), impratio, and iteration limits of the solver, its line search and
+    the convex collision (CCD) search, the solver's tolerance (0: the model's), and the
+    integrator (``INTEGRATORS``)."""
+    if cone not in CONES:
+        raise ValueError(f"cone must be one of {list(CONES)}, got {cone!r}")
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"integrator must be one of {list(INTEGRATORS)}, got {integrator!r}")
+    impratio = check_factor("impratio", impratio)
+    for name, value in (
+        ("solver_iterations", solver_iterations),
+        ("ls_iterations", ls_iterations),
+        ("ccd_iterations", ccd_iterations),
+    ):
+        if isinstance(value, bool) or int(value) != value or value < 0:
+            raise ValueError(f"{name} must be an integer >= 0 (0: the model's), got {value!r}")
+    if not (isinstance(solver_tolerance, int | float) and 0.0 <= solver_tolerance < 1.0):
+        raise ValueError(f"solver_tolerance must be in [0, 1) (0: the model's), got {solver_tolerance!r}")
+    bits = collision_filter_bits(model, collisions)
+    changed = copy.copy(model)
+    changed.geom_contype[:], changed.geom_conaffinity[:] = bits[:, 0], bits[:, 1]
+    changed.opt.cone = CONES[cone]
+    changed.opt.impratio = impratio
+    changed.opt.integrator = INTEGRATORS[integrator]
+    if solver_iterations:
+        changed.opt.iterations = int(solver_iterations)
+    if ls_iterations:
+        changed.opt.ls_iterations = int(ls_iterations)
+    if ccd_iterations:
+        changed.opt.ccd_iterations = int(ccd_iterations)
+    if solver_tolerance:
+        changed.opt.tolerance = float(solver_tolerance)
     return changed

@@ -13,6 +13,10 @@ One :meth:`SamplingPlanner.update` (paper Sec. II-A):
    costs ``failure_cost`` and never informs the fit.
 4. The new plan is the optimiser's mean (as in the paper: the optimised mean is executed).
 
+Robust rollouts (``ensemble``, ``planning.ensemble``): the N rollouts are spread over M
+twins -- N / M candidates, each rolled out in every twin, scored by a risk measure and
+infeasible if it violates in any twin.
+
 Rollouts run at the model's own timestep: ``H_steps = round(horizon_s / timestep)``; the
 command applied during step t is the plan at ``time + t * timestep``.
 
@@ -32,6 +36,7 @@ import mujoco
 import numpy as np
 
 from primpc_drake.planning.action_spaces import ActionSpace
+from primpc_drake.planning.ensemble import EnsembleEngine, TwinEnsemble, aggregate_costs
 from primpc_drake.planning.optimizers import CemConfig, OptimizerConfig, SamplingState, make_optimizer
 from primpc_drake.planning.plan import Plan, shift_plan
 from primpc_drake.planning.rollout import FULLPHYSICS, RolloutEngine, RolloutResult
@@ -52,7 +57,7 @@ class PlannerConfig:
 
     ``num_samples`` rollouts per iteration, ``iterations`` refits per update;
     ``optimizer``: the config of one of ``planning.optimizers``; ``chunk_steps`` None uses
-    the measured ``rollout.DEFAULT_CHUNK_STEPS``; ``failure_cost`` is the cost reported
+    the measured ``rollout.DEFAULT_CHUNK_SCHEDULE``; ``failure_cost`` is the cost reported
     for violating/diverged rollouts.
     """
 
@@ -113,7 +118,7 @@ class PlannerStats:
     update_time_s: float  # wall time of the whole update, s
     steps_simulated: int  # MuJoCo steps taken, all iterations
     steps_budget: int  # N * H_steps * iterations: the steps without early termination
-    num_violated: int  # rollouts stopped by the constraint or divergence (last iteration)
+    num_violated: int  # rollouts (candidates, with twins) stopped by the constraint or divergence, last iteration
     num_diverged: int
     num_feasible: int  # candidates eligible for the fit (last iteration); 0: nothing to fit
     best_cost: float
@@ -128,6 +133,9 @@ class SamplingPlanner:
       task: cost, optional constraint and reference update.
       action_space: latent -> command map; its control vector must match the model.
       config: see :class:`PlannerConfig`.
+      ensemble: optional further twins and the risk measure (robust rollouts); the
+        ``num_samples`` rollouts are then ``num_samples // M`` candidates in each of the
+        M = 1 + len(ensemble.models) twins.
     """
 
     def __init__(
@@ -136,6 +144,7 @@ class SamplingPlanner:
         task: Task,
         action_space: ActionSpace,
         config: PlannerConfig = PlannerConfig(),
+        ensemble: TwinEnsemble | None = None,
     ) -> None:
         if not isinstance(task, Task):
             raise ValueError(f"task must be a Task, got {type(task).__name__}")
@@ -156,9 +165,14 @@ class SamplingPlanner:
         self._config = config
         self._knot_offsets_s = knot_times(config.horizon_s, config.num_knots)
         self._step_offsets_s = np.arange(self._steps) * model.opt.timestep
-        self._engine = RolloutEngine(model, config.nthread, config.chunk_steps, FULLPHYSICS)
+        self._ensemble = ensemble if ensemble is not None and ensemble.models else None
+        if self._ensemble is None:
+            self._engine = RolloutEngine(model, config.nthread, config.chunk_steps, FULLPHYSICS)
+        else:
+            models = [model, *self._ensemble.models]
+            self._engine = EnsembleEngine(models, config.nthread, config.chunk_steps, FULLPHYSICS)
         self._plan: Plan | None = None
-        self._optimizer = make_optimizer(config.optimizer, config.num_samples)
+        self._optimizer = make_optimizer(config.optimizer, self._candidates(config.num_samples))
         self._dist: SamplingState | None = None
         self.last_stats: PlannerStats | None = None
         # Diagnostics of the last iteration (overwritten by every update).
@@ -169,6 +183,21 @@ class SamplingPlanner:
     @property
     def config(self) -> PlannerConfig:
         return self._config
+
+    @property
+    def num_twins(self) -> int:
+        """M: the twins each candidate is rolled out in (1 without an ensemble)."""
+        return 1 if self._ensemble is None else 1 + len(self._ensemble.models)
+
+    def _candidates(self, num_samples: int) -> int:
+        """Candidates per iteration: all N rollouts, or N // M with M twins."""
+        candidates = int(num_samples) // self.num_twins
+        if candidates < 2:
+            raise ValueError(
+                f"num_samples={num_samples} leaves {candidates} candidate(s) per twin with "
+                f"{self.num_twins} twins; need at least 2"
+            )
+        return candidates
 
     @property
     def horizon_steps(self) -> int:
@@ -190,7 +219,7 @@ class SamplingPlanner:
         carries over."""
         if num_samples is not None:
             self._config = dataclasses.replace(self._config, num_samples=int(num_samples))
-            self._optimizer = make_optimizer(self._config.optimizer, self._config.num_samples)
+            self._optimizer = make_optimizer(self._config.optimizer, self._candidates(self._config.num_samples))
         if action_space is not None:
             old = self._space
             if (
@@ -263,15 +292,24 @@ class SamplingPlanner:
             samples = space.project(samples)
             latent = space.interpolate(samples, self._knot_offsets_s, self._step_offsets_s, cfg.interpolation)
             controls = np.ascontiguousarray(space.decode(latent))
-            result = self._engine.run(x0, controls, space.control_spec, constraint)
-            simulated += result.steps_simulated
-            costs = np.asarray(task.running_cost(result.state, result.sensordata, controls), dtype=np.float64)
-            if costs.shape != (cfg.num_samples,):
-                raise ValueError(
-                    f"{type(task).__name__}.running_cost must return shape ({cfg.num_samples},), got {costs.shape}"
+            if self._ensemble is None:
+                result = self._engine.run(x0, controls, space.control_spec, constraint)
+                simulated += result.steps_simulated
+                costs = self._costs(result, controls)
+                feasible = ~result.violated & np.isfinite(costs)
+                costs = np.where(feasible, costs, cfg.failure_cost)
+                violated = int(result.violated.sum())
+            else:
+                results = self._engine.run(x0, controls, space.control_spec, constraint)
+                simulated += sum(r.steps_simulated for r in results)
+                per_twin = np.stack([self._costs(r, controls) for r in results])
+                per_twin_feasible = np.stack([~r.violated for r in results]) & np.isfinite(per_twin)
+                ensemble = self._ensemble
+                costs, feasible = aggregate_costs(
+                    per_twin, per_twin_feasible, ensemble.risk, ensemble.cvar_fraction, cfg.failure_cost
                 )
-            feasible = ~result.violated & np.isfinite(costs)
-            costs = np.where(feasible, costs, cfg.failure_cost)
+                result = results[0]
+                violated = int(np.stack([r.violated for r in results]).any(axis=0).sum())
             dist = optimizer.update(dist, samples, costs, feasible)
 
         self._dist = dist
@@ -280,11 +318,19 @@ class SamplingPlanner:
         self.last_stats = PlannerStats(
             update_time_s=time.perf_counter() - started,
             steps_simulated=simulated,
-            steps_budget=cfg.num_samples * self._steps * cfg.iterations,
-            num_violated=int(result.violated.sum()),
+            steps_budget=len(samples) * self.num_twins * self._steps * cfg.iterations,
+            num_violated=violated,
             num_diverged=int(result.diverged.sum()),
             num_feasible=int(feasible.sum()),
             best_cost=float(costs.min()),
             nominal_cost=float(costs[0]),
         )
         return self._plan
+
+    def _costs(self, result: RolloutResult, controls: np.ndarray) -> np.ndarray:
+        costs = np.asarray(self._task.running_cost(result.state, result.sensordata, controls), dtype=np.float64)
+        if costs.shape != (len(controls),):
+            raise ValueError(
+                f"{type(self._task).__name__}.running_cost must return shape ({len(controls)},), got {costs.shape}"
+            )
+        return costs

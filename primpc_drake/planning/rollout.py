@@ -6,8 +6,9 @@ the state and sensor values after every step, and -- with a constraint -- stops
 simulating a rollout once it violates (paper Sec. II-E).
 
 Early termination. ``mujoco.rollout`` cannot stop one rollout midway, so a constrained
-run advances in chunks of ``chunk_steps`` steps; after each chunk the constraint is
-checked on every new step, violators are dropped, and only survivors are simulated in
+run advances in chunks (short ones first, where violations cluster:
+``DEFAULT_CHUNK_SCHEDULE``; or a fixed ``chunk_steps``); after each chunk the constraint
+is checked on every new step, violators are dropped, and only survivors are simulated in
 the next chunk. ``steps_simulated`` reports the work done, against ``N * T`` without
 termination.
 
@@ -57,21 +58,29 @@ FULLPHYSICS = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
 INTEGRATION = int(mujoco.mjtState.mjSTATE_INTEGRATION)
 USER_INPUTS = int(mujoco.mjtState.mjSTATE_USER)
 
-# Steps per chunk of a constrained run. Measured with `bench_planner.py --chunk-sweep` on
-# the Allegro + 40 mm prism twin (dt = 10 ms, H = 50 steps, N = 350, 2 threads, AMD EPYC,
-# a drop-like constraint that half the rollouts violate by mid-horizon, mean violation
-# step 7), median process-CPU time relative to no termination:
-#   chunk  5: 0.77 (steps simulated 0.60)   chunk 10: 0.77 (0.63)   chunk 25: 0.86 (0.75)
-# Chunking itself costs nothing measurable (a constrained run nobody violates: 0.99 /
-# 0.98 / 1.01), and each terminated run costs what plain rollouts of the same steps cost
-# (0.77 / 0.80 / 0.86), so the choice is about how soon a violator stops. 5 and 10 tie;
-# 10 halves the thread barriers, which matters more with hundreds of threads. (Why not
-# ~0.5: step costs are uneven -- the violating half costs 0.34 of the batch even over the
-# full horizon, the surviving half alone 0.64, a floor no termination can beat.)
-DEFAULT_CHUNK_STEPS = 10
+# Chunk sizes of a constrained run (the last repeats to the horizon's end): fine chunks
+# where violations mostly happen, coarser ones later. A violator is simulated to the end
+# of the chunk holding its first violating step, so what a chunk size costs is the steps
+# a violator takes past that step; each chunk also costs one ``Batch.rollout`` call
+# (~1-2 ms at N = 350). Measured with ``primpc bench planner --chunk-sweep`` (Allegro + 40
+# mm prism twin, N = 350, H = 50 steps, 2 threads, a drop-like constraint half the
+# rollouts violate by mid-horizon, mean violation step 7): docs/twin_performance.md.
+DEFAULT_CHUNK_SCHEDULE = (2, 2, 2, 2, 2, 5, 5, 10)
+DEFAULT_CHUNK_STEPS = 10  # the former fixed size, still selectable with chunk_steps=10
 
 # constraint(state_chunk (M, C, nstate), sensordata_chunk (M, C, nsensordata)) -> (M, C) bool
 Constraint = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def chunk_ends(schedule: tuple[int, ...], horizon: int) -> np.ndarray:
+    """The step after each chunk of a constrained run of ``horizon`` steps in chunks of
+    ``schedule`` (its last size repeating); the last end is ``horizon``."""
+    ends, total = [], 0
+    while total < horizon:
+        total += schedule[min(len(ends), len(schedule) - 1)]
+        ends.append(min(total, horizon))
+    return np.array(ends, dtype=int)
+
 
 _STATE_COMPONENTS = [
     (name.removeprefix("mjSTATE_").lower(), int(value))
@@ -129,8 +138,8 @@ class RolloutEngine:
       model: the twin. It is read at every run (edits take effect), but its sizes must
         not change.
       nthread: threads to use (1: the calling thread only).
-      chunk_steps: steps per chunk of a constrained run; None picks
-        ``DEFAULT_CHUNK_STEPS``. Unconstrained runs are always one call.
+      chunk_steps: steps per chunk of a constrained run; None: the chunks of
+        ``DEFAULT_CHUNK_SCHEDULE``. Unconstrained runs are always one call.
       state_spec: mjtState bits to record, a subset of mjSTATE_FULLPHYSICS.
     """
 
@@ -154,7 +163,7 @@ class RolloutEngine:
             )
         self._model = model
         self._nthread = int(nthread)
-        self._chunk_steps = DEFAULT_CHUNK_STEPS if chunk_steps is None else int(chunk_steps)
+        self._chunk_schedule = DEFAULT_CHUNK_SCHEDULE if chunk_steps is None else (int(chunk_steps),)
         self._state_spec = state_spec
         self._nstate_full = mujoco.mj_stateSize(model, FULLPHYSICS)
         full = state_slices(model, FULLPHYSICS)
@@ -183,9 +192,13 @@ class RolloutEngine:
         return self._nthread
 
     @property
-    def chunk_steps(self) -> int:
-        """Steps per chunk of a constrained run."""
-        return self._chunk_steps
+    def chunk_schedule(self) -> tuple[int, ...]:
+        """Chunk sizes of a constrained run, the last one repeating."""
+        return self._chunk_schedule
+
+    def chunk_ends(self, horizon: int) -> np.ndarray:
+        """:func:`chunk_ends` of this engine's schedule."""
+        return chunk_ends(self._chunk_schedule, horizon)
 
     @property
     def state_spec(self) -> int:
@@ -246,7 +259,7 @@ class RolloutEngine:
         warm = (
             None if initial_warmstart is None else as_float_array("initial_warmstart", initial_warmstart, (model.nv,))
         )
-        if constraint is None or self._chunk_steps >= horizon:
+        if constraint is None or self._chunk_schedule[0] >= horizon:
             return self._run_whole(x0, u, control_spec, constraint, warm)
         return self._run_chunked(x0, u, control_spec, constraint, warm)
 
@@ -284,8 +297,8 @@ class RolloutEngine:
         last_time = np.full(num, x0[self._time_column])
         active = np.arange(num, dtype=np.int32)
         simulated = 0
-        for start in range(0, horizon, self._chunk_steps):
-            stop = min(horizon, start + self._chunk_steps)
+        ends = self.chunk_ends(horizon)
+        for start, stop in zip((0, *ends[:-1].tolist()), ends.tolist()):
             out = batch.rollout(
                 stop - start, u[active, start:stop], control_spec, record=(FULLPHYSICS, "sensordata"), ids=active
             )

@@ -10,11 +10,16 @@ grasp, fingertip IK, PCA with d = 4 forced (gamma = 0.9 would keep 7; in closed 
 tighter basis couples the fingers into the gait, ``docs/experiments.md``). Both are
 scripted kinematic gaits, not a learned policy, and say so in their metadata.
 Deterministic: rebuilding gives the same arrays (``tests/test_rotation_primitive.py``).
+
+A prism of another size gets its own cycle (:func:`cycle_for_prism`): the same gait,
+fingertip IK on that prism's faces, so the fingers press the faces they meet instead of
+the 40 mm ones (under 1 s; at 40 mm it is the shipped cycle to 1e-14 rad).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import warnings
 
 import numpy as np
@@ -23,6 +28,7 @@ from primpc_drake.models.grasp import hand_scene_with_grasp
 from primpc_drake.models.hand_scene import HandSceneConfig
 from primpc_drake.primitives.extraction import ExtractionConfig, extract_primitive
 from primpc_drake.primitives.finger_gait import GaitConfig, gait_cycle, gait_trajectory
+from primpc_drake.primitives.gait_cycle import GaitCycle
 from primpc_drake.primitives.primitive import Primitive
 
 GAITS = (  # hand-picked: the shipped primitive for gait_phase=false
@@ -148,3 +154,16 @@ def build_rotation_primitive(
             },
         )
     return primitive, worst
+
+
+@functools.lru_cache(maxsize=8)
+def cycle_for_prism(object_af_m: float) -> GaitCycle:
+    """``CYCLE_GAIT``'s gait cycle made for a prism ``object_af_m`` across flats (m), as
+    the shipped one is for 40 mm: fingertip IK on that prism's grasp, second period."""
+    if not 0.02 <= object_af_m <= 0.06:
+        raise ValueError(f"cycle_for_prism: object_af_m must be in [0.02, 0.06] m, got {object_af_m!r}")
+    warnings.filterwarnings("ignore", message="Attach conflict")
+    scene = HandSceneConfig(object_af_m=float(object_af_m))
+    model = hand_scene_with_grasp(scene)
+    cycle, _ = gait_cycle(model, CYCLE_GAIT, scene, model.key("grasp").qpos.copy())
+    return cycle

@@ -3,6 +3,10 @@ loop achieved (``primpc hardware``, ``cli/hardware.py``)::
 
     primpc hardware --emulate --seconds 3 --samples 32
 
+Two layouts. :func:`run_hardware_processes` (the default of ``primpc hardware``): the
+emulator and the Allegro driver as separate processes, the controller here on LCM
+(``diagrams.hardware_lcm``); :func:`run_soak` is the soak benchmark on it. The rest of
+this docstring is :func:`run_hardware` (``--in-process``), the older one-process loop:
 ``--emulate`` starts an ``AllegroHandEmulator`` (the MuJoCo fake hand, no object) on a
 fresh python-can ``virtual`` channel, points the driver at it and replaces a ``mocap``
 pose source by the fake mocap server (a fixed pose -- the twin keyframe's object pose
@@ -37,6 +41,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import math
+import os
 import time
 
 import numpy as np
@@ -299,3 +304,216 @@ def format_report(metrics: dict, emulate: bool) -> str:
     if metrics.get("status") == "faulted":
         lines.append(f"FAULT: {metrics['error']}")
     return "\n".join(lines)
+
+
+# -- the process layout: emulator, driver and controller as separate processes ----------
+
+
+def run_hardware_processes(
+    config,
+    *,
+    emulate: bool,
+    lcm_url: str | None = None,
+    faults: tuple[str, ...] = (),
+    chunk_s: float = 0.1,
+    rt_priority: int = 0,
+    planner_factory=None,
+    log_dir=None,
+    startup_wait_s: float = 10.0,
+) -> HardwareRunResult:
+    """The controller (this process) on LCM; with ``emulate`` it first starts
+    ``primpc driver emulator`` (with ``faults``) and ``primpc driver allegro --emulated``
+    as child processes on a private CAN port and LCM URL, and stops them at the end, on
+    Ctrl-C or when one exits (``hardware.processes``). Without ``emulate`` the drivers
+    are expected to run already (``lcm_url``: theirs). Metrics: the controller's view
+    (``diagrams.hardware_lcm.lcm_run_metrics``) plus, when it started them, the driver's
+    and emulator's own reports (``driver``: command-period jitter measured in the driver)."""
+    import json
+    import pathlib
+    import random
+    import tempfile
+
+    from primpc_drake.diagrams.hardware_lcm import build_lcm_hardware_diagram, lcm_run_metrics
+    from primpc_drake.hardware.driver_status import AllegroHandFault
+    from primpc_drake.hardware.emulator_process import EMULATOR_READY
+    from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL
+    from primpc_drake.hardware.processes import ProcessGroup, primpc_command
+
+    log_dir = pathlib.Path(log_dir or tempfile.mkdtemp(prefix="primpc-hw-"))
+    log_dir.mkdir(parents=True, exist_ok=True)
+    port = 43200 + random.Random(os.getpid()).randrange(700)  # private bus and LCM per run
+    if lcm_url is None:
+        lcm_url = f"udpm://239.255.76.67:{port + 1000}?ttl=0" if emulate else DEFAULT_LCM_URL
+    group = ProcessGroup(log_dir)
+    status, error = "completed", None
+    metrics: dict = {}
+    hw = simulator = None
+    started = time.perf_counter()
+    try:
+        if emulate:
+            emulator_argv = ["driver", "emulator", "--can-port", str(port), "--json", str(log_dir / "emulator.json")]
+            for fault in faults:
+                emulator_argv += ["--fault", fault]
+            emulator_argv += ["--rt-priority", str(rt_priority)]
+            cpus = os.cpu_count() or 1
+            # Real-time processes on separate CPUs (the last ones), so they never queue behind each other.
+            pin = (lambda cpu: {"PRIMPC_RT_CPU": str(cpu)}) if rt_priority > 0 and cpus >= 2 else (lambda cpu: None)
+            emulator = group.spawn("emulator", primpc_command(*emulator_argv), env=pin(cpus - 1))
+            group.wait_for_line(emulator, EMULATOR_READY, 60.0)
+            timeout_ms = config.driver.safety.position_timeout_s * 1e3
+            group.spawn(
+                "driver",
+                primpc_command(
+                    "driver", "allegro", "--emulated", "--can-port", str(port), "--lcm-url", lcm_url,
+                    "--position-timeout-ms", repr(timeout_ms), "--json", str(log_dir / "driver.json"),
+                    "--rt-priority", str(rt_priority),
+                ),
+                env=pin(cpus - 2),
+            )  # fmt: skip
+        hw = build_lcm_hardware_diagram(config, lcm_url=lcm_url, planner_factory=planner_factory)
+        simulator = hw.make_simulator(1.0)
+        hw.initialize(simulator, startup_wait_s)
+        started = time.perf_counter()
+        now = 0.0
+        while now < config.duration_s - 1e-12:
+            target = min(config.duration_s, now + chunk_s)
+            hw.advance_to(simulator, target)
+            now = target
+            gone = group.exited()
+            if gone is not None:
+                raise AllegroHandFault(
+                    f"{gone.name} process exited (status {gone.process.returncode}): {gone.last_line()}"
+                )
+    except AllegroHandFault as exc:
+        status, error = "faulted", str(exc)
+    except KeyboardInterrupt:
+        status = "interrupted"
+    finally:
+        wall = time.perf_counter() - started
+        if hw is not None:
+            hw.close()
+        codes = group.stop_all()
+    if hw is not None and simulator is not None:
+        metrics.update(lcm_run_metrics(hw, simulator.get_context(), wall))
+    metrics["process_exit_codes"] = codes
+    metrics["log_dir"] = str(log_dir)
+    for name in ("driver", "emulator"):
+        path = log_dir / f"{name}.json"
+        if path.exists():
+            metrics[name] = json.loads(path.read_text())
+    driver = metrics.get("driver", {})
+    if status == "completed" and driver.get("outcome") == "faulted":
+        status, error = "faulted", f"driver: {driver['fault']['message']}"
+    message = driver.get("fault", {}).get("message")
+    if status == "faulted" and message and message not in (error or ""):
+        error = f"{error}; driver: {message}"
+    metrics["status"], metrics["error"] = status, error
+    return HardwareRunResult(status, error, metrics)
+
+
+def format_process_report(metrics: dict) -> str:
+    lines = [
+        f"primpc hardware (LCM processes): task {metrics.get('task')}, N = {metrics.get('num_samples')}, "
+        f"{metrics.get('status')}; Drake {metrics.get('simulated_s', 0):.2f} s in {metrics.get('wall_s', 0):.2f} s wall"
+    ]
+    if "status_messages" in metrics:
+        age = metrics["status_age_s"]
+        lines.append(
+            f"controller: {metrics['status_messages']} ALLEGRO_STATUS received (age p99 {_ms(age['p99'])}, max "
+            f"{_ms(age['max'])}); {metrics['plans_published']} plans; estimate valid "
+            f"{100 * (metrics['estimate_valid_fraction'] or 0):.1f}%"
+        )
+    if "driver" in metrics:
+        from primpc_drake.hardware.allegro_lcm_driver import format_driver_report
+
+        lines.append(format_driver_report(metrics["driver"]))
+    if "emulator" in metrics:
+        e = metrics["emulator"]
+        lines.append(
+            f"emulator: {e['ticks']} ticks, {e['pwm_limit_violations']} PWM limit violations, injected "
+            f"{[i['kind'] for i in e['injected']]}"
+        )
+    lines.append(f"processes: exit codes {metrics.get('process_exit_codes')}; logs in {metrics.get('log_dir')}")
+    if metrics.get("error"):
+        lines.append(f"FAULT: {metrics['error']}")
+    return "\n".join(lines)
+
+
+# -- the soak benchmark (issue 20) --------------------------------------------------------
+
+SOAK_TARGETS = {"spurious_faults": 0, "command_jitter_p99_s": 0.001, "command_jitter_max_s": 0.003}
+
+
+def run_soak(
+    seconds: float = 600.0,
+    num_samples: int = 350,
+    position_timeout_ms: float = 10.0,
+    task: str = "hold",
+    rt_priority: int = 50,
+) -> dict:
+    """The soak: emulated hand, driver and controller as separate processes, the planner
+    at ``num_samples`` on all cores (real-time MPC), the driver's ``position_timeout_ms``
+    watchdog, for ``seconds``; no fault injected, so any fault is spurious. The jitter is
+    the driver process's own measurement of its command (torque batch) period."""
+    from primpc_drake.bench.machine import machine_line
+    from primpc_drake.diagrams.hardware import HardwareConfig
+
+    config = HardwareConfig(task=task, duration_s=seconds)
+    planner = dataclasses.replace(config.controller.planner, num_samples=num_samples)
+    safety = dataclasses.replace(config.driver.safety, position_timeout_s=position_timeout_ms / 1000.0)
+    config = dataclasses.replace(
+        config,
+        controller=dataclasses.replace(config.controller, planner=planner),
+        driver=dataclasses.replace(config.driver, safety=safety),
+    )
+    from primpc_drake.hardware.processes import measure_wakeup_floor
+
+    floor = measure_wakeup_floor(5.0, rt_priority)  # before: the machine's own floor, now
+    result = run_hardware_processes(config, emulate=True, rt_priority=rt_priority)
+    metrics = result.metrics
+    driver = metrics.get("driver", {})
+    jitter = driver.get("command_period_jitter_s", {})
+    return {
+        "machine": machine_line(),
+        "load_average": os.getloadavg(),
+        "seconds": seconds,
+        "num_samples": num_samples,
+        "nthread": config.controller.planner.nthread or os.cpu_count(),
+        "position_timeout_ms": position_timeout_ms,
+        "rt_priority": rt_priority,
+        "status": result.status,
+        "spurious_faults": 0 if result.status == "completed" else 1,
+        "fault": result.error,
+        "command_jitter_s": jitter,
+        "reaction_latency_s": driver.get("reaction_latency_s"),
+        "emulator_tick_lateness_s": metrics.get("emulator", {}).get("tick_lateness_s"),
+        "machine_wakeup_floor_s": floor,
+        "targets": SOAK_TARGETS,
+        "metrics": metrics,
+    }
+
+
+def format_soak_report(report: dict) -> str:
+    j = report["command_jitter_s"] or {}
+    r = report["reaction_latency_s"] or {}
+    e = report["emulator_tick_lateness_s"] or {}
+    floor = report["machine_wakeup_floor_s"]
+    load = ", ".join(f"{v:.1f}" for v in report["load_average"])
+    return "\n".join(
+        [
+            f"soak: {report['seconds']:g} s, emulated hand, planner N = {report['num_samples']} on "
+            f"{report['nthread']} threads, watchdog {report['position_timeout_ms']:g} ms, drivers at SCHED_FIFO "
+            f"{report['rt_priority']}: {report['status']}",
+            f"spurious faults: {report['spurious_faults']} (target 0)"
+            + (f": {report['fault']}" if report["fault"] else ""),
+            f"driver command period jitter (measured in the driver process): p50 {_ms(j.get('p50'))}, p99 "
+            f"{_ms(j.get('p99'))} (target <= 1 ms), max {_ms(j.get('max'))} (target <= 3 ms), "
+            f"{j.get('samples', 0)} periods",
+            f"  of which the driver's own reaction (position set in -> torques out): p99 {_ms(r.get('p99'))}, "
+            f"max {_ms(r.get('max'))}; the emulated hand's stream lateness: p99 {_ms(e.get('p99'))}, "
+            f"max {_ms(e.get('max'))}",
+            f"machine floor: a bare SCHED_FIFO 3 ms loop (no work) wakes late by p99 "
+            f"{_ms(floor.get('p99'))}, max {_ms(floor.get('max'))}",
+            f"{report['machine']}; load average {load} (shared machine)",
+        ]
+    )

@@ -60,8 +60,6 @@ source and the driver (zero torque, SYSTEM_OFF, stop streaming). The driver and 
 source are plain objects (``hardware/``, Drake-free), passed in.
 """
 
-from __future__ import annotations
-
 import collections
 import dataclasses
 import math
@@ -72,9 +70,9 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from primpc_drake.core import config_checks as checks
 from primpc_drake.hardware.driver_status import AllegroHandFault, DriverState
 from primpc_drake.hardware.pose_sources import pose7
-from primpc_drake.systems import config_checks as checks
 
 NUM_JOINTS = 16
 
@@ -96,8 +94,8 @@ _STATUS = {name: i for i, name in enumerate(HARDWARE_STATUS_FIELDS)}
 _UPDATE_LOG_LENGTH = 2_000_000
 
 
-@dataclasses.dataclass(frozen=True)
-class AllegroHardwareConfig:
+@dataclasses.dataclass
+class AllegroHardwareConfig(checks.Config):
     """Timing of the hardware interface. Periods and durations in s.
 
     ``command_period_s``: update period (3 ms = the hand's 333 Hz); ``offset_s``: its
@@ -110,7 +108,7 @@ class AllegroHardwareConfig:
     startup_wait_s: float = 2.0
     command_ramp_s: float = 0.5
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         checks.positive(self, "command_period_s", "startup_wait_s")
         checks.non_negative(self, "offset_s", "command_ramp_s")
 

@@ -39,7 +39,7 @@ import mujoco
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
-from primpc_drake.systems import config_checks as checks
+from primpc_drake.core import config_checks as checks
 from primpc_drake.systems.meshcat_geometry import draw_bodies, pose_bodies, rigid_transform
 
 ROOT = "/primpc_live"

@@ -55,8 +55,6 @@ written to the MjData before every block of steps. With ``control_spec`` = ctrl 
 (the hand scenes) nothing of this runs: the plant is exactly what it was.
 """
 
-from __future__ import annotations
-
 import dataclasses
 import math
 
@@ -64,10 +62,11 @@ import mujoco
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from primpc_drake.core import config_checks as checks
 from primpc_drake.core.mujoco_model import actuator_limits
 from primpc_drake.core.quaternions import quat_from_rotvec, quat_mul
+from primpc_drake.models.cartesian_impedance import CartesianImpedance
 from primpc_drake.planning.rollout import FULLPHYSICS, state_slices
-from primpc_drake.systems import config_checks as checks
 from primpc_drake.systems.sampled_signal import SampleRing, ring_capacity
 
 _PHYSICS = FULLPHYSICS | int(mujoco.mjtState.mjSTATE_WARMSTART)
@@ -148,9 +147,11 @@ def normalise_quaternions(command: np.ndarray, starts: tuple[int, ...], previous
     return ok
 
 
-@dataclasses.dataclass(frozen=True)
-class PlantSensorsConfig:
-    """Encoder and motion-capture models. Periods/latencies in s, noise std in rad / m."""
+@dataclasses.dataclass
+class PlantSensorsConfig(checks.Config):
+    """Encoder and motion-capture models. Periods/latencies in s, noise std in rad / m.
+    The defaults are perfect sensing; :data:`REALISTIC_SENSING` is an OptiTrack + Allegro
+    v4 setup (docs/robustness.md), what every evaluation campaign runs."""
 
     encoder_period_s: float = 0.003
     mocap_period_s: float = 0.01
@@ -162,7 +163,7 @@ class PlantSensorsConfig:
     encoder_dropout_probability: float = 0.0
     mocap_dropout_probability: float = 0.0
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         checks.positive(self, "encoder_period_s", "mocap_period_s")
         checks.non_negative(
             self,
@@ -175,8 +176,26 @@ class PlantSensorsConfig:
         checks.probability(self, "encoder_dropout_probability", "mocap_dropout_probability")
 
 
-@dataclasses.dataclass(frozen=True)
-class MujocoPlantConfig:
+# Sensors as the simulation knows them: no latency, noise or lost frames (the default).
+PERFECT_SENSING = PlantSensorsConfig()
+# An OptiTrack + Allegro v4 setup (docs/robustness.md): encoders at the hand's 333 Hz
+# status rate, 2 ms late, 0.002 rad noise, 0.2 % of frames lost; motion capture at
+# 120 Hz, 8 ms late, 0.3 mm / 0.005 rad noise, 5 % of frames lost (fingers hiding
+# markers). The campaigns' ``base.plant.sensors`` spell it out.
+REALISTIC_SENSING = PlantSensorsConfig(
+    mocap_period_s=0.008333,
+    encoder_latency_s=0.002,
+    mocap_latency_s=0.008,
+    encoder_noise_rad=0.002,
+    mocap_position_noise_m=0.0003,
+    mocap_orientation_noise_rad=0.005,
+    encoder_dropout_probability=0.002,
+    mocap_dropout_probability=0.05,
+)
+
+
+@dataclasses.dataclass
+class MujocoPlantConfig(checks.Config):
     """``command_period_s``: the zero-order-hold latch period of the input (>= the
     model's timestep); ``object_joint``: the free joint mocap observes."""
 
@@ -185,7 +204,7 @@ class MujocoPlantConfig:
     sensors: PlantSensorsConfig = dataclasses.field(default_factory=PlantSensorsConfig)
     seed: int = 0
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         checks.positive(self, "command_period_s")
         checks.integer(self, "seed", 0)
 
@@ -243,6 +262,13 @@ class MujocoPlant(LeafSystem):
       control_spec: the layout of the ``joint_command`` input (:func:`command_layout`):
         ``mjSTATE_CTRL`` (default, the hand scenes), or with the mocap pose of the
         model's mocap bodies (the arm-hand action space's ``control_spec``).
+      arm: a joint-level arm (``models.cartesian_impedance``; needs mocap position and
+        quaternion in ``control_spec`` and one mocap body): the commanded mocap pose is
+        then the *desired end-effector pose* of the Franka's Cartesian impedance law,
+        which sets the arm actuators' ctrl (joint torques) before every MuJoCo step
+        (``mj_step1`` -> law -> ``mj_step2``, i.e. at the model's timestep: give the model
+        the law's ``period_s``, 1 ms). The arm entries of the command are ignored; the
+        law's state (desired pose, last torque) is part of the Context.
     """
 
     def __init__(
@@ -251,9 +277,11 @@ class MujocoPlant(LeafSystem):
         config: MujocoPlantConfig = MujocoPlantConfig(),
         keyframe: str = "",
         control_spec: int = CTRL,
+        arm: CartesianImpedance | None = None,
     ) -> None:
         super().__init__()
         self._model = model
+        self._arm = arm
         self._config = config
         self._keyframe = keyframe
         self._layout = command_layout(model, control_spec)
@@ -269,6 +297,15 @@ class MujocoPlant(LeafSystem):
                 "latch commands at most once per step"
             )
         self._period = period
+        if arm is not None:
+            spec = int(control_spec)
+            if not (spec & MOCAP_POS and spec & MOCAP_QUAT) or model.nmocap != 1:
+                raise ValueError("a joint-level arm needs one mocap body and its position and quaternion commanded")
+            if abs(arm.config.period_s - self._dt) > _TOL * self._dt:
+                raise ValueError(
+                    f"the arm's impedance law runs every {arm.config.period_s} s but the plant model steps "
+                    f"{self._dt} s; build the plant model at the law's period"
+                )
         self._data = mujoco.MjData(model)
         self._qpos_view, self._ctrl = self._data.qpos, self._data.ctrl  # views into the MjData
         self._joint_qadr, _ = actuated_joints(model)
@@ -299,7 +336,8 @@ class MujocoPlant(LeafSystem):
         )
 
         self._command = self.DeclareVectorInputPort("joint_command", ncontrol)
-        default_physics = np.concatenate((self.initial_physics_state(), self._initial_ctrl()))
+        self._ncontrol = ncontrol
+        default_physics = np.concatenate((self.initial_physics_state(), self._initial_ctrl(), self._initial_arm()))
         self._physics_group = self.DeclareDiscreteState(BasicVector(default_physics))
         self._enc_group = self.DeclareDiscreteState(BasicVector(self._enc_ring.empty()))
         self._moc_group = self.DeclareDiscreteState(BasicVector(self._moc_ring.empty()))
@@ -334,7 +372,30 @@ class MujocoPlant(LeafSystem):
     def held_command(self, context) -> np.ndarray:
         """(ncontrol,) the command the plant applies now (clamped; normalised
         quaternions), from its own Context."""
-        return context.get_discrete_state(self._physics_group).get_value()[self._nphys :].copy()
+        return context.get_discrete_state(self._physics_group).get_value()[self._nphys :][: self._ncontrol].copy()
+
+    def arm_state(self, context) -> np.ndarray:
+        """The impedance law's state (desired position, quaternion, last torques sent, Nm)
+        from the plant's Context; empty without a joint-level arm."""
+        return context.get_discrete_state(self._physics_group).get_value()[self._nphys + self._ncontrol :].copy()
+
+    def _initial_arm(self, data: mujoco.MjData | None = None) -> np.ndarray:
+        """The law's state holding the arm where ``data`` (default: the default state) has it."""
+        if self._arm is None:
+            return np.zeros(0)
+        if data is None:
+            data = mujoco.MjData(self._model)
+            self._reset_data(data)
+        mujoco.mj_forward(self._model, data)
+        return self._arm.initial_state(data)
+
+    def _arm_step(self, held: np.ndarray, arm_state: np.ndarray, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """One MuJoCo step with the impedance law's torques on the arm (see the class doc)."""
+        mujoco.mj_step1(model, data)
+        layout = self._layout
+        tau = self._arm.torques(data, held[layout.mocap_pos], held[layout.mocap_quat], arm_state)
+        data.ctrl[self._arm.actuators] = tau
+        mujoco.mj_step2(model, data)
 
     def _reset_data(self, data: mujoco.MjData) -> None:
         if self._keyframe:
@@ -392,7 +453,7 @@ class MujocoPlant(LeafSystem):
         state = np.empty(self._nphys)
         mujoco.mj_getState(self._model, data, state, _PHYSICS)
         vector = context.get_mutable_discrete_state(self._physics_group)
-        old_ctrl = vector.get_value()[self._nphys :].copy()
+        old_ctrl = vector.get_value()[self._nphys :][: self._ncontrol].copy()
         if ctrl is None:
             new_ctrl = old_ctrl
         elif self._mocap:  # a full command, or ctrl alone (the mocap pose kept)
@@ -401,7 +462,7 @@ class MujocoPlant(LeafSystem):
             new_ctrl = self._clean(full, old_ctrl)
         else:
             new_ctrl = np.clip(ctrl, self._low, self._high)
-        vector.SetFromVector(np.concatenate((state, new_ctrl)))
+        vector.SetFromVector(np.concatenate((state, new_ctrl, self._initial_arm(data))))
         context.get_mutable_discrete_state(self._enc_group).SetFromVector(self._enc_ring.empty())
         context.get_mutable_discrete_state(self._moc_group).SetFromVector(self._moc_ring.empty())
 
@@ -413,7 +474,7 @@ class MujocoPlant(LeafSystem):
         now = context.get_time()
         physics = discrete_state.get_mutable_value(0)
         mujoco.mj_setState(model, data, physics[:nphys], _PHYSICS)
-        held = physics[nphys:]
+        held = physics[nphys : nphys + self._ncontrol]
         command = self._command.Eval(context)
         if self._mocap:
             # ctrl, mocap pos, mocap quat: as mujoco.rollout applies the twin's controls.
@@ -430,11 +491,17 @@ class MujocoPlant(LeafSystem):
         steps = math.ceil(now / dt - _TOL) - round(data.time / dt)
         qpos = self._qpos_view
         prev_qpos, prev_time = qpos, data.time  # with no step in this block: the current state
+        step = mujoco.mj_step
+        if self._arm is not None:
+
+            def step(model, data, held=held, arm=physics[nphys + self._ncontrol :]):
+                self._arm_step(held, arm, model, data)
+
         for _ in range(steps - 1):
-            mujoco.mj_step(model, data)
+            step(model, data)
         if steps > 0:
             prev_qpos, prev_time = qpos.copy(), data.time
-            mujoco.mj_step(model, data)
+            step(model, data)
         mujoco.mj_getState(model, data, physics[:nphys], _PHYSICS)
 
         # Sensor ticks in [now, now + P): each sees the newest state with time <= tick,

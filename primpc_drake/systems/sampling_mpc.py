@@ -39,8 +39,6 @@ timing records the state after each finished update but, its worker owning the p
 does not restore it. Live-tuning changes (N, floors, weights) are settings, not state.
 """
 
-from __future__ import annotations
-
 import dataclasses
 import math
 import threading
@@ -50,16 +48,16 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
+from primpc_drake.core import config_checks as checks
 from primpc_drake.planning.action_spaces import ActionSpace
-from primpc_drake.systems import config_checks as checks
 from primpc_drake.systems.plan_message import PLAN_INFO_FIELDS, PlanMessage, hold_plan
 
 TIMING_MODES = ("simulated", "realtime", "off")
 _RELEASE_TOL_S = 1e-9
 
 
-@dataclasses.dataclass(frozen=True)
-class SamplingMpcConfig:
+@dataclasses.dataclass
+class SamplingMpcConfig(checks.Config):
     """Timing of the MPC. Periods, offsets and latency in s."""
 
     timing: str = "simulated"
@@ -69,7 +67,7 @@ class SamplingMpcConfig:
     poll_period_s: float = 0.003
     hold_duration_s: float = 1.0e6  # span of the plan of timing "off"
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         checks.one_of(self, "timing", TIMING_MODES)
         checks.positive(self, "update_period_s", "poll_period_s", "hold_duration_s")
         checks.non_negative(self, "latency_s", "offset_s")
@@ -90,7 +88,7 @@ class _Slots:
     pending: PlanMessage | None = None
     planner_state: object = None
 
-    def __deepcopy__(self, memo: dict) -> _Slots:
+    def __deepcopy__(self, memo: dict) -> "_Slots":
         return self  # immutable
 
     def visible(self, time_s: float) -> PlanMessage:

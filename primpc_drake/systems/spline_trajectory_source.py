@@ -36,8 +36,6 @@ table is a cache keyed by the plan message, a pure function of the input, so it 
 not affect results.
 """
 
-from __future__ import annotations
-
 import dataclasses
 import math
 
@@ -45,16 +43,16 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from primpc_drake.core import config_checks as checks
 from primpc_drake.core.quaternions import quat_conj, quat_from_rotvec, quat_mul, rotvec_from_quat
-from primpc_drake.systems import config_checks as checks
 from primpc_drake.systems.plan_message import PlanMessage
 
 _TICK_TOL = 1e-6  # in ticks
 _QUAT_MIN_NORM = 1e-9
 
 
-@dataclasses.dataclass(frozen=True)
-class SplineTrajectorySourceConfig:
+@dataclasses.dataclass
+class SplineTrajectorySourceConfig(checks.Config):
     """``period_s``: command period (3 ms = the Allegro's 333 Hz).
 
     ``ee_max_speed_m_s`` / ``ee_max_angular_speed_rad_s``: the fastest an end-effector
@@ -71,7 +69,7 @@ class SplineTrajectorySourceConfig:
     ee_max_speed_m_s: float = 1.7
     ee_max_angular_speed_rad_s: float = 2.5
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         checks.positive(self, "period_s", "ee_max_speed_m_s", "ee_max_angular_speed_rad_s")
 
 

@@ -41,8 +41,6 @@ the plant's mocap body to be. (The plant's latched mocap pose lags that by at mo
 command period plus the plan latency, exactly as its latched finger targets do.)
 """
 
-from __future__ import annotations
-
 import dataclasses
 import math
 
@@ -50,13 +48,13 @@ import mujoco
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from primpc_drake.core import config_checks as checks
 from primpc_drake.planning.rollout import FULLPHYSICS, state_slices
-from primpc_drake.systems import config_checks as checks
 from primpc_drake.systems.mujoco_plant import actuated_joints, free_joint_addresses
 
 
-@dataclasses.dataclass(frozen=True)
-class StateEstimatorConfig:
+@dataclasses.dataclass
+class StateEstimatorConfig(checks.Config):
     """Rates in s; the velocity filter's time constant in s (0: raw differences)."""
 
     period_s: float = 0.01
@@ -66,7 +64,7 @@ class StateEstimatorConfig:
     max_mocap_age_s: float = 0.1
     object_joint: str = "object_free"
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         checks.positive(self, "period_s", "max_encoder_age_s", "max_mocap_age_s")
         checks.non_negative(self, "offset_s", "velocity_filter_tau_s")
 

@@ -1,4 +1,6 @@
-"""The action-space options every hand task shares (rotation, grasp, arm-hand).
+"""The action-space options every hand task shares (rotation, grasp, arm-hand): one
+dataclass, :class:`HandSpaceOptions`, that each task's options extend (keys stay flat,
+``--option action_space=joint``), and one factory, :func:`make_hand_space`.
 
 ``action_space``: ``primitive`` (primitive + residual, the paper's "Ours"),
 ``no_residual`` (primitive only) or ``joint`` ("No primitive"); ``primitive_file``;
@@ -15,6 +17,7 @@ runs behind both are in ``docs/experiments.md``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import pathlib
 from collections.abc import Callable, Mapping
@@ -25,6 +28,23 @@ from primpc_drake.planning.action_spaces import ActionSpace, GaitPhaseSpace, Joi
 from primpc_drake.primitives.primitive import Primitive
 
 ACTION_SPACES = ("primitive", "no_residual", "joint")
+
+
+@dataclasses.dataclass(frozen=True)
+class HandSpaceOptions:
+    """What decides a hand task's action space; a task's options class extends it and
+    may change a default (e.g. ``absorb_clamp``)."""
+
+    action_space: str = "primitive"
+    primitive_file: str = ""
+    residual_explore_rad: float = 1.0
+    residual_refine_rad: float = 0.1
+    coef_explore_scale: float = 1.0
+    coef_refine_scale: float = 0.3
+    absorb_clamp: bool = False
+
+    def __post_init__(self) -> None:
+        check_space_options(type(self).__name__, self)
 
 
 def check_space_options(owner: str, options: object) -> None:

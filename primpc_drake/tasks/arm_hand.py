@@ -3,7 +3,7 @@
 Running cost per simulated step:
 
     w_world_pos ||p - p_tgt||^2 + w_world_rot ||e_W||^2
-      + w_ee_pos ||p_rel - p_rel_des||^2 + w_ee_rot ||e_EE||^2
+      + w_ee_pos ||p_rel - p_rel_des||^2 + w_ee_rot ||e_EE||^2 + w_tips sum_f gap_f^2
 
 * World term: p the object position, p_tgt = p_0 + (target_dx_m, target_dy_m,
   target_dz_m) (default: 20 cm sideways, 10 cm up); e_W the rotation error to the start
@@ -13,6 +13,12 @@ Running cost per simulated step:
   Far from the object it pulls the hand to it (reach); at the object it asks for that
   grasp; once held it is satisfied and the world term moves the hand (transport).
   Nothing in the cost or the action space sequences these stages.
+* Fingertip term (ours, ``w_tips``, default 0 = the paper's two terms): gap_f the
+  distance from fingertip f to the prism's surface (a cylinder of radius AF/2 and its
+  length; 0 on or inside it). With the paper's terms alone closing the fingers changes
+  no cost until the prism moves with the palm, and on the joint-level plant the hand
+  hovered above the prism without touching it; with ``w_tips 30`` it closes, lifts and
+  holds it (docs/arm_hand.md).
 * Orientation errors are rotation angles (rad); with ``symmetric_orientation`` each is
   the smallest over the prism's 12 symmetries, since a hexagonal prism turned by 60 deg
   *is* the same pose.
@@ -46,10 +52,10 @@ from primpc_drake.core.mujoco_sensors import read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, rotate
 from primpc_drake.models.arm_hand_task_scene import designed_grasp_in_palm
 from primpc_drake.models.grasp_scene import OPEN_POSTURE
-from primpc_drake.models.hand_scene import HAND_PREFIX
+from primpc_drake.models.hand_scene import FINGERS, HAND_PREFIX
 from primpc_drake.planning.action_spaces import ActuatorSubsetSpace, ArmHandSpace
 from primpc_drake.planning.task import Task
-from primpc_drake.tasks.action_space_options import check_space_options
+from primpc_drake.tasks.action_space_options import HandSpaceOptions
 from primpc_drake.tasks.grasp import GraspOptions, grasp_hand_space
 from primpc_drake.tasks.prism_geometry import object_vertices_body, table_top_z
 from primpc_drake.tasks.scenes import arm_hand_scene
@@ -90,6 +96,7 @@ class ArmHandConfig:
     w_world_rot: float = 0.5
     w_ee_pos: float = 10.0
     w_ee_rot: float = 0.5
+    w_tips: float = 0.0
     target_dx_m: float = 0.0
     target_dy_m: float = -0.20
     target_dz_m: float = 0.10
@@ -97,7 +104,7 @@ class ArmHandConfig:
     floor_constraint: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("w_world_pos", "w_world_rot", "w_ee_pos", "w_ee_rot"):
+        for name in ("w_world_pos", "w_world_rot", "w_ee_pos", "w_ee_rot", "w_tips"):
             value = getattr(self, name)
             if (
                 isinstance(value, bool)
@@ -149,6 +156,9 @@ class ArmHandTask(Task):
         self.grasp_pos = rel_pos
         self.grasp_quat = rel_quat / np.linalg.norm(rel_quat)
         self._rotation_symmetries = self.symmetries if config.symmetric_orientation else None
+        self._tips = [sensor_slice(model, f"{finger}_tip_pos") for finger in FINGERS]
+        af, length = prism_size_from_model(model)
+        self.prism_radius_m, self.prism_half_length_m = af / 2, length / 2
         self._start_palm: tuple[np.ndarray, np.ndarray] | None = None
 
     def canonicalise_grasp(self, palm_quat: np.ndarray) -> None:
@@ -170,7 +180,21 @@ class ArmHandTask(Task):
             "world_rot": orientation_error(self.q0, quat, sym) ** 2,
             "ee_pos": np.sum((rel_pos - self.grasp_pos) ** 2, axis=-1),
             "ee_rot": orientation_error(self.grasp_quat, rel_quat, sym) ** 2,
+            "tips": self.tip_gaps(sensordata, pos, quat),
         }
+
+    def tip_gaps(self, sensordata: np.ndarray, pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
+        """Sum over the four fingertips of the squared gap (m^2) between the tip and the
+        prism, taken as a cylinder of radius AF/2 and its length: 0 for a tip on (or in)
+        the surface."""
+        total = 0.0
+        inverse = quat_conj(quat)
+        for tip in self._tips:
+            rel = rotate(inverse, read(sensordata, tip) - pos)
+            radial = np.maximum(np.linalg.norm(rel[..., :2], axis=-1) - self.prism_radius_m, 0.0)
+            axial = np.maximum(np.abs(rel[..., 2]) - self.prism_half_length_m, 0.0)
+            total = total + radial**2 + axial**2
+        return total
 
     def stage_costs(self, sensordata: np.ndarray) -> np.ndarray:
         c = self.config
@@ -180,6 +204,7 @@ class ArmHandTask(Task):
             + c.w_world_rot * e["world_rot"]
             + c.w_ee_pos * e["ee_pos"]
             + c.w_ee_rot * e["ee_rot"]
+            + (c.w_tips * e["tips"] if c.w_tips else 0.0)
         )
 
     def running_cost(self, state: np.ndarray, sensordata: np.ndarray, control: np.ndarray) -> np.ndarray:
@@ -187,7 +212,7 @@ class ArmHandTask(Task):
 
 
 @dataclasses.dataclass(frozen=True)
-class ArmHandOptions:
+class ArmHandOptions(HandSpaceOptions):
     """Everything ``primpc sim arm-hand`` can be told (``task_options``); units in the names.
 
     Hand floors as the grasp task's (paper); end-effector floors our choice (the paper
@@ -200,6 +225,7 @@ class ArmHandOptions:
     w_world_rot: float = ArmHandConfig.w_world_rot
     w_ee_pos: float = ArmHandConfig.w_ee_pos
     w_ee_rot: float = ArmHandConfig.w_ee_rot
+    w_tips: float = ArmHandConfig.w_tips
     target_dx_m: float = ArmHandConfig.target_dx_m
     target_dy_m: float = ArmHandConfig.target_dy_m
     target_dz_m: float = ArmHandConfig.target_dz_m
@@ -207,13 +233,7 @@ class ArmHandOptions:
     floor_constraint: bool = True
     success_radius_m: float = 0.03  # metrics: paper's 3 cm
     lift_m: float = 0.02  # metrics: clearance that counts as grasped and lifted
-    action_space: str = "primitive"
-    primitive_file: str = ""
-    residual_explore_rad: float = 1.0
-    residual_refine_rad: float = 0.1
-    coef_explore_scale: float = 1.0
-    coef_refine_scale: float = 0.3
-    absorb_clamp: bool = False  # as the grasp's (tasks.action_space_options)
+    # HandSpaceOptions: action_space, primitive_file, floors; absorb_clamp off as the grasp's.
     ee_pos_explore_m: float = 0.05
     ee_pos_refine_m: float = 0.005
     ee_rot_explore_rad: float = 0.3
@@ -226,7 +246,7 @@ class ArmHandOptions:
     workspace_top_m: float = 0.80
 
     def __post_init__(self) -> None:
-        check_space_options("ArmHandOptions", self)
+        super().__post_init__()
         self.task_config()  # validates the cost fields, naming ArmHandConfig's
         for name in (
             "success_radius_m",
@@ -264,6 +284,7 @@ class ArmHandOptions:
             w_world_rot=self.w_world_rot,
             w_ee_pos=self.w_ee_pos,
             w_ee_rot=self.w_ee_rot,
+            w_tips=self.w_tips,
             target_dx_m=self.target_dx_m,
             target_dy_m=self.target_dy_m,
             target_dz_m=self.target_dz_m,
@@ -425,6 +446,21 @@ def arm_hand_run_metrics(
     return {**metrics.as_dict(), "target_pos_m": target.tolist()}
 
 
+def arm_hand_plant_scene(scene, timestep_s: float) -> mujoco.MjModel:
+    """The plant's arm-hand scene: the twin's (``tasks.scenes.arm_hand_scene``) with a
+    joint-level Panda (torque motors, no weld) for the Cartesian impedance law."""
+    from primpc_drake.models.arm_hand_scene import ArmHandSceneConfig
+    from primpc_drake.models.arm_hand_task_scene import ArmHandTaskSceneConfig, build_arm_hand_task_scene
+
+    base = ArmHandSceneConfig(
+        object_af_m=scene.object_af_m,
+        object_length_m=scene.object_length_m,
+        object_mass_kg=scene.object_mass_kg,
+        timestep_s=timestep_s,
+    )
+    return build_arm_hand_task_scene(ArmHandTaskSceneConfig(base, joint_level_arm=True))
+
+
 def _initial_command(model: mujoco.MjModel, keyframe: str) -> np.ndarray:
     from primpc_drake.models.arm_hand_task_scene import initial_command
 
@@ -443,4 +479,5 @@ TASK = TaskEntry(
     metrics=arm_hand_run_metrics,
     initial_command=_initial_command,
     options=ArmHandOptions,
+    build_arm_plant=arm_hand_plant_scene,
 )

@@ -47,8 +47,8 @@ from primpc_drake.planning.task import Task
 from primpc_drake.primitives.io import load_primitive
 from primpc_drake.primitives.primitive import Primitive
 from primpc_drake.tasks.action_space_options import (
+    HandSpaceOptions,
     check_primitive_file,
-    check_space_options,
     make_hand_space,
 )
 from primpc_drake.tasks.prism_geometry import (
@@ -105,7 +105,7 @@ class GraspTask(Task):
 
 
 @dataclasses.dataclass(frozen=True)
-class GraspOptions:
+class GraspOptions(HandSpaceOptions):
     """Everything ``primpc sim grasp`` can be told (``task_options``); units in the names.
 
     Floors as the paper's: residual (or joint) 1.0 / 0.1 rad, primitive coefficients
@@ -116,16 +116,11 @@ class GraspOptions:
     w_rot: float = GraspConfig.w_rot
     lift_target_m: float = GraspConfig.lift_target_m
     success_lift_m: float = 0.05  # metrics: lowest point of the prism this far above the table
-    action_space: str = "primitive"
-    primitive_file: str = ""
-    residual_explore_rad: float = 1.0
-    residual_refine_rad: float = 0.1
-    coef_explore_scale: float = 1.0
-    coef_refine_scale: float = 0.3
-    absorb_clamp: bool = False  # off: a closed grasp latches (tasks.action_space_options)
+    # HandSpaceOptions: action_space, primitive_file, floors; absorb_clamp off: a closed
+    # grasp latches (tasks.action_space_options).
 
     def __post_init__(self) -> None:
-        check_space_options("GraspOptions", self)
+        super().__post_init__()
         _check_weights("GraspOptions", self, ("w_height", "w_rot", "lift_target_m", "success_lift_m"))
         if not self.success_lift_m > 0:
             raise ValueError(f"GraspOptions.success_lift_m must be > 0, got {self.success_lift_m!r}")

@@ -52,11 +52,13 @@ from primpc_drake.core.quaternions import quat_conj, quat_mul, twist_swing_z
 from primpc_drake.core.time_series import unique_times
 from primpc_drake.planning.task import Task
 from primpc_drake.primitives.io import load_primitive
+from primpc_drake.primitives.rotation_primitive import CYCLE_GAIT, cycle_for_prism
 from primpc_drake.tasks.action_space_options import (
+    HandSpaceOptions,
     check_primitive_file,
-    check_space_options,
     make_hand_space,
 )
+from primpc_drake.tasks.prism_geometry import object_vertices_body
 from primpc_drake.tasks.scenes import hand_scene
 from primpc_drake.tasks.task_entry import TaskEntry
 
@@ -243,7 +245,7 @@ DEFAULT_PRIMITIVE = DATA / "rotation_primitive_40mm.npz"
 
 
 @dataclasses.dataclass(frozen=True)
-class RotationOptions:
+class RotationOptions(HandSpaceOptions):
     """Everything ``primpc sim rotation`` can be told about the task (units in names)."""
 
     w_pos: float = RotationConfig.w_pos
@@ -252,14 +254,12 @@ class RotationOptions:
     direction: int = 1
     drop_constraint: bool = True
     palm_constraint: bool = True
-    action_space: str = "primitive"
-    primitive_file: str = ""
-    residual_explore_rad: float = 1.0
-    residual_refine_rad: float = 0.1
+    # HandSpaceOptions: action_space, primitive_file, residual floors, and:
     coef_explore_scale: float | None = None  # None: 1.0, or 0.1 with gait_phase
     coef_refine_scale: float | None = None  # None: 0.3, or 0.03 with gait_phase
     absorb_clamp: bool = True  # on: no finger freezes past a limit (tasks.action_space_options)
     gait_phase: bool = True
+    cycle_for_size: bool = True  # a prism of another size than the cycle's gets its own cycle
     phase_explore_rad: float = 0.1
     phase_refine_rad: float = 0.02
     phase_rate_scale: float = 1.0
@@ -271,7 +271,7 @@ class RotationOptions:
         for name, paper, phase in (("coef_explore_scale", 1.0, 0.1), ("coef_refine_scale", 0.3, 0.03)):
             if getattr(self, name) is None:
                 object.__setattr__(self, name, phase if self.gait_phase else paper)
-        check_space_options("RotationOptions", self)
+        super().__post_init__()
         for name in ("phase_explore_rad", "phase_refine_rad", "phase_rate_scale", "correction_decay_s"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float):
@@ -324,12 +324,32 @@ def make_rotation(model: mujoco.MjModel, options: RotationOptions, keyframe: str
                 f"primitive file {path} holds no gait cycle; "
                 "set gait_phase=false or make one with scripts/make_rotation_primitive.py --cycle"
             )
+        primitive = sized_cycle(primitive, model) if options.cycle_for_size else primitive
         gait = {
             "phase_floors_rad": (options.phase_explore_rad, options.phase_refine_rad),
             "correction_decay_s": options.correction_decay_s or None,  # 0: persist
             "phase_rate_rad_s": options.phase_rate_scale * primitive.cycle.rate_rad_s,
         }
     return task, make_hand_space(options, low, high, lambda: primitive, gait)
+
+
+def prism_af_m(model: mujoco.MjModel) -> float:
+    """Across-flats size (m) of the model's hexagonal prism, from its mesh vertices."""
+    vertices = object_vertices_body(model)
+    return float(math.sqrt(3.0) * np.linalg.norm(vertices[:, :2], axis=1).max())
+
+
+def sized_cycle(primitive, model: mujoco.MjModel):
+    """``primitive`` with a gait cycle made for the model's prism, when the prism is not
+    the one its cycle was made for (0.1 mm) and the file says the cycle is
+    ``CYCLE_GAIT``'s; otherwise ``primitive`` itself."""
+    made_for = primitive.metadata.get("object_af_m")
+    if primitive.metadata.get("cycle_gait") != repr(CYCLE_GAIT) or made_for is None:
+        return primitive
+    af = prism_af_m(model)
+    if abs(af - float(made_for)) <= 1e-4:
+        return primitive
+    return dataclasses.replace(primitive, cycle=cycle_for_prism(round(af, 5)))
 
 
 def rotation_run_metrics(

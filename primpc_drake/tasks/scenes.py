@@ -2,18 +2,17 @@
 and the model's timestep: the palm-down hand holding the prism, the open hand above the
 standing prism, and the Panda + Allegro with the prism on a table."""
 
-from __future__ import annotations
-
 import dataclasses
 import math
 
 import mujoco
 
+from primpc_drake.core.config_checks import Config
 from primpc_drake.models.hand_scene import check_scene_ranges
 
 
-@dataclasses.dataclass(frozen=True)
-class SceneConfig:
+@dataclasses.dataclass
+class SceneConfig(Config):
     """What the scene builders take besides the timestep: the prism (m, kg) and its
     placement ``object_offset_m`` (centre in the palm mount frame, m; campaigns vary it
     per trial) and the hand's joint stiffness. Defaults equal ``HandSceneConfig``'s."""
@@ -21,10 +20,10 @@ class SceneConfig:
     object_af_m: float = 0.040
     object_length_m: float = 0.080
     object_mass_kg: float = 0.050
-    object_offset_m: tuple[float, float, float] = (0.010, -0.010, 0.070)
+    object_offset_m: list[float] = dataclasses.field(default_factory=lambda: [0.010, -0.010, 0.070])
     finger_kp_nm_per_rad: float = 3.0  # hand position-actuator stiffness (models.actuation)
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         for name in ("object_af_m", "object_length_m", "object_mass_kg", "finger_kp_nm_per_rad"):
             value = getattr(self, name)
             if (
@@ -33,12 +32,12 @@ class SceneConfig:
                 or not (math.isfinite(value) and value > 0)
             ):
                 raise ValueError(f"SceneConfig.{name} must be a finite number > 0, got {value!r}")
-        offset = tuple(self.object_offset_m) if isinstance(self.object_offset_m, tuple | list) else ()
+        offset = list(self.object_offset_m) if isinstance(self.object_offset_m, tuple | list) else []
         if len(offset) != 3 or not all(
             isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in offset
         ):
             raise ValueError(f"SceneConfig.object_offset_m must be 3 finite numbers (m), got {self.object_offset_m!r}")
-        object.__setattr__(self, "object_offset_m", tuple(float(v) for v in offset))
+        self.object_offset_m = [float(v) for v in offset]
         check_scene_ranges("SceneConfig", self)
 
 
@@ -53,7 +52,7 @@ def hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
             object_af_m=scene.object_af_m,
             object_length_m=scene.object_length_m,
             object_mass_kg=scene.object_mass_kg,
-            object_offset_m=scene.object_offset_m,
+            object_offset_m=tuple(scene.object_offset_m),
             timestep_s=timestep_s,
             gains=PdGains(kp_nm_per_rad=scene.finger_kp_nm_per_rad),
         )

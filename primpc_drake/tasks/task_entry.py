@@ -46,6 +46,10 @@ class TaskEntry:
       options: the task's options dataclass, so ``task_options`` can be checked
         (``registry.check_task_options``) before any model is built. None: the factory
         alone validates them.
+      build_arm_plant: optional ``(scene, timestep_s) -> MjModel``: the *plant's* scene
+        with a joint-level Panda (torque motors, no weld) for ``PlantConfig.arm ==
+        "impedance"``; the plant then runs ``models.arm_hand_task_scene.panda_impedance``
+        on it. None: plant and twin share ``build_scene``.
     """
 
     name: str
@@ -56,6 +60,7 @@ class TaskEntry:
     metrics: TaskMetrics | None = None
     initial_command: InitialCommand | None = None
     options: type | None = None
+    build_arm_plant: SceneBuilder | None = None
 
     def typed_options(self, options: Mapping[str, object]) -> object:
         """``options`` (a ``task_options`` mapping) as the options class, checked

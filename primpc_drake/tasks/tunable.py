@@ -97,6 +97,8 @@ class TaskTuning:
                 elif _is_floor(field.name) and value > 0 and self._floor_matters(field.name, value):
                     step = _nice_step(value)
                     knobs.append(Knob(field.name, "floor", value, step, 5.0 * value, step))
+        # N, then the cost weights, then the floors, each in field order.
+        knobs[1:] = sorted(knobs[1:], key=lambda k: k.kind != "weight")
         self.knobs: tuple[Knob, ...] = tuple(knobs)
         self.initial_values: dict[str, float] = {k.name: k.value for k in self.knobs}
 

@@ -1,10 +1,13 @@
 """Sampling-based optimisers of the planner's knots, selectable by config
 (``controller.planner.optimizer: !MppiConfig {temperature: 0.1}`` in YAML, ``--optimizer``
 on the command line). Adding one: a file with its config dataclass and an ``Optimizer``
-subclass (``base``), its line in :data:`OPTIMIZERS` and its config in
-:data:`OptimizerConfig` (the YAML union)."""
+subclass (``base``) and its line in :data:`OPTIMIZERS`; the YAML union
+:data:`OptimizerConfig` follows from it."""
 
 from __future__ import annotations
+
+import functools
+import operator
 
 from primpc_drake.planning.optimizers.base import Optimizer, SamplingState
 from primpc_drake.planning.optimizers.cem import Cem, CemConfig
@@ -17,7 +20,8 @@ OPTIMIZERS: dict[type, tuple[str, type[Optimizer]]] = {
     MppiConfig: ("mppi", Mppi),
     PredictiveSamplingConfig: ("predictive_sampling", PredictiveSampling),
 }
-OptimizerConfig = CemConfig | MppiConfig | PredictiveSamplingConfig
+# The tagged union of the configs for YAML (``!MppiConfig``), in OPTIMIZERS order.
+OptimizerConfig = functools.reduce(operator.or_, OPTIMIZERS)
 
 
 def make_optimizer(config: object, num_samples: int) -> Optimizer:

@@ -7,12 +7,11 @@ failed, so the next update must look at least as far). ``explore_fraction`` of t
 random samples use the explore floor (hydrax's name for the same knob).
 """
 
-from __future__ import annotations
-
 import dataclasses
 
 import numpy as np
 
+from primpc_drake.core.config_checks import Config
 from primpc_drake.planning.optimizers.base import (
     Optimizer,
     SamplingState,
@@ -21,14 +20,14 @@ from primpc_drake.planning.optimizers.base import (
 )
 
 
-@dataclasses.dataclass(frozen=True)
-class CemConfig:
+@dataclasses.dataclass
+class CemConfig(Config):
     """Elites N_e (the paper's 10; at most N are used) and the explore share."""
 
     num_elites: int = 10
     explore_fraction: float = 0.5
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         if isinstance(self.num_elites, bool) or int(self.num_elites) != self.num_elites or self.num_elites < 1:
             raise ValueError(f"CemConfig.num_elites must be an integer >= 1, got {self.num_elites!r}")
         check_explore_fraction("CemConfig", self.explore_fraction)

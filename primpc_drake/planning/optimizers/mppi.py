@@ -8,13 +8,12 @@ space's two floors (the distribution's std stays zero), as MPPI samples with a f
 noise; with no feasible candidate the mean is kept.
 """
 
-from __future__ import annotations
-
 import dataclasses
 import math
 
 import numpy as np
 
+from primpc_drake.core.config_checks import Config
 from primpc_drake.planning.optimizers.base import (
     Optimizer,
     SamplingState,
@@ -23,14 +22,14 @@ from primpc_drake.planning.optimizers.base import (
 )
 
 
-@dataclasses.dataclass(frozen=True)
-class MppiConfig:
+@dataclasses.dataclass
+class MppiConfig(Config):
     """``temperature`` (> 0, unitless, see the module docstring) and the explore share."""
 
     temperature: float = 0.1
     explore_fraction: float = 0.5
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         if (
             isinstance(self.temperature, bool)
             or not isinstance(self.temperature, int | float)

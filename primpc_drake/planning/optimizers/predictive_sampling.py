@@ -4,12 +4,11 @@ changes only when a sample beats it. The sampling std is the action space's two 
 with no feasible candidate the mean is kept.
 """
 
-from __future__ import annotations
-
 import dataclasses
 
 import numpy as np
 
+from primpc_drake.core.config_checks import Config
 from primpc_drake.planning.optimizers.base import (
     Optimizer,
     SamplingState,
@@ -18,13 +17,13 @@ from primpc_drake.planning.optimizers.base import (
 )
 
 
-@dataclasses.dataclass(frozen=True)
-class PredictiveSamplingConfig:
+@dataclasses.dataclass
+class PredictiveSamplingConfig(Config):
     """The explore share (no other knob: the floors set the noise)."""
 
     explore_fraction: float = 0.5
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         check_explore_fraction("PredictiveSamplingConfig", self.explore_fraction)
 
 

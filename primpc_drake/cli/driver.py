@@ -1,0 +1,235 @@
+"""``primpc driver ...``: the hardware processes, each startable alone as on a real rig.
+
+* ``primpc driver allegro``: the Allegro CAN driver <-> LCM (``hardware.allegro_lcm_driver``);
+* ``primpc driver emulator``: the emulated hand on a cross-process CAN bus, with
+  ``--fault KIND@TIME`` (``hardware.emulator_process``);
+* ``primpc driver franka``: the Panda over the franky backend <-> LCM (``hardware.franka_lcm_driver``);
+* ``primpc driver fault-table`` / ``primpc driver soak``: the measurements of issue 20
+  (``hardware.fault_table``, ``sim.hardware_run.run_soak``).
+
+None of the driver processes imports pydrake beyond Drake's ``lcmt_*`` message classes.
+Every output path is checked before anything starts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import pathlib
+import sys
+import threading
+
+
+def _check_json(args: argparse.Namespace) -> None:
+    from primpc_drake.core.paths import check_output_file
+
+    if getattr(args, "json", None) is not None:
+        check_output_file(args.json, "--json")
+
+
+def _ignore_stop_signals() -> None:
+    import signal
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+
+
+def _write_json(path: str | None, data: dict) -> None:
+    if path is None:
+        return
+    out = pathlib.Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(data, indent=2, default=str))
+
+
+def allegro_config_from_args(args: argparse.Namespace):
+    from primpc_drake.hardware.allegro_config import AllegroDriverConfig, CanBusConfig
+    from primpc_drake.hardware.allegro_lcm_driver import AllegroLcmDriverConfig
+    from primpc_drake.hardware.emulator_process import emulator_bus
+
+    if args.emulated:
+        bus = emulator_bus(args.can_port)
+    else:
+        extra = {"port": args.can_port} if args.can_interface == "udp_multicast" else {}
+        bus = CanBusConfig(interface=args.can_interface, channel=args.can_channel, extra_kwargs=extra)
+    driver = AllegroDriverConfig(bus=bus)
+    safety = driver.safety
+    if args.position_timeout_ms is not None:
+        safety = dataclasses.replace(safety, position_timeout_s=args.position_timeout_ms / 1000.0)
+    if args.frozen_encoder_ms is not None:
+        safety = dataclasses.replace(safety, frozen_encoder_s=args.frozen_encoder_ms / 1000.0)
+    # Keep every period of the run for the jitter percentiles (333 Hz).
+    window = max(driver.jitter_window, int(400 * args.seconds) + 1) if args.seconds > 0 else 1 << 18
+    driver = dataclasses.replace(driver, safety=safety, jitter_window=window)
+    return AllegroLcmDriverConfig(
+        driver=driver, lcm_url=args.lcm_url, duration_s=args.seconds, rt_priority=args.rt_priority
+    )
+
+
+def _allegro(args: argparse.Namespace) -> int:
+    from primpc_drake.hardware.allegro_lcm_driver import AllegroLcmDriver, format_driver_report, install_stop_signals
+
+    _check_json(args)
+    config = allegro_config_from_args(args)
+    process = AllegroLcmDriver(config)
+    install_stop_signals(process.request_stop)
+    bus = config.driver.bus
+    print(
+        f"allegro driver: CAN {bus.interface}:{bus.channel} <-> LCM {config.lcm_url} "
+        f"({config.command_channel} in, {config.status_channel} out); Ctrl-C stops the hand",
+        file=sys.stderr,
+        flush=True,
+    )
+    report = process.run()
+    _ignore_stop_signals()  # stopped already: a late Ctrl-C must not cut the report short
+    print(format_driver_report(report), flush=True)
+    _write_json(args.json, report)
+    return 1 if report["outcome"] == "faulted" else 0
+
+
+def _emulator(args: argparse.Namespace) -> int:
+    from primpc_drake.hardware.allegro_lcm_driver import install_stop_signals
+    from primpc_drake.hardware.emulator_process import (
+        EMULATOR_READY,
+        EmulatorProcessConfig,
+        emulator_bus,
+        run_emulator_process,
+    )
+
+    _check_json(args)
+    config = EmulatorProcessConfig(
+        bus=emulator_bus(args.can_port),
+        faults=list(args.fault),
+        duration_s=args.seconds,
+        encoder_noise_counts=args.noise_counts,
+        rt_priority=args.rt_priority,
+    )
+    stop = threading.Event()
+    install_stop_signals(lambda *_: stop.set())
+    print(
+        f"allegro emulator on CAN udp_multicast:{config.bus.channel} port {args.can_port}"
+        + (f", faults {', '.join(config.faults)}" if config.faults else ""),
+        file=sys.stderr,
+        flush=True,
+    )
+    report = run_emulator_process(config, stop, on_ready=lambda _: print(EMULATOR_READY, file=sys.stderr, flush=True))
+    _ignore_stop_signals()
+    print(
+        f"allegro emulator: {report['ticks']} ticks, {report['torque_frames_received']} torque frames, "
+        f"{report['pwm_limit_violations']} PWM limit violations; injected {report['injected']}",
+        flush=True,
+    )
+    _write_json(args.json, report)
+    return 0
+
+
+def _franka(args: argparse.Namespace) -> int:
+    from primpc_drake.hardware.allegro_lcm_driver import install_stop_signals
+    from primpc_drake.hardware.franka_lcm_driver import FrankaLcmDriver, FrankaLcmDriverConfig, make_backend
+
+    _check_json(args)
+    config = FrankaLcmDriverConfig(
+        backend=args.backend, fci_ip=args.fci_ip, lcm_url=args.lcm_url, duration_s=args.seconds
+    )
+    process = FrankaLcmDriver(config, make_backend(config))
+    install_stop_signals(process.request_stop)
+    print(f"franka driver ({config.backend}) <-> LCM {config.lcm_url}; Ctrl-C stops the arm", file=sys.stderr)
+    report = process.run()
+    _ignore_stop_signals()
+    print(f"franka driver: {report['outcome']}; {report['commands_received']} commands", flush=True)
+    if report.get("fault"):
+        print(f"  FAULT: {report['fault']}", flush=True)
+    _write_json(args.json, report)
+    return 1 if report["outcome"] == "faulted" else 0
+
+
+def _fault_table(args: argparse.Namespace) -> int:
+    from primpc_drake.hardware.fault_table import format_fault_table, measure_fault_table
+
+    _check_json(args)
+    rows = measure_fault_table(kinds=args.kinds or None, inject_at_s=args.at, base_port=args.can_port)
+    print(format_fault_table(rows))
+    _write_json(args.json, {"rows": rows})
+    return 0
+
+
+def _soak(args: argparse.Namespace) -> int:
+    from primpc_drake.sim.hardware_run import format_soak_report, run_soak
+
+    _check_json(args)
+    report = run_soak(
+        seconds=args.seconds, num_samples=args.samples, position_timeout_ms=args.position_timeout_ms, task=args.task
+    )
+    print(format_soak_report(report))
+    _write_json(args.json, report)
+    return 0 if report["spurious_faults"] == 0 else 1
+
+
+def _add_common(parser: argparse.ArgumentParser, lcm: bool = True) -> None:
+    from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL
+
+    if lcm:
+        parser.add_argument("--lcm-url", default=DEFAULT_LCM_URL, help=f"LCM URL (default {DEFAULT_LCM_URL})")
+    seconds_help = "run this long (0: until Ctrl-C)"
+    parser.add_argument("--seconds", type=float, default=0.0, help=seconds_help)
+    parser.add_argument("--json", default=None, help="write the run's report as JSON to this file")
+    parser.add_argument(
+        "--rt-priority", type=int, default=0, help="SCHED_FIFO priority 1..99 (needs root / CAP_SYS_NICE; 0: off)"
+    )
+
+
+def add_driver_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``primpc driver {allegro,emulator,franka,fault-table,soak}``."""
+    from primpc_drake.hardware.emulator_faults import FAULT_KIND_NAMES
+    from primpc_drake.hardware.emulator_process import EMULATOR_PORT
+
+    parser = subparsers.add_parser("driver", help="hardware driver processes (Allegro, emulator, Franka) over LCM")
+    commands = parser.add_subparsers(dest="driver_command", required=True, metavar="DRIVER")
+
+    allegro = commands.add_parser("allegro", help="Allegro hand: CAN <-> LCM, host PD at 333 Hz, watchdogs")
+    allegro.add_argument("--can-interface", default="socketcan", help="python-can interface (pcan, socketcan, ...)")
+    allegro.add_argument("--can-channel", default="can0", help="python-can channel (can0, PCAN_USBBUS1, ...)")
+    allegro.add_argument(
+        "--emulated", action="store_true", help="talk to `primpc driver emulator` (udp_multicast bus on this host)"
+    )
+    allegro.add_argument("--can-port", type=int, default=EMULATOR_PORT, help="udp_multicast port (emulated bus)")
+    allegro.add_argument("--position-timeout-ms", type=float, default=None, help="position watchdog (default 10)")
+    allegro.add_argument("--frozen-encoder-ms", type=float, default=None, help="frozen-encoder bound (default 50)")
+    _add_common(allegro)
+    allegro.set_defaults(func=_allegro)
+
+    emulator = commands.add_parser("emulator", help="the emulated Allegro hand on a cross-process CAN bus")
+    emulator.add_argument("--can-port", type=int, default=EMULATOR_PORT, help="udp_multicast port of the bus")
+    emulator.add_argument(
+        "--fault",
+        action="append",
+        default=[],
+        metavar="KIND@TIME",
+        help=f"inject KIND at TIME s after the stream starts; KIND: {', '.join(FAULT_KIND_NAMES)}",
+    )
+    emulator.add_argument("--noise-counts", type=int, default=1, help="encoder dither, +- counts (default 1)")
+    _add_common(emulator, lcm=False)
+    emulator.set_defaults(func=_emulator)
+
+    franka = commands.add_parser("franka", help="Franka Panda: lcmt_panda_command/status over the franky backend")
+    franka.add_argument("--backend", choices=["franky", "fake"], default="franky")
+    franka.add_argument("--fci-ip", default="172.16.0.2")
+    _add_common(franka)
+    franka.set_defaults(func=_franka)
+
+    table = commands.add_parser("fault-table", help="measure detection and torque-off time of each emulator fault")
+    table.add_argument("kinds", nargs="*", help=f"fault kinds (default all): {', '.join(FAULT_KIND_NAMES)}")
+    table.add_argument("--at", type=float, default=1.0, help="inject this long after the stream starts (s)")
+    table.add_argument("--can-port", type=int, default=EMULATOR_PORT + 100, help="first udp_multicast port used")
+    table.add_argument("--json", default=None, help="write the table as JSON to this file")
+    table.set_defaults(func=_fault_table)
+
+    soak = commands.add_parser("soak", help="soak benchmark: emulated hand, planner, 10 ms watchdog (issue 20)")
+    soak.add_argument("--seconds", type=float, default=600.0, help="duration (default 600 = 10 min)")
+    soak.add_argument("--samples", type=int, default=350, help="planner samples N (default 350)")
+    soak.add_argument("--position-timeout-ms", type=float, default=10.0, help="driver watchdog (default 10)")
+    soak.add_argument("--task", default="hold", help="task (default hold)")
+    soak.add_argument("--json", default=None, help="write the soak report as JSON to this file")
+    soak.set_defaults(func=_soak)
+    return parser

@@ -1,0 +1,139 @@
+"""The config dataclasses' base and their field checks (errors name ``Class.field``).
+
+Every YAML-loadable config is a plain ``@dataclasses.dataclass`` deriving from
+:class:`Config` and states its rules in ``check()``. They run when the object is built
+in Python; Drake's ``yaml_load_typed`` instead builds defaults and assigns fields one by
+one, so a loader defers them (:func:`deferred`) and then runs :func:`check_all` once, on
+the finished tree, innermost first, each error prefixed with the field's dotted path
+(``controller.planner: PlannerSettings.num_samples must be ...``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import dataclasses
+import math
+from collections.abc import Iterator
+
+_DEFERRED = contextvars.ContextVar("primpc_config_checks_deferred", default=False)
+
+
+class Config:
+    """Base of the config dataclasses: ``check()`` at construction unless deferred."""
+
+    def __post_init__(self) -> None:
+        if not _DEFERRED.get():
+            self.check()
+
+    def check(self) -> None:
+        """Raise ``ValueError`` naming ``Class.field`` for a value this config refuses."""
+
+
+REQUIRED = {"required": True}  # field metadata: a YAML document must give this key
+
+
+def required(default: object = None, *, default_factory=None) -> dataclasses.Field:
+    """A field YAML must set. The default only exists because Drake's loader builds a
+    default object before it assigns fields; the document check refuses its absence."""
+    if default_factory is not None:
+        return dataclasses.field(default_factory=default_factory, metadata=REQUIRED)
+    return dataclasses.field(default=default, metadata=REQUIRED)
+
+
+@contextlib.contextmanager
+def deferred() -> Iterator[None]:
+    """Construct configs without checking them (a loader filling fields one by one)."""
+    token = _DEFERRED.set(True)
+    try:
+        yield
+    finally:
+        _DEFERRED.reset(token)
+
+
+def check_all(config: object, path: str = "") -> None:
+    """Run ``check()`` on ``config`` and every config inside it (fields, list items, map
+    values), innermost first; a ``ValueError`` is re-raised prefixed with its dotted path."""
+    if not dataclasses.is_dataclass(config) or isinstance(config, type):
+        return
+    for field in dataclasses.fields(config):
+        value = getattr(config, field.name)
+        here = f"{path}.{field.name}" if path else field.name
+        if isinstance(value, list | tuple):
+            for i, item in enumerate(value):
+                check_all(item, f"{here}[{i}]")
+        elif isinstance(value, dict):
+            for key, item in value.items():
+                check_all(item, f"{here}.{key}")
+        else:
+            check_all(value, here)
+    if isinstance(config, Config):
+        try:
+            config.check()
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}" if path else str(exc)) from None
+
+
+def length(owner: object, name: str, size: int) -> None:
+    """The named field is a list of ``size`` finite numbers."""
+    value = getattr(owner, name)
+    label = f"{type(owner).__name__}.{name}"
+    if not isinstance(value, list | tuple) or len(value) != size:
+        raise ValueError(f"{label} must be a list of {size} numbers, got {value!r}")
+    for item in value:
+        if isinstance(item, bool) or not isinstance(item, int | float) or not math.isfinite(item):
+            raise ValueError(f"{label} must be a list of {size} finite numbers, got {value!r}")
+
+
+def _number(owner: object, name: str) -> float:
+    value = getattr(owner, name)
+    label = f"{type(owner).__name__}.{name}"
+    if isinstance(value, bool):
+        raise ValueError(f"{label} must be a number, got {value!r}")
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{label} must be a number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise ValueError(f"{label} must be finite, got {value!r}")
+    return number
+
+
+def positive(owner: object, *names: str) -> None:
+    """Each named field is a finite number > 0."""
+    for name in names:
+        if _number(owner, name) <= 0.0:
+            raise ValueError(f"{type(owner).__name__}.{name} must be > 0, got {getattr(owner, name)!r}")
+
+
+def non_negative(owner: object, *names: str) -> None:
+    """Each named field is a finite number >= 0."""
+    for name in names:
+        if _number(owner, name) < 0.0:
+            raise ValueError(f"{type(owner).__name__}.{name} must be >= 0, got {getattr(owner, name)!r}")
+
+
+def probability(owner: object, *names: str) -> None:
+    """Each named field is in [0, 1)."""
+    for name in names:
+        value = _number(owner, name)
+        if not 0.0 <= value < 1.0:
+            raise ValueError(f"{type(owner).__name__}.{name} must be in [0, 1), got {getattr(owner, name)!r}")
+
+
+def integer(owner: object, name: str, minimum: int | None = None, maximum: int | None = None) -> None:
+    """The named field is an integer (within [minimum, maximum] where given)."""
+    value = getattr(owner, name)
+    label = f"{type(owner).__name__}.{name}"
+    if isinstance(value, bool) or not isinstance(value, int | float) or int(value) != value:
+        raise ValueError(f"{label} must be an integer, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise ValueError(f"{label} must be >= {minimum}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise ValueError(f"{label} must be <= {maximum}, got {value!r}")
+
+
+def one_of(owner: object, name: str, choices: tuple[str, ...]) -> None:
+    value = getattr(owner, name)
+    if value not in choices:
+        raise ValueError(f"{type(owner).__name__}.{name} must be one of {list(choices)}, got {value!r}")

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Run (or resume) a campaign into results/NAME and commit each finished trial's small
+# files (trial.json, metrics.json, config.yaml; .gitignore keeps the signals out) as it
+# goes, so a later session on a fresh machine resumes instead of rerunning:
+#   scripts/run_campaign_committing.sh campaigns/robustness.yaml results/robustness [run flags...]
+set -u
+campaign=$1; out=$2; shift 2
+committed=-1
+commit() {
+  local finished
+  finished=$(find "$out" -name trial.json 2>/dev/null | wc -l)
+  [ "$finished" -eq "$committed" ] && return
+  git add -- "$out" 2>/dev/null
+  git diff --cached --quiet -- "$out" ||
+    git commit -q -m "results/$(basename "$out"): $finished finished trial(s)" -- "$out" && committed=$finished
+}
+primpc campaign run "$campaign" --out "$out" --quiet "$@" &
+run=$!
+trap 'kill -INT $run 2>/dev/null' INT TERM
+while kill -0 "$run" 2>/dev/null; do sleep 120; [ "$(find "$out" -name trial.json | wc -l)" -gt 0 ] && commit; done
+wait "$run"; status=$?
+primpc campaign report "$out" >/dev/null 2>&1 || true
+commit
+exit $status
