@@ -33,7 +33,8 @@ import dataclasses
 
 import mujoco
 import numpy as np
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
+from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from primpc_drake.core.mujoco_model import actuator_limits
 from primpc_drake.diagrams.config import ControllerConfig
@@ -173,3 +174,13 @@ def connect_plant(builder, plant, controller) -> None:
     builder.Connect(plant.GetOutputPort("joint_positions"), controller.GetInputPort("joint_positions"))
     builder.Connect(plant.GetOutputPort("object_pose"), controller.GetInputPort("object_pose"))
     builder.Connect(controller.GetOutputPort("joint_command"), plant.GetInputPort("joint_command"))
+
+
+def log_ports(builder: DiagramBuilder, ports: list[tuple[str, OutputPort, float]]) -> dict[str, VectorLogSink]:
+    """A ``log_<name>`` sink on each ``(name, port, period_s)``: the signals a run folder keeps."""
+    loggers = {}
+    for name, port, period_s in ports:
+        sink = LogVectorOutput(port, builder, period_s)
+        sink.set_name(f"log_{name}")
+        loggers[name] = sink
+    return loggers

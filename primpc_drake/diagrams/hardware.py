@@ -54,11 +54,17 @@ import uuid
 import mujoco
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import VectorLogSink
 
 from primpc_drake.core import config_checks as checks
 from primpc_drake.diagrams.config import ControllerConfig, RunConfig, config_from_yaml
-from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, connect_plant, initial_command
+from primpc_drake.diagrams.controller import (
+    ControllerParts,
+    build_controller_diagram,
+    connect_plant,
+    initial_command,
+    log_ports,
+)
 from primpc_drake.diagrams.live_view import LiveView, LiveViewConfig, prepare_live_view
 from primpc_drake.diagrams.simulation import scene_model
 from primpc_drake.hardware.allegro_config import AllegroDriverConfig
@@ -340,19 +346,19 @@ def build_hardware_diagram(
     loggers: dict[str, VectorLogSink] = {}
     if log:
         period = controller_config.source.period_s
-        for name, port, every in (
-            ("command", controller.GetOutputPort("joint_command"), period),
-            ("sent_command", hardware.GetOutputPort("sent_command"), period),
-            ("joint_positions", hardware.GetOutputPort("joint_positions"), period),
-            ("object_pose", hardware.GetOutputPort("object_pose"), period),
-            ("hardware_status", hardware.GetOutputPort("hardware_status"), period),
-            ("source_status", controller.GetOutputPort("source_status"), period),
-            ("plan_info", controller.GetOutputPort("plan_info"), period),
-            ("estimate", controller.GetOutputPort("estimate"), controller_config.estimator.period_s),
-        ):
-            sink = LogVectorOutput(port, builder, every)
-            sink.set_name(f"log_{name}")
-            loggers[name] = sink
+        loggers = log_ports(
+            builder,
+            [
+                ("command", controller.GetOutputPort("joint_command"), period),
+                ("sent_command", hardware.GetOutputPort("sent_command"), period),
+                ("joint_positions", hardware.GetOutputPort("joint_positions"), period),
+                ("object_pose", hardware.GetOutputPort("object_pose"), period),
+                ("hardware_status", hardware.GetOutputPort("hardware_status"), period),
+                ("source_status", controller.GetOutputPort("source_status"), period),
+                ("plan_info", controller.GetOutputPort("plan_info"), period),
+                ("estimate", controller.GetOutputPort("estimate"), controller_config.estimator.period_s),
+            ],
+        )
     diagram = builder.Build()
     diagram.set_name("primpc_hardware")
     return HardwareDiagram(diagram, hardware, parts, loggers, twin_model, task, space, entry, config, fixed_pose, live)

@@ -27,9 +27,9 @@ import time
 import mujoco
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import VectorLogSink
 
-from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, initial_command
+from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, initial_command, log_ports
 from primpc_drake.diagrams.hardware import (
     HardwareConfig,
     check_driver_joint_order,
@@ -199,17 +199,17 @@ def build_lcm_hardware_diagram(
 
     loggers: dict[str, VectorLogSink] = {}
     if log:
-        for name, port, every in (
-            ("command", controller.GetOutputPort("joint_command"), period),
-            ("sent_command", sender.GetOutputPort("sent_command"), period),
-            ("joint_positions", receiver.GetOutputPort("joint_positions"), period),
-            ("driver_link", receiver.GetOutputPort("driver_link"), period),
-            ("plan_info", controller.GetOutputPort("plan_info"), period),
-            ("estimate", controller.GetOutputPort("estimate"), controller_config.estimator.period_s),
-        ):
-            sink = LogVectorOutput(port, builder, every)
-            sink.set_name(f"log_{name}")
-            loggers[name] = sink
+        loggers = log_ports(
+            builder,
+            [
+                ("command", controller.GetOutputPort("joint_command"), period),
+                ("sent_command", sender.GetOutputPort("sent_command"), period),
+                ("joint_positions", receiver.GetOutputPort("joint_positions"), period),
+                ("driver_link", receiver.GetOutputPort("driver_link"), period),
+                ("plan_info", controller.GetOutputPort("plan_info"), period),
+                ("estimate", controller.GetOutputPort("estimate"), controller_config.estimator.period_s),
+            ],
+        )
     diagram = builder.Build()
     diagram.set_name("primpc_hardware_lcm")
     return LcmHardwareDiagram(

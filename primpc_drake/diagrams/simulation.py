@@ -32,10 +32,10 @@ import functools
 import mujoco
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import VectorLogSink
 
 from primpc_drake.diagrams.config import PlantConfig, SimulationConfig, TwinConfig
-from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, connect_plant
+from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, connect_plant, log_ports
 from primpc_drake.diagrams.live_view import LiveView, LiveViewConfig, prepare_live_view
 from primpc_drake.models.cartesian_impedance import CartesianImpedance
 from primpc_drake.models.perturb import perturb_object, with_solver, with_twin_settings
@@ -269,17 +269,17 @@ def build_simulation_diagram(
     if log:
         period = controller_config.source.period_s
         sensors = config.plant.sensors
-        for name, port, every in (
-            ("true_state", plant.GetOutputPort("true_state"), config.logging.period_s),
-            ("command", controller.GetOutputPort("joint_command"), period),
-            ("source_status", controller.GetOutputPort("source_status"), period),
-            ("plan_info", controller.GetOutputPort("plan_info"), period),
-            ("estimate", controller.GetOutputPort("estimate"), controller_config.estimator.period_s),
-            ("mocap", plant.GetOutputPort("object_pose"), sensors.mocap_period_s),
-        ):
-            sink = LogVectorOutput(port, builder, every)
-            sink.set_name(f"log_{name}")
-            loggers[name] = sink
+        loggers = log_ports(
+            builder,
+            [
+                ("true_state", plant.GetOutputPort("true_state"), config.logging.period_s),
+                ("command", controller.GetOutputPort("joint_command"), period),
+                ("source_status", controller.GetOutputPort("source_status"), period),
+                ("plan_info", controller.GetOutputPort("plan_info"), period),
+                ("estimate", controller.GetOutputPort("estimate"), controller_config.estimator.period_s),
+                ("mocap", plant.GetOutputPort("object_pose"), sensors.mocap_period_s),
+            ],
+        )
     diagram = builder.Build()
     diagram.set_name("primpc_simulation")
     return SimulationDiagram(diagram, plant, parts, loggers, plant_model, twin_model, task, space, entry, config, live)

@@ -129,7 +129,15 @@ def measure_fault_table(kinds=None, inject_at_s: float = 1.0, base_port: int = 4
     if unknown:
         raise ValueError(f"fault-table: unknown fault kind(s) {unknown}; known: {', '.join(FAULT_KIND_NAMES)}")
     log_dir = pathlib.Path(log_dir or tempfile.mkdtemp(prefix="primpc-faults-"))
-    return [measure_fault(kind, inject_at_s, base_port + 2 * i, log_dir) for i, kind in enumerate(kinds)]
+    rows = []
+    for i, kind in enumerate(kinds):
+        row = measure_fault(kind, inject_at_s, base_port + 2 * i, log_dir)
+        # The loop faulted before the injection (a start-up stall on a loaded machine):
+        # nothing was measured, so measure once more; a second such row stays an error.
+        if "never injected" in row.get("error", ""):
+            row = measure_fault(kind, inject_at_s, base_port + 2 * i + 2 * len(kinds), log_dir)
+        rows.append(row)
+    return rows
 
 
 def format_fault_table(rows: list[dict]) -> str:
@@ -159,6 +167,8 @@ def format_fault_table(rows: list[dict]) -> str:
 
 def within_bounds(row: dict) -> bool:
     """Detected (or, for garbage, rightly ignored) and inside its stated bounds."""
+    if "error" in row:  # nothing was measured
+        return False
     if row["kind"] == "garbage":
         return not row["detected"]
     if not row["detected"] or row["detection_s"] > row["detection_bound_s"]:
