@@ -25,7 +25,7 @@ import dataclasses
 import numpy as np
 
 from primpc_drake.core.quaternions import quat_conj, quat_from_rotvec, quat_mul, rotvec_from_quat
-from primpc_drake.planning.action_spaces.base import CTRL, MOCAP_POSE, ActionSpace, checked_floors
+from primpc_drake.planning.action_spaces.base import CTRL, MOCAP_POSE, ActionSpace, checked_floors, set_frozen_arrays
 from primpc_drake.planning.spline import Interpolation, interpolate, slerp_knots
 from primpc_drake.planning.validation import as_float_array, frozen_copy
 
@@ -79,8 +79,7 @@ class ArmHandSpace(ActionSpace):
             "_explore": np.concatenate((hand_explore, pos_explore, rot_explore)),
             "_refine": np.concatenate((hand_refine, pos_refine, rot_refine)),
         }
-        for name, value in fields.items():
-            object.__setattr__(self, name, frozen_copy(value))
+        set_frozen_arrays(self, **fields)
 
     @property
     def dim(self) -> int:

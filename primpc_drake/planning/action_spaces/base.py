@@ -130,6 +130,12 @@ def checked_primitive_space(owner: str, space: object, num_actuators: int) -> tu
     )
 
 
+def set_frozen_arrays(space: object, **arrays: object) -> None:
+    """Set each array on a frozen action-space dataclass as a read-only float64 copy."""
+    for name, value in arrays.items():
+        object.__setattr__(space, name, frozen_copy(value))
+
+
 def checked_range(owner: str, low: object, high: object, size: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     low_a = as_float_array(f"{owner}.ctrl_low", low, (size,))
     high_a = as_float_array(f"{owner}.ctrl_high", high, (low_a.size,))

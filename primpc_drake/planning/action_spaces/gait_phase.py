@@ -41,8 +41,9 @@ from primpc_drake.planning.action_spaces.base import (
     checked_floors,
     checked_primitive_space,
     checked_range,
+    set_frozen_arrays,
 )
-from primpc_drake.planning.validation import as_float_array, frozen_copy
+from primpc_drake.planning.validation import as_float_array
 from primpc_drake.primitives.primitive import Primitive
 
 
@@ -98,15 +99,15 @@ class GaitPhaseSpace(ActionSpace):
             lat_low.append(low - high)  # one actuator range width, as in PrimitiveResidualSpace
             lat_high.append(high - low)
         object.__setattr__(self, "phase_rate_rad_s", float(rate))
-        for name, value in (
-            ("ctrl_low", low),
-            ("ctrl_high", high),
-            ("_explore", np.concatenate(explore)),
-            ("_refine", np.concatenate(refine)),
-            ("latent_low", np.concatenate(lat_low)),
-            ("latent_high", np.concatenate(lat_high)),
-        ):
-            object.__setattr__(self, name, frozen_copy(value))
+        set_frozen_arrays(
+            self,
+            ctrl_low=low,
+            ctrl_high=high,
+            _explore=np.concatenate(explore),
+            _refine=np.concatenate(refine),
+            latent_low=np.concatenate(lat_low),
+            latent_high=np.concatenate(lat_high),
+        )
 
     @property
     def dim(self) -> int:

@@ -23,8 +23,9 @@ from primpc_drake.planning.action_spaces.base import (
     checked_floors,
     checked_primitive_space,
     checked_range,
+    set_frozen_arrays,
 )
-from primpc_drake.planning.validation import as_float_array, frozen_copy
+from primpc_drake.planning.validation import as_float_array
 from primpc_drake.primitives.primitive import Primitive
 
 
@@ -71,15 +72,15 @@ class PrimitiveResidualSpace(ActionSpace):
             refine.append(dq_refine)
             lat_low.append(-width)
             lat_high.append(width)
-        for name, value in (
-            ("ctrl_low", low),
-            ("ctrl_high", high),
-            ("_explore", np.concatenate(explore)),
-            ("_refine", np.concatenate(refine)),
-            ("latent_low", np.concatenate(lat_low)),
-            ("latent_high", np.concatenate(lat_high)),
-        ):
-            object.__setattr__(self, name, frozen_copy(value))
+        set_frozen_arrays(
+            self,
+            ctrl_low=low,
+            ctrl_high=high,
+            _explore=np.concatenate(explore),
+            _refine=np.concatenate(refine),
+            latent_low=np.concatenate(lat_low),
+            latent_high=np.concatenate(lat_high),
+        )
 
     @property
     def dim(self) -> int:
