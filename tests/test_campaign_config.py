@@ -16,7 +16,7 @@ from primpc_drake.experiments.config import (
     campaign_from_text,
     load_campaign,
 )
-from primpc_drake.experiments.trials import estimate_campaign, placement_offset, plan_trials, trial_config
+from primpc_drake.experiments.trials import estimate_campaign, placement_offset, plan_trials, run_order, trial_config
 
 CAMPAIGNS = pathlib.Path(__file__).resolve().parents[1] / "campaigns"
 PAPER_CONDITIONS = {
@@ -107,6 +107,15 @@ def test_trial_configs_apply_the_condition_over_the_base():
     assert config.scene.object_af_m == 0.035
     assert config.task_options == {"action_space": "joint", "residual_explore_rad": 0.5}
     assert trial_config(campaign, campaign.condition("ours"), 0).controller.planner.optimizer.num_elites == 6
+
+
+def test_trials_run_index_major_so_a_stopped_campaign_samples_every_condition():
+    campaign = campaign_from_mapping(small())
+    plan = plan_trials(campaign)
+    names = [c.name for c in campaign.conditions]
+    order = [(s.index, s.condition) for s in run_order(plan)]
+    assert order == [(i, name) for i in range(campaign.trials) for name in names]
+    assert sorted(order) == sorted((s.index, s.condition) for s in plan)  # nothing lost or repeated
 
 
 def test_a_plant_mismatch_condition_changes_the_simulated_world_and_not_the_twin():

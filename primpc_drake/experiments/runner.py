@@ -41,7 +41,7 @@ from primpc_drake.experiments.trial_exec import (
     record_not_run,
     write_json_atomic,
 )
-from primpc_drake.experiments.trials import TrialSpec, estimate_campaign, plan_trials
+from primpc_drake.experiments.trials import TrialSpec, estimate_campaign, plan_trials, run_order
 
 CAMPAIGN_FILE = "campaign.yaml"
 PLAN_FILE = "plan.json"
@@ -305,6 +305,7 @@ def run_campaign(
         specs = plan_trials(campaign)
         write_json_atomic(out / PLAN_FILE, [s.as_dict() for s in specs])
         todo, done, not_run = _pending(specs, out, retry_failed)
+        todo = run_order(todo)
         for spec, record in not_run:
             log(f"{spec.condition}/trial_{spec.index:03d}: not run: {record['failure']['message']}")
         cores = 1

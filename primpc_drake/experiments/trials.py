@@ -148,6 +148,12 @@ def plan_trials(campaign: CampaignConfig) -> list[TrialSpec]:
     return specs
 
 
+def run_order(specs: list[TrialSpec]) -> list[TrialSpec]:
+    """Trial 0 of every condition, then trial 1, ...: a campaign stopped midway (the end
+    of a session) leaves every condition sampled alike, not the first conditions full."""
+    return sorted(specs, key=lambda spec: spec.index)
+
+
 @dataclasses.dataclass(frozen=True)
 class CampaignEstimate:
     trials: int

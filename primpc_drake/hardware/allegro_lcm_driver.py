@@ -94,6 +94,9 @@ def set_realtime_priority(priority: int) -> str:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     except (PermissionError, OSError, AttributeError) as exc:
         return f"SCHED_FIFO {priority} refused ({exc}); normal scheduling"
+    # The loop thread waits for the GIL whenever another thread of this process (LCM or
+    # CAN receive) holds it; Python's default 5 ms switch interval is half the watchdog.
+    sys.setswitchinterval(0.0002)
     try:
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         locked = libc.mlockall(_MCL_CURRENT | _MCL_FUTURE) == 0
@@ -267,6 +270,7 @@ class AllegroLcmDriver:
                 "max": jitter.max_s,
                 "mean_period_s": jitter.mean_period_s,
                 "samples": jitter.samples,
+                "over_3ms": jitter.over_3ms,
             },
             "reaction_latency_s": _percentiles(self.driver.reaction_latency_s()),
             "lcm_command_period_jitter_s": {

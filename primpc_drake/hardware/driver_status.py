@@ -45,6 +45,7 @@ class JitterStats:
     max_s: float = float("nan")
     mean_period_s: float = float("nan")
     samples: int = 0
+    over_3ms: int = 0  # periods off by more than 3 ms: tells one stall from a slow loop
 
 
 class JitterTracker:
@@ -71,6 +72,7 @@ class JitterTracker:
             max_s=float(jitter.max()),
             mean_period_s=float(periods.mean()),
             samples=int(periods.size),
+            over_3ms=int(np.count_nonzero(jitter > 0.003)),
         )
 
 

@@ -508,7 +508,7 @@ def format_soak_report(report: dict) -> str:
             + (f": {report['fault']}" if report["fault"] else ""),
             f"driver command period jitter (measured in the driver process): p50 {_ms(j.get('p50'))}, p99 "
             f"{_ms(j.get('p99'))} (target <= 1 ms), max {_ms(j.get('max'))} (target <= 3 ms), "
-            f"{j.get('samples', 0)} periods",
+            f"{j.get('samples', 0)} periods, {j.get('over_3ms', 'n/a')} of them off by > 3 ms",
             f"  of which the driver's own reaction (position set in -> torques out): p99 {_ms(r.get('p99'))}, "
             f"max {_ms(r.get('max'))}; the emulated hand's stream lateness: p99 {_ms(e.get('p99'))}, "
             f"max {_ms(e.get('max'))}",
