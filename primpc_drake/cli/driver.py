@@ -4,10 +4,13 @@
 * ``primpc driver emulator``: the emulated hand on a cross-process CAN bus, with
   ``--fault KIND@TIME`` (``hardware.emulator_process``);
 * ``primpc driver franka``: the Panda over the franky backend <-> LCM (``hardware.franka_lcm_driver``);
+* ``primpc driver mocap``: motion capture -> ``OBJECT_POSE`` (``hardware.mocap_lcm_driver``);
 * ``primpc driver fault-table`` / ``primpc driver soak``: the measurements of issue 20
   (``hardware.fault_table``, ``sim.hardware_run.run_soak``).
 
-None of the driver processes imports pydrake beyond Drake's ``lcmt_*`` message classes.
+None of the driver processes imports pydrake beyond Drake's ``lcmt_*`` message classes
+(and ``pydrake.common.yaml`` for ``--config``: the Allegro and mocap drivers load their
+config YAML with the project's loader; flags given replace the file's values).
 Every output path is checked before anything starts.
 """
 
@@ -43,28 +46,77 @@ def _write_json(path: str | None, data: dict) -> None:
     out.write_text(json.dumps(data, indent=2, default=str))
 
 
-def allegro_config_from_args(args: argparse.Namespace):
-    from primpc_drake.hardware.allegro_config import AllegroDriverConfig, CanBusConfig
-    from primpc_drake.hardware.allegro_lcm_driver import AllegroLcmDriverConfig
-    from primpc_drake.hardware.emulator_process import emulator_bus
+def _load_yaml(args: argparse.Namespace, schema: type):
+    """``schema`` from ``--config`` (Drake's typed YAML loader, dotted-path errors), else its defaults."""
+    from primpc_drake.core.config_yaml import load_config
 
+    return load_config(schema, filename=args.config) if args.config else schema()
+
+
+def _common_overrides(args: argparse.Namespace, config):
+    """The flags given on the command line replace the config's values (None: not given)."""
+    given = {
+        "lcm_url": getattr(args, "lcm_url", None),
+        "duration_s": args.seconds,
+        "rt_priority": getattr(args, "rt_priority", None),
+    }
+    changes = {k: v for k, v in given.items() if v is not None and hasattr(config, k)}
+    return dataclasses.replace(config, **changes) if changes else config
+
+
+def allegro_config_from_args(args: argparse.Namespace):
+    from primpc_drake.hardware.allegro_config import CanBusConfig
+    from primpc_drake.hardware.allegro_lcm_driver import AllegroLcmDriverConfig
+    from primpc_drake.hardware.emulator_process import EMULATOR_PORT, emulator_bus
+
+    config = _common_overrides(args, _load_yaml(args, AllegroLcmDriverConfig))
+    driver = config.driver
+    bus = driver.bus
     if args.emulated:
-        bus = emulator_bus(args.can_port)
-    else:
-        extra = {"port": args.can_port} if args.can_interface == "udp_multicast" else {}
-        bus = CanBusConfig(interface=args.can_interface, channel=args.can_channel, extra_kwargs=extra)
-    driver = AllegroDriverConfig(bus=bus)
+        bus = emulator_bus(args.can_port if args.can_port is not None else EMULATOR_PORT)
+    elif args.can_interface is not None or args.can_channel is not None or args.can_port is not None:
+        interface = args.can_interface or bus.interface
+        channel = args.can_channel or bus.channel
+        extra = dict(bus.extra_kwargs)
+        if args.can_port is not None and interface == "udp_multicast":
+            extra["port"] = args.can_port
+        bus = CanBusConfig(interface=interface, channel=channel, extra_kwargs=extra)
     safety = driver.safety
     if args.position_timeout_ms is not None:
         safety = dataclasses.replace(safety, position_timeout_s=args.position_timeout_ms / 1000.0)
     if args.frozen_encoder_ms is not None:
         safety = dataclasses.replace(safety, frozen_encoder_s=args.frozen_encoder_ms / 1000.0)
     # Keep every period of the run for the jitter percentiles (333 Hz).
-    window = max(driver.jitter_window, int(400 * args.seconds) + 1) if args.seconds > 0 else 1 << 18
-    driver = dataclasses.replace(driver, safety=safety, jitter_window=window)
-    return AllegroLcmDriverConfig(
-        driver=driver, lcm_url=args.lcm_url, duration_s=args.seconds, rt_priority=args.rt_priority
-    )
+    seconds = config.duration_s
+    window = max(driver.jitter_window, int(400 * seconds) + 1) if seconds > 0 else 1 << 18
+    driver = dataclasses.replace(driver, bus=bus, safety=safety, jitter_window=window)
+    return dataclasses.replace(config, driver=driver)
+
+
+def mocap_config_from_args(args: argparse.Namespace):
+    from primpc_drake.hardware.mocap_lcm_driver import MocapLcmDriverConfig
+
+    config = _common_overrides(args, _load_yaml(args, MocapLcmDriverConfig))
+    mocap_changes = {
+        k: v
+        for k, v in {"protocol": args.protocol, "port": args.port, "rigid_body_id": args.rigid_body_id}.items()
+        if v is not None
+    }
+    if args.multicast_group is not None:
+        mocap_changes["multicast_group"] = args.multicast_group or None  # "": unicast
+    changes = {k: v for k, v in {"channel": args.channel, "body_name": args.body_name}.items() if v is not None}
+    if args.fake_pose is not None:
+        changes["fake_pose"] = _floats(args.fake_pose, "--fake-pose")
+    if mocap_changes:
+        changes["mocap"] = dataclasses.replace(config.mocap, **mocap_changes)
+    return dataclasses.replace(config, **changes) if changes else config
+
+
+def _floats(text: str, flag: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ValueError(f"{flag} must be comma-separated numbers (x,y,z,qw,qx,qy,qz), got {text!r}") from None
 
 
 def _allegro(args: argparse.Namespace) -> int:
@@ -86,6 +138,35 @@ def _allegro(args: argparse.Namespace) -> int:
     print(format_driver_report(report), flush=True)
     _write_json(args.json, report)
     return 1 if report["outcome"] == "faulted" else 0
+
+
+def _mocap(args: argparse.Namespace) -> int:
+    from primpc_drake.hardware.allegro_lcm_driver import install_stop_signals
+    from primpc_drake.hardware.mocap_lcm_driver import MOCAP_READY, run_mocap_lcm_driver
+
+    _check_json(args)
+    config = mocap_config_from_args(args)
+    stop = threading.Event()
+    install_stop_signals(lambda *_: stop.set())
+    source = (
+        "a fixed pose over loopback (emulation)"
+        if config.fake_pose
+        else f"{config.mocap.protocol} on port {config.mocap.port}, rigid body {config.mocap.rigid_body_id}"
+    )
+    print(
+        f"mocap driver: {source} -> LCM {config.lcm_url} {config.channel} (lcmt_viewer_draw, body "
+        f"{config.body_name!r})",
+        file=sys.stderr,
+        flush=True,
+    )
+    report = run_mocap_lcm_driver(config, stop, on_ready=lambda _: print(MOCAP_READY, file=sys.stderr, flush=True))
+    _ignore_stop_signals()
+    print(
+        f"mocap driver: {report['published']} poses published in {report['wall_s']:.1f} s; source {report['mocap']}",
+        flush=True,
+    )
+    _write_json(args.json, report)
+    return 0
 
 
 def _emulator(args: argparse.Namespace) -> int:
@@ -166,21 +247,30 @@ def _soak(args: argparse.Namespace) -> int:
     return 0 if report["spurious_faults"] == 0 else 1
 
 
-def _add_common(parser: argparse.ArgumentParser, lcm: bool = True) -> None:
+def _add_common(parser: argparse.ArgumentParser, lcm: bool = True, yaml_schema: str | None = None) -> None:
+    """The flags every driver process takes; with ``yaml_schema`` also ``--config`` (that
+    schema's YAML), and flags left out then keep the file's values (defaults None)."""
     from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL
 
+    if yaml_schema:
+        parser.add_argument("--config", default=None, help=f"{yaml_schema} YAML; the flags given replace its values")
     if lcm:
-        parser.add_argument("--lcm-url", default=DEFAULT_LCM_URL, help=f"LCM URL (default {DEFAULT_LCM_URL})")
-    seconds_help = "run this long (0: until Ctrl-C)"
-    parser.add_argument("--seconds", type=float, default=0.0, help=seconds_help)
+        parser.add_argument(
+            "--lcm-url", default=None if yaml_schema else DEFAULT_LCM_URL, help=f"LCM URL (default {DEFAULT_LCM_URL})"
+        )
+    seconds_help = "run this long (default 0: until Ctrl-C)"
+    parser.add_argument("--seconds", type=float, default=None if yaml_schema else 0.0, help=seconds_help)
     parser.add_argument("--json", default=None, help="write the run's report as JSON to this file")
     parser.add_argument(
-        "--rt-priority", type=int, default=0, help="SCHED_FIFO priority 1..99 (needs root / CAP_SYS_NICE; 0: off)"
+        "--rt-priority",
+        type=int,
+        default=None if yaml_schema else 0,
+        help="SCHED_FIFO priority 1..99 (needs root / CAP_SYS_NICE; default 0: off)",
     )
 
 
 def add_driver_parser(subparsers) -> argparse.ArgumentParser:
-    """Register ``primpc driver {allegro,emulator,franka,fault-table,soak}``."""
+    """Register ``primpc driver {allegro,mocap,emulator,franka,fault-table,soak}``."""
     from primpc_drake.hardware.emulator_faults import FAULT_KIND_NAMES
     from primpc_drake.hardware.emulator_process import EMULATOR_PORT
 
@@ -188,16 +278,35 @@ def add_driver_parser(subparsers) -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="driver_command", required=True, metavar="DRIVER")
 
     allegro = commands.add_parser("allegro", help="Allegro hand: CAN <-> LCM, host PD at 333 Hz, watchdogs")
-    allegro.add_argument("--can-interface", default="socketcan", help="python-can interface (pcan, socketcan, ...)")
-    allegro.add_argument("--can-channel", default="can0", help="python-can channel (can0, PCAN_USBBUS1, ...)")
+    allegro.add_argument(
+        "--can-interface", default=None, help="python-can interface (pcan, socketcan, ...; default socketcan)"
+    )
+    allegro.add_argument("--can-channel", default=None, help="python-can channel (can0, PCAN_USBBUS1; default can0)")
     allegro.add_argument(
         "--emulated", action="store_true", help="talk to `primpc driver emulator` (udp_multicast bus on this host)"
     )
-    allegro.add_argument("--can-port", type=int, default=EMULATOR_PORT, help="udp_multicast port (emulated bus)")
+    allegro.add_argument(
+        "--can-port", type=int, default=None, help=f"udp_multicast port (emulated bus; default {EMULATOR_PORT})"
+    )
     allegro.add_argument("--position-timeout-ms", type=float, default=None, help="position watchdog (default 10)")
     allegro.add_argument("--frozen-encoder-ms", type=float, default=None, help="frozen-encoder bound (default 50)")
-    _add_common(allegro)
+    _add_common(allegro, yaml_schema="AllegroLcmDriverConfig (hardware/allegro_lcm_driver.py)")
     allegro.set_defaults(func=_allegro)
+
+    mocap = commands.add_parser("mocap", help="motion capture (NatNet / pose-over-UDP) -> LCM OBJECT_POSE")
+    mocap.add_argument("--protocol", choices=["natnet", "pose_udp"], default=None, help="default natnet")
+    mocap.add_argument("--port", type=int, default=None, help="UDP data port (default 1511, Motive's)")
+    mocap.add_argument(
+        "--multicast-group", default=None, help="multicast group (default 239.255.42.99, Motive's; '' for unicast)"
+    )
+    mocap.add_argument("--rigid-body-id", type=int, default=None, help="the object's rigid body id (default 1)")
+    mocap.add_argument("--channel", default=None, help="LCM channel (default OBJECT_POSE)")
+    mocap.add_argument("--body-name", default=None, help="link name in the message (default object)")
+    mocap.add_argument(
+        "--fake-pose", default=None, metavar="X,Y,Z,QW,QX,QY,QZ", help="no mocap: stream this pose (emulation)"
+    )
+    _add_common(mocap, yaml_schema="MocapLcmDriverConfig (hardware/mocap_lcm_driver.py)")
+    mocap.set_defaults(func=_mocap)
 
     emulator = commands.add_parser("emulator", help="the emulated Allegro hand on a cross-process CAN bus")
     emulator.add_argument("--can-port", type=int, default=EMULATOR_PORT, help="udp_multicast port of the bus")

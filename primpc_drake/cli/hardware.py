@@ -131,9 +131,10 @@ def add_hardware_parser(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--object-pose",
-        choices=["mocap", "fake_udp", "constant"],
+        choices=["mocap", "fake_udp", "constant", "lcm"],
         default=None,
-        help="object pose source (--emulate default: fake_udp)",
+        help="object pose source (--emulate default: fake_udp; lcm: from `primpc driver mocap`, which "
+        "--emulate then starts with a fixed pose)",
     )
     parser.add_argument("--json", default=None, help="also write the metrics as JSON to this file")
     parser.add_argument(

@@ -25,6 +25,9 @@ Object pose (``object_pose.source``):
   127.0.0.1 on a free port: the real receive/parse/stamp path without a mocap system
   (the emulator has no object).
 * ``constant``: the fixed pose, stamped "now" at every read, no sockets.
+* ``lcm``: ``lcmt_viewer_draw`` on ``lcm_channel`` from the motion-capture process
+  (``primpc driver mocap``, ``hardware.mocap_lcm_driver``); the LCM controller only
+  (``diagrams.hardware_lcm``).
 
 The fixed pose is ``object_pose.fixed_pose`` ``[x, y, z, qw, qx, qy, qz]`` (world frame
 of the twin), or -- left empty -- the object's pose in the twin's task keyframe (the
@@ -69,8 +72,9 @@ from primpc_drake.diagrams.live_view import LiveView, LiveViewConfig, prepare_li
 from primpc_drake.diagrams.simulation import scene_model
 from primpc_drake.hardware.allegro_config import AllegroDriverConfig
 from primpc_drake.hardware.driver_status import AllegroHandFault
+from primpc_drake.hardware.mocap_lcm_driver import OBJECT_POSE_CHANNEL
 from primpc_drake.hardware.mocap_source import MocapConfig
-from primpc_drake.hardware.pose_sources import ConstantPoseSource, StreamedPoseSource
+from primpc_drake.hardware.pose_sources import ConstantPoseSource, fake_mocap_source
 from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.systems.allegro_hardware import (
@@ -82,7 +86,7 @@ from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
 from primpc_drake.tasks.registry import get_task
 from primpc_drake.tasks.task_entry import TaskEntry
 
-POSE_SOURCES = ("mocap", "fake_udp", "constant")
+POSE_SOURCES = ("mocap", "fake_udp", "constant", "lcm")
 DRIVER_JOINT_NAMES = tuple(f"{finger}a{j}" for finger in ("ff", "mf", "rf", "th") for j in range(4))
 
 
@@ -90,15 +94,21 @@ DRIVER_JOINT_NAMES = tuple(f"{finger}a{j}" for finger in ("ff", "mf", "rf", "th"
 class ObjectPoseConfig(checks.Config):
     """Where the object pose comes from (module docstring): ``source`` one of
     :data:`POSE_SOURCES`; ``fixed_pose`` (7, or empty = the twin keyframe's) for
-    ``fake_udp`` / ``constant``; ``fake_rate_hz`` the fake server's rate."""
+    ``fake_udp`` / ``constant``; ``fake_rate_hz`` the fake server's rate; ``lcm_channel``
+    and ``lcm_body_name``: what ``primpc driver mocap`` publishes, for ``lcm``."""
 
     source: str = "mocap"
     mocap: MocapConfig = dataclasses.field(default_factory=MocapConfig)
     fixed_pose: list[float] = dataclasses.field(default_factory=list)
     fake_rate_hz: float = 100.0
+    lcm_channel: str = OBJECT_POSE_CHANNEL
+    lcm_body_name: str = "object"
 
     def check(self) -> None:
         checks.one_of(self, "source", POSE_SOURCES)
+        for name in ("lcm_channel", "lcm_body_name"):
+            if not isinstance(getattr(self, name), str) or not getattr(self, name):
+                raise ValueError(f"ObjectPoseConfig.{name} must be a non-empty string, got {getattr(self, name)!r}")
         checks.positive(self, "fake_rate_hz")
         pose = tuple(self.fixed_pose)
         if pose and (
@@ -255,10 +265,12 @@ def make_pose_source(config: ObjectPoseConfig, fixed_pose: np.ndarray, clock=tim
     if config.source == "constant":
         return ConstantPoseSource(fixed_pose, clock=clock)
     if config.source == "fake_udp":
-        mocap = dataclasses.replace(
-            config.mocap, protocol="pose_udp", bind_address="127.0.0.1", port=0, multicast_group=None
+        return fake_mocap_source(config.mocap, fixed_pose, config.fake_rate_hz, clock=clock)
+    if config.source == "lcm":
+        raise ValueError(
+            "object_pose.source 'lcm' (poses from `primpc driver mocap`) is read by the LCM controller "
+            "(`primpc hardware` without --in-process); the in-process loop reads the mocap itself: source 'mocap'"
         )
-        return StreamedPoseSource(MocapSource(mocap, clock=clock), fixed_pose, rate_hz=config.fake_rate_hz)
     return MocapSource(config.mocap, clock=clock)
 
 

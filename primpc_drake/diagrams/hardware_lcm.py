@@ -3,6 +3,7 @@ driver processes (``primpc driver allegro``), through Drake's LCM systems::
 
     LcmSubscriberSystem(ALLEGRO_STATUS) -> AllegroStatusReceiver.joint_positions --> controller
     PoseSourceSystem.object_pose ----------------------------------------------> controller
+      (or, object_pose.source lcm: LcmSubscriberSystem(OBJECT_POSE) -> ObjectPoseReceiver)
     controller.joint_command -> AllegroCommandSender -> LcmPublisherSystem(ALLEGRO_COMMAND, 3 ms)
 
 with an ``LcmInterfaceSystem`` pumping the subscriptions as the Simulator advances. The
@@ -46,6 +47,7 @@ from primpc_drake.systems.allegro_lcm import (
     HostClockMap,
     PoseSourceSystem,
 )
+from primpc_drake.systems.object_pose_lcm import ObjectPoseReceiver
 from primpc_drake.tasks.registry import get_task
 
 
@@ -54,7 +56,7 @@ class LcmHardwareDiagram:
     diagram: Diagram
     receiver: AllegroStatusReceiver
     sender: AllegroCommandSender
-    pose: PoseSourceSystem
+    pose: PoseSourceSystem | ObjectPoseReceiver
     controller: ControllerParts
     loggers: dict[str, VectorLogSink]
     twin_model: mujoco.MjModel
@@ -67,7 +69,8 @@ class LcmHardwareDiagram:
 
     @property
     def pose_source(self):
-        return self.pose.pose_source
+        """The in-process pose source, or None when poses come over LCM."""
+        return getattr(self.pose, "pose_source", None)
 
     def close(self) -> None:
         if self._closed:
@@ -76,7 +79,8 @@ class LcmHardwareDiagram:
         try:
             self.controller.close()
         finally:
-            self.pose_source.stop()
+            if self.pose_source is not None:
+                self.pose_source.stop()
 
     def __enter__(self) -> LcmHardwareDiagram:
         return self
@@ -112,7 +116,8 @@ class LcmHardwareDiagram:
         """Wait for the driver, start the pose source, ``Initialize``, sync the clock map and
         Drake's real-time pacing at the same instant."""
         self.wait_for_driver(startup_wait_s)
-        self.pose_source.start()
+        if self.pose_source is not None:
+            self.pose_source.start()
         simulator.Initialize()
         self.clock_map.sync(simulator.get_context().get_time())
         simulator.ResetStatistics()
@@ -142,7 +147,7 @@ def build_lcm_hardware_diagram(
 ) -> LcmHardwareDiagram:
     """The controller process's diagram (module docstring). Nothing starts until
     :meth:`LcmHardwareDiagram.initialize`."""
-    from drake import lcmt_allegro_command, lcmt_allegro_status
+    from drake import lcmt_allegro_command, lcmt_allegro_status, lcmt_viewer_draw
     from pydrake.lcm import DrakeLcm
     from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
 
@@ -158,7 +163,8 @@ def build_lcm_hardware_diagram(
         else keyframe_object_pose(twin_model, entry.keyframe, controller_config.estimator.object_joint)
     )
     fixed_pose[3:] /= np.linalg.norm(fixed_pose[3:])
-    if pose_source is None:
+    poses_over_lcm = config.object_pose.source == "lcm" and pose_source is None
+    if pose_source is None and not poses_over_lcm:
         pose_source = make_pose_source(config.object_pose, fixed_pose, clock=clock)
 
     lcm = DrakeLcm(lcm_url)
@@ -179,7 +185,19 @@ def build_lcm_hardware_diagram(
         "allegro_command_publisher",
         LcmPublisherSystem.Make(ALLEGRO_COMMAND_CHANNEL, lcmt_allegro_command, lcm, publish_period=period),
     )
-    pose = builder.AddNamedSystem("object_pose_source", PoseSourceSystem(pose_source, clock_map, period, fixed_pose))
+    if poses_over_lcm:
+        pose_subscriber = builder.AddNamedSystem(
+            "object_pose_subscriber", LcmSubscriberSystem.Make(config.object_pose.lcm_channel, lcmt_viewer_draw, lcm)
+        )
+        pose = builder.AddNamedSystem(
+            "object_pose_receiver",
+            ObjectPoseReceiver(clock_map, config.object_pose.lcm_body_name, period, fixed_pose),
+        )
+        builder.Connect(pose_subscriber.get_output_port(), pose.GetInputPort("lcmt_viewer_draw"))
+    else:
+        pose = builder.AddNamedSystem(
+            "object_pose_source", PoseSourceSystem(pose_source, clock_map, period, fixed_pose)
+        )
     parts = build_controller_diagram(
         controller_config,
         twin_model,
@@ -228,6 +246,8 @@ def lcm_run_metrics(hw: LcmHardwareDiagram, root_context, wall_s: float) -> dict
         "nthread": hw.config.controller.planner.nthread,
         "task": hw.config.task,
     }
+    if isinstance(hw.pose, ObjectPoseReceiver):
+        metrics["object_pose_lcm"] = hw.pose.counts(hw.pose.GetMyContextFromRoot(root_context))
     if hw.loggers:
         _, link = hw.log(root_context, "driver_link")
         _, info = hw.log(root_context, "plan_info")

@@ -141,3 +141,14 @@ class StreamedPoseSource:
 
     def describe(self) -> str:
         return f"fake mocap: fixed pose streamed over loopback UDP (pose_udp) at {self._rate_hz:g} Hz"
+
+
+def fake_mocap_source(mocap, pose_wxyz, rate_hz: float, clock: Callable[[], float] = time.monotonic):
+    """A ``MocapSource`` with ``mocap``'s settings but bound to loopback on a free port,
+    fed ``pose_wxyz`` as ``pose_udp`` datagrams at ``rate_hz`` (not started)."""
+    import dataclasses
+
+    from primpc_drake.hardware.mocap_source import MocapSource
+
+    loopback = dataclasses.replace(mocap, protocol="pose_udp", bind_address="127.0.0.1", port=0, multicast_group=None)
+    return StreamedPoseSource(MocapSource(loopback, clock=clock), pose_wxyz, rate_hz=rate_hz)

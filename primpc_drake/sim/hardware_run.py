@@ -323,6 +323,7 @@ def run_hardware_processes(
 ) -> HardwareRunResult:
     """The controller (this process) on LCM; with ``emulate`` it first starts
     ``primpc driver emulator`` (with ``faults``) and ``primpc driver allegro --emulated``
+    (and ``primpc driver mocap --fake-pose`` when ``object_pose.source`` is ``lcm``)
     as child processes on a private CAN port and LCM URL, and stops them at the end, on
     Ctrl-C or when one exits (``hardware.processes``). Without ``emulate`` the drivers
     are expected to run already (``lcm_url``: theirs). Metrics: the controller's view
@@ -337,6 +338,7 @@ def run_hardware_processes(
     from primpc_drake.hardware.driver_status import AllegroHandFault
     from primpc_drake.hardware.emulator_process import EMULATOR_READY
     from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL
+    from primpc_drake.hardware.mocap_lcm_driver import MOCAP_READY
     from primpc_drake.hardware.processes import ProcessGroup, primpc_command
 
     log_dir = pathlib.Path(log_dir or tempfile.mkdtemp(prefix="primpc-hw-"))
@@ -371,6 +373,17 @@ def run_hardware_processes(
                 env=pin(cpus - 2),
             )  # fmt: skip
         hw = build_lcm_hardware_diagram(config, lcm_url=lcm_url, planner_factory=planner_factory)
+        if emulate and config.object_pose.source == "lcm":
+            # The mocap process streams the fixed pose through the real receive -> LCM path.
+            mocap = group.spawn(
+                "mocap",
+                primpc_command(
+                    "driver", "mocap", "--fake-pose", ",".join(repr(float(v)) for v in hw.fixed_pose),
+                    "--lcm-url", lcm_url, "--channel", config.object_pose.lcm_channel,
+                    "--body-name", config.object_pose.lcm_body_name, "--json", str(log_dir / "mocap.json"),
+                ),
+            )  # fmt: skip
+            group.wait_for_line(mocap, MOCAP_READY, 30.0)
         simulator = hw.make_simulator(1.0)
         hw.initialize(simulator, startup_wait_s)
         started = time.perf_counter()
@@ -397,7 +410,7 @@ def run_hardware_processes(
         metrics.update(lcm_run_metrics(hw, simulator.get_context(), wall))
     metrics["process_exit_codes"] = codes
     metrics["log_dir"] = str(log_dir)
-    for name in ("driver", "emulator"):
+    for name in ("driver", "emulator", "mocap"):
         path = log_dir / f"{name}.json"
         if path.exists():
             metrics[name] = json.loads(path.read_text())
@@ -432,6 +445,13 @@ def format_process_report(metrics: dict) -> str:
         lines.append(
             f"emulator: {e['ticks']} ticks, {e['pwm_limit_violations']} PWM limit violations, injected "
             f"{[i['kind'] for i in e['injected']]}"
+        )
+    if "object_pose_lcm" in metrics:
+        published = metrics.get("mocap", {}).get("published", "?")
+        taken = metrics["object_pose_lcm"]
+        lines.append(
+            f"object pose over LCM: {published} published by the mocap process, {taken['poses']} taken by the "
+            f"controller ({taken['without_body']} without the body)"
         )
     lines.append(f"processes: exit codes {metrics.get('process_exit_codes')}; logs in {metrics.get('log_dir')}")
     if metrics.get("error"):
