@@ -133,6 +133,14 @@ def integer(owner: object, name: str, minimum: int | None = None, maximum: int |
         raise ValueError(f"{label} must be <= {maximum}, got {value!r}")
 
 
+def non_empty_text(owner: object, *names: str) -> None:
+    """Each named field is a non-empty string (a channel, a body name)."""
+    for name in names:
+        value = getattr(owner, name)
+        if not isinstance(value, str) or not value:
+            raise ValueError(f"{type(owner).__name__}.{name} must be a non-empty string, got {value!r}")
+
+
 def one_of(owner: object, name: str, choices: tuple[str, ...]) -> None:
     value = getattr(owner, name)
     if value not in choices:

@@ -106,9 +106,7 @@ class ObjectPoseConfig(checks.Config):
 
     def check(self) -> None:
         checks.one_of(self, "source", POSE_SOURCES)
-        for name in ("lcm_channel", "lcm_body_name"):
-            if not isinstance(getattr(self, name), str) or not getattr(self, name):
-                raise ValueError(f"ObjectPoseConfig.{name} must be a non-empty string, got {getattr(self, name)!r}")
+        checks.non_empty_text(self, "lcm_channel", "lcm_body_name")
         checks.positive(self, "fake_rate_hz")
         pose = tuple(self.fixed_pose)
         if pose and (

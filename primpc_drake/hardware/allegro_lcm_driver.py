@@ -38,13 +38,14 @@ import time
 import can
 import numpy as np
 
+from primpc_drake.core import config_checks as checks
 from primpc_drake.core.config_checks import Config
 from primpc_drake.hardware.allegro_config import AllegroDriverConfig
 from primpc_drake.hardware.allegro_driver import AllegroHandDriver
 from primpc_drake.hardware.allegro_protocol import NUM_JOINTS, TORQUE_TO_PWM_V4
 from primpc_drake.hardware.clock import Clock, monotonic_clock
 from primpc_drake.hardware.driver_status import DriverState
-from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL, LcmUdp, parse_lcm_url
+from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL, LcmUdp, check_lcm_url
 
 ALLEGRO_COMMAND_CHANNEL = "ALLEGRO_COMMAND"
 ALLEGRO_STATUS_CHANNEL = "ALLEGRO_STATUS"
@@ -68,13 +69,8 @@ class AllegroLcmDriverConfig(Config):
     rt_priority: int = 0
 
     def check(self) -> None:
-        try:
-            parse_lcm_url(self.lcm_url)
-        except ValueError as exc:
-            raise ValueError(f"AllegroLcmDriverConfig.lcm_url: {exc}") from None
-        for name in ("command_channel", "status_channel"):
-            if not isinstance(getattr(self, name), str) or not getattr(self, name):
-                raise ValueError(f"AllegroLcmDriverConfig.{name} must be a non-empty channel name")
+        check_lcm_url(self)
+        checks.non_empty_text(self, "command_channel", "status_channel")
         if self.command_channel == self.status_channel:
             raise ValueError("AllegroLcmDriverConfig.status_channel must differ from command_channel")
         if not (isinstance(self.duration_s, int | float) and math.isfinite(self.duration_s) and self.duration_s >= 0):

@@ -33,7 +33,7 @@ from primpc_drake.core.config_checks import Config
 from primpc_drake.hardware.arm_backend import PANDA_DOF, FakeArmBackend
 from primpc_drake.hardware.driver_status import DriverState
 from primpc_drake.hardware.franka_adapter import FrankaAdapter, FrankaConfig
-from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL, LcmUdp, parse_lcm_url
+from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL, LcmUdp, check_lcm_url
 
 PANDA_COMMAND_CHANNEL = "PANDA_COMMAND"
 PANDA_STATUS_CHANNEL = "PANDA_STATUS"
@@ -55,10 +55,7 @@ class FrankaLcmDriverConfig(Config):
     def check(self) -> None:
         if self.backend not in BACKENDS:
             raise ValueError(f"FrankaLcmDriverConfig.backend must be one of {list(BACKENDS)}, got {self.backend!r}")
-        try:
-            parse_lcm_url(self.lcm_url)
-        except ValueError as exc:
-            raise ValueError(f"FrankaLcmDriverConfig.lcm_url: {exc}") from None
+        check_lcm_url(self)
         for name in ("status_period_s", "duration_s"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):

@@ -49,6 +49,14 @@ def parse_lcm_url(url: str) -> LcmUrl:
     return LcmUrl(parsed.hostname, parsed.port, ttl)
 
 
+def check_lcm_url(owner: object, name: str = "lcm_url") -> None:
+    """A config's LCM URL field parses (one-line error naming ``Class.field`` otherwise)."""
+    try:
+        parse_lcm_url(getattr(owner, name))
+    except ValueError as exc:
+        raise ValueError(f"{type(owner).__name__}.{name}: {exc}") from None
+
+
 class LcmUdp:
     """One LCM endpoint: ``publish(channel, bytes)``, ``subscribe(channel, handler)``,
     ``handle(timeout_s)`` (dispatch what arrived, waiting up to ``timeout_s``), ``close()``.

@@ -26,8 +26,9 @@ import time
 
 import numpy as np
 
+from primpc_drake.core import config_checks as checks
 from primpc_drake.core.config_checks import Config
-from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL, LcmUdp, parse_lcm_url
+from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL, LcmUdp, check_lcm_url
 from primpc_drake.hardware.mocap_source import MocapConfig, MocapSource
 
 OBJECT_POSE_CHANNEL = "OBJECT_POSE"
@@ -49,19 +50,12 @@ class MocapLcmDriverConfig(Config):
     fake_rate_hz: float = 120.0
 
     def check(self) -> None:
-        try:
-            parse_lcm_url(self.lcm_url)
-        except ValueError as exc:
-            raise ValueError(f"MocapLcmDriverConfig.lcm_url: {exc}") from None
-        for name in ("channel", "body_name"):
-            if not isinstance(getattr(self, name), str) or not getattr(self, name):
-                raise ValueError(f"MocapLcmDriverConfig.{name} must be a non-empty string")
-        if not (isinstance(self.poll_period_s, int | float) and 0 < self.poll_period_s <= 0.01):
-            raise ValueError(f"MocapLcmDriverConfig.poll_period_s must be in (0, 0.01] s, got {self.poll_period_s!r}")
-        for name in ("duration_s", "fake_rate_hz"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"MocapLcmDriverConfig.{name} must be finite and >= 0, got {value!r}")
+        check_lcm_url(self)
+        checks.non_empty_text(self, "channel", "body_name")
+        checks.positive(self, "poll_period_s")
+        if self.poll_period_s > 0.01:
+            raise ValueError(f"MocapLcmDriverConfig.poll_period_s must be <= 0.01 s, got {self.poll_period_s!r}")
+        checks.non_negative(self, "duration_s", "fake_rate_hz")
         pose = np.asarray(self.fake_pose, dtype=float)
         if pose.size and (pose.shape != (7,) or not np.all(np.isfinite(pose)) or np.linalg.norm(pose[3:]) < 1e-9):
             raise ValueError(
