@@ -109,6 +109,15 @@ def test_trial_rows_from_records_and_metrics_with_fallbacks():
     assert failed.failure == "boom" and not failed.ok and failed.attempts is None
 
 
+def test_a_grasp_lift_counts_as_held_only_when_it_lasts_half_a_second_not_a_flick():
+    record = {"condition": "g", "index": 0, "status": "completed", "task": "grasp", "seed": 0, "wall_s": 1.0}
+    flick = {"success": True, "longest_lift_s": 0.17, "max_clearance_m": 0.063}  # thrown up, fell back
+    held = {"success": True, "longest_lift_s": 2.5, "max_clearance_m": 0.07}
+    rows = [trial_row(record, {"simulated_s": 4.0, "task_metrics": m}) for m in (flick, held)]
+    assert [(r.success, r.grasped) for r in rows] == [(True, False), (True, True)]
+    assert trial_row(record, {"simulated_s": 4.0, "task_metrics": {"success": False}}).grasped is None
+
+
 def test_grasp_and_arm_hand_objects_start_on_the_table_so_that_contact_is_no_drop():
     record = {"condition": "g", "index": 0, "status": "completed", "task": "grasp", "seed": 0, "wall_s": 1.0}
     on_table = {"simulated_s": 4.0, "object": {"dropped": True, "drop_time_s": 0.0}, "task_metrics": {"success": True}}

@@ -8,7 +8,9 @@ A row comes from ``trial.json`` (how the trial ended) and the run's ``metrics.js
   ``accumulated_rotation_deg``.
 * ``grasp`` (``tasks/grasp.py``) / ``arm-hand`` (``tasks/arm_hand.py``):
   ``success`` (bool: lifted >= 5 cm / within 3 cm of the target); arm-hand also
-  ``lifted`` (grasped and lifted; ``grasped`` is read too).
+  ``lifted`` (grasped and lifted; ``grasped`` is read too). For grasp, ``grasped`` is
+  a *held* lift: ``longest_lift_s`` >= :data:`GRASP_HELD_S` -- the paper's criterion
+  also counts a prism flicked 5 cm up that falls back (0.2-0.3 s of flight).
 * ``reorientation`` (``tasks/reorientation.py``): ``completed`` (bool: the whole
   heading sequence without a drop), ``active_duration_s`` (until the drop or the end),
   ``heading_rmse_transitions_deg``, ``mean_hold_error_deg`` (shorter aliases
@@ -33,6 +35,9 @@ import pathlib
 from primpc_drake.experiments.trial_exec import TRIAL_RECORD
 
 HEADING_TRACE_KEYS = ("heading_time_s", "heading_desired_deg", "heading_measured_deg")
+# A grasp lift held this long (the planner's horizon) is no throw: staying 5 cm up for
+# 0.5 s ballistically needs a throw to ~36 cm.
+GRASP_HELD_S = 0.5
 
 
 @dataclasses.dataclass(frozen=True)
@@ -148,6 +153,9 @@ def trial_row(record: dict, metrics: dict | None) -> TrialRow:
     rmse = _first(task, "heading_rmse_transitions_deg", "heading_rmse_deg")
     hold = _first(task, "mean_hold_error_deg", "hold_error_deg")
     grasped = _flag(task.get("grasped")) if "grasped" in task else _flag(task.get("lifted"))
+    if base["task"] == "grasp" and "longest_lift_s" in task:
+        longest = _number(task.get("longest_lift_s"))
+        grasped = None if longest is None else longest >= GRASP_HELD_S - 1e-9
     if completed is None and drops is not None:
         completed = drops == 0
     return TrialRow(

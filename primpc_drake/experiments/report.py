@@ -30,7 +30,7 @@ from primpc_drake.experiments.aggregate import (
     summarize,
 )
 from primpc_drake.experiments.config import CampaignConfig, ConditionConfig, ExperimentConfig, campaign_from_text
-from primpc_drake.experiments.outcomes import TrialRow, heading_trace, load_trial_rows
+from primpc_drake.experiments.outcomes import GRASP_HELD_S, TrialRow, heading_trace, load_trial_rows
 from primpc_drake.experiments.runner import CAMPAIGN_FILE, PLAN_FILE
 from primpc_drake.experiments.statistics import format_p
 
@@ -161,7 +161,8 @@ def _experiment_table(kind: str, campaign: CampaignConfig, entries, p_values) ->
             "drops",
         ) + p_headers
     else:
-        headers = ("condition", "N", "trials", "success", "grasped", "drops", "mean update [ms]") + p_headers
+        held = f"held >= {GRASP_HELD_S:g} s" if kind == "grasp" else "grasped"
+        headers = ("condition", "N", "trials", "success", held, "drops", "mean update [ms]") + p_headers
     rows = []
     for condition, s in entries:
         n = str(_n_of(campaign, condition)) if condition is not None else "-"

@@ -24,8 +24,9 @@ extract --ninapro``); ``no_residual``; ``joint`` ("No primitive").
 Metrics (paper Sec. III-C): success is the prism lifted at least ``success_lift_m``
 (5 cm) off the table, measured as the *clearance* of its lowest vertex above the table
 top, so a prism tipped onto its side is judged by how far it really is off the table.
-``min_hold_s`` (default 0, the paper's criterion) can additionally require the lift to
-last, to tell a lift from a flick.
+``longest_lift_s`` tells a held lift from a flick (a prism thrown 5 cm up is back within
+0.2-0.3 s); campaign reports count a lift held >= 0.5 s as *held*
+(``experiments.outcomes.GRASP_HELD_S``).
 """
 
 from __future__ import annotations
