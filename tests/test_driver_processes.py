@@ -78,6 +78,8 @@ def test_bad_command_lines_fail_in_one_line_before_anything_starts(capsys, tmp_p
     _one_line_error(capsys, ["driver", "allegro", "--emulated", "--position-timeout-ms", "-1"], "position_timeout_s")
     _one_line_error(capsys, ["driver", "fault-table", "melt"], "melt")
     _one_line_error(capsys, ["driver", "soak", "--json", "/proc/soak.json"], "--json")
+    _one_line_error(capsys, ["driver", "floor", "--seconds", "0"], "--seconds")
+    _one_line_error(capsys, ["driver", "floor", "--rt-priority", "100"], "--rt-priority")
     _one_line_error(capsys, ["hardware", "--fault", "silence@1"], "--fault needs --emulate")
     _one_line_error(capsys, ["hardware", "--emulate", "--fault", "melt@1"], "--fault")
     _one_line_error(capsys, ["hardware", "--emulate", "--json", "/proc/hw.json"], "--json")

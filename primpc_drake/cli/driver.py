@@ -5,8 +5,9 @@
   ``--fault KIND@TIME`` (``hardware.emulator_process``);
 * ``primpc driver franka``: the Panda over the franky backend <-> LCM (``hardware.franka_lcm_driver``);
 * ``primpc driver mocap``: motion capture -> ``OBJECT_POSE`` (``hardware.mocap_lcm_driver``);
-* ``primpc driver fault-table`` / ``primpc driver soak``: the measurements of issue 20
-  (``hardware.fault_table``, ``sim.hardware_run.run_soak``).
+* ``primpc driver fault-table`` / ``primpc driver soak`` / ``primpc driver floor``: the
+  measurements of issue 20 (``hardware.fault_table``, ``sim.hardware_run.run_soak``,
+  ``hardware.processes.measure_wakeup_floor``: this machine's own real-time floor).
 
 None of the driver processes imports pydrake beyond Drake's ``lcmt_*`` message classes
 (and ``pydrake.common.yaml`` for ``--config``: the Allegro and mocap drivers load their
@@ -247,6 +248,27 @@ def _soak(args: argparse.Namespace) -> int:
     return 0 if report["spurious_faults"] == 0 else 1
 
 
+def _floor(args: argparse.Namespace) -> int:
+    from primpc_drake.bench.machine import machine_line
+    from primpc_drake.hardware.processes import measure_wakeup_floor
+
+    _check_json(args)
+    if not 0 < args.seconds <= 86400:
+        raise ValueError(f"--seconds must be in (0, 86400], got {args.seconds:g}")
+    if not 0 <= args.rt_priority <= 99:
+        raise ValueError(f"--rt-priority must be 0..99, got {args.rt_priority}")
+    floor = measure_wakeup_floor(args.seconds, args.rt_priority)
+    if "error" in floor:
+        raise RuntimeError(f"the floor loop failed: {floor['error']}")
+    print(
+        f"bare SCHED_FIFO {args.rt_priority} loop, 3 ms period, no work, {args.seconds:g} s: wakes late by p99 "
+        f"{floor['p99'] * 1e3:.2f} ms, max {floor['max'] * 1e3:.2f} ms over {floor['samples']} periods"
+    )
+    print(machine_line())
+    _write_json(args.json, {**floor, "seconds": args.seconds, "rt_priority": args.rt_priority})
+    return 0
+
+
 def _add_common(parser: argparse.ArgumentParser, lcm: bool = True, yaml_schema: str | None = None) -> None:
     """The flags every driver process takes; with ``yaml_schema`` also ``--config`` (that
     schema's YAML), and flags left out then keep the file's values (defaults None)."""
@@ -270,7 +292,7 @@ def _add_common(parser: argparse.ArgumentParser, lcm: bool = True, yaml_schema: 
 
 
 def add_driver_parser(subparsers) -> argparse.ArgumentParser:
-    """Register ``primpc driver {allegro,mocap,emulator,franka,fault-table,soak}``."""
+    """Register ``primpc driver {allegro,mocap,emulator,franka,fault-table,floor,soak}``."""
     from primpc_drake.hardware.emulator_faults import FAULT_KIND_NAMES
     from primpc_drake.hardware.emulator_process import EMULATOR_PORT
 
@@ -333,6 +355,14 @@ def add_driver_parser(subparsers) -> argparse.ArgumentParser:
     table.add_argument("--can-port", type=int, default=EMULATOR_PORT + 100, help="first udp_multicast port used")
     table.add_argument("--json", default=None, help="write the table as JSON to this file")
     table.set_defaults(func=_fault_table)
+
+    floor = commands.add_parser(
+        "floor", help="how late this machine wakes a bare real-time loop: the floor under any driver's jitter"
+    )
+    floor.add_argument("--seconds", type=float, default=60.0, help="duration (default 60)")
+    floor.add_argument("--rt-priority", type=int, default=50, help="SCHED_FIFO priority (default 50; needs root)")
+    floor.add_argument("--json", default=None, help="write the result as JSON to this file")
+    floor.set_defaults(func=_floor)
 
     soak = commands.add_parser("soak", help="soak benchmark: emulated hand, planner, 10 ms watchdog (issue 20)")
     soak.add_argument("--seconds", type=float, default=600.0, help="duration (default 600 = 10 min)")
