@@ -10,10 +10,15 @@ commit() {
   local finished
   finished=$(find "$out" -name trial.json 2>/dev/null | wc -l)
   [ "$finished" -eq "$committed" ] && return
-  git add -- "$out" 2>/dev/null
+  # The campaign's own files and finished trials only: a running trial's folder (its
+  # log so far) stays out of git until its trial.json exists.
+  find "$out" -maxdepth 1 -type f -exec git add -- {} + 2>/dev/null
+  [ -d "$out/figures" ] && git add -- "$out/figures" 2>/dev/null
+  find "$out" -name trial.json -printf '%h\0' | xargs -0 -r git add -- 2>/dev/null
   git diff --cached --quiet -- "$out" ||
     git commit -q -m "results/$(basename "$out"): $finished finished trial(s)" -- "$out" && committed=$finished
 }
+set -m  # job control: the background campaign then keeps SIGINT, which the trap forwards
 primpc campaign run "$campaign" --out "$out" --quiet "$@" &
 run=$!
 trap 'kill -INT $run 2>/dev/null' INT TERM

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import pathlib
 
@@ -17,6 +18,8 @@ from primpc_drake.experiments.config import (
     load_campaign,
 )
 from primpc_drake.experiments.trials import estimate_campaign, placement_offset, plan_trials, run_order, trial_config
+from primpc_drake.tasks.registry import resolved_task_options
+from primpc_drake.tasks.rotation import RotationOptions
 
 CAMPAIGNS = pathlib.Path(__file__).resolve().parents[1] / "campaigns"
 PAPER_CONDITIONS = {
@@ -105,7 +108,11 @@ def test_trial_configs_apply_the_condition_over_the_base():
     assert min(planner.optimizer.num_elites, planner.num_samples) == 4  # CEM uses at most N elites
     assert config.twin.friction_scale == 0.5 and config.twin.mass_scale == 1.0 and config.plant.friction_scale == 1.0
     assert config.scene.object_af_m == 0.035
-    assert config.task_options == {"action_space": "joint", "residual_explore_rad": 0.5}
+    # Every rotation option is recorded, the condition's over the defaults: a changed
+    # default changes the trial's config (and hash), and config.yaml says what ran.
+    defaults = resolved_task_options("rotation", {})
+    assert config.task_options == {**defaults, "action_space": "joint", "residual_explore_rad": 0.5}
+    assert defaults["residual_explore_rad"] == 1.0 and len(defaults) == len(dataclasses.fields(RotationOptions))
     assert trial_config(campaign, campaign.condition("ours"), 0).controller.planner.optimizer.num_elites == 6
 
 

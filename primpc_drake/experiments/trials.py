@@ -72,6 +72,21 @@ def placement_offset(campaign: CampaignConfig, index: int) -> tuple[float, float
     return tuple(float(round(v, 6)) for v in offset)
 
 
+def _resolved_options(task: str, options: dict) -> dict:
+    """All of the task's options (``registry.resolved_task_options``); a task not
+    registered here keeps the options as given (the runner reports it as not run)."""
+    from primpc_drake.tasks.registry import resolved_task_options, task_names
+
+    if task not in task_names():
+        return options
+    # SimulationConfig.task_options holds float | bool | str; an int option (e.g. cycles)
+    # goes in as its whole float, which the task's options class takes back as the int.
+    return {
+        key: float(value) if isinstance(value, int) and not isinstance(value, bool) else value
+        for key, value in resolved_task_options(task, options).items()
+    }
+
+
 def trial_config(campaign: CampaignConfig, condition: ConditionConfig, index: int) -> SimulationConfig:
     """The SimulationConfig of trial ``index`` of ``condition``."""
     base = campaign.base
@@ -104,7 +119,7 @@ def trial_config(campaign: CampaignConfig, condition: ConditionConfig, index: in
         seed=campaign.seed + index,
         scene=scene,
         twin=twin,
-        task_options={**dict(base.task_options), **dict(condition.task_options)},
+        task_options=_resolved_options(condition.task, {**dict(base.task_options), **dict(condition.task_options)}),
         controller=dataclasses.replace(controller, planner=planner),
     )
 

@@ -12,6 +12,7 @@ through the entry.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.metadata
 import importlib.util
 import os
@@ -52,6 +53,17 @@ def get_task(name: str) -> TaskEntry:
 
 def task_names() -> list[str]:
     return sorted(TASKS)
+
+
+def resolved_task_options(task: str, options: Mapping[str, object]) -> dict[str, object]:
+    """Every option of ``task`` with its value: ``options`` over the options class's
+    defaults (``options`` as given for a task without an options class). A campaign
+    trial records these, so its config states what it ran with even after a default
+    changes, and a changed default changes the trial's config hash (it is rerun)."""
+    typed = check_task_options(task, options)
+    if typed is None:
+        return dict(options)
+    return {f.name: getattr(typed, f.name) for f in dataclasses.fields(typed) if f.init}
 
 
 def check_task_options(task: str, options: Mapping[str, object]) -> object:
