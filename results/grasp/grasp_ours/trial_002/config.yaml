@@ -8,8 +8,17 @@ scene:
   object_offset_m: [0.01, -0.01, 0.07]
   finger_kp_nm_per_rad: 3.0
 task_options:
+  absorb_clamp: !!bool 'false'
   action_space: !!str 'primitive'
+  coef_explore_scale: 1.0
+  coef_refine_scale: 0.3
+  lift_target_m: 0.1
+  primitive_file: !!str ''
+  residual_explore_rad: 1.0
+  residual_refine_rad: 0.1
+  success_lift_m: 0.05
   w_height: 100.0
+  w_rot: 1.0
 twin:
   timestep_s: 0.01
   friction_scale: 1.0
