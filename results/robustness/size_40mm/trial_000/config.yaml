@@ -7,7 +7,26 @@ scene:
   object_mass_kg: 0.05
   object_offset_m: [0.014109, -0.002888, 0.07]
   finger_kp_nm_per_rad: 3.0
-task_options: {}
+task_options:
+  absorb_clamp: !!bool 'true'
+  action_space: !!str 'primitive'
+  coef_explore_scale: 0.1
+  coef_refine_scale: 0.03
+  correction_decay_s: 0.2
+  cycle_for_size: !!bool 'true'
+  direction: 1.0
+  drop_constraint: !!bool 'true'
+  gait_phase: !!bool 'true'
+  palm_constraint: !!bool 'true'
+  phase_explore_rad: 0.1
+  phase_rate_scale: 1.0
+  phase_refine_rad: 0.02
+  primitive_file: !!str ''
+  residual_explore_rad: 1.0
+  residual_refine_rad: 0.1
+  w_par: 1.0
+  w_perp: 100.0
+  w_pos: 100000.0
 twin:
   timestep_s: 0.01
   friction_scale: 1.0
