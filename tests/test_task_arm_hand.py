@@ -73,6 +73,24 @@ def test_scene_welds_the_palm_to_the_mocap_and_the_arm_follows(twin, made):
     np.testing.assert_allclose(result.state[0, -1, 1:4], x0[1:4], atol=5e-4)  # untouched (settles 0.1 mm)
 
 
+def test_a_softer_twin_weld_lags_the_palm_behind_a_step_as_the_impedance_arm_does():
+    lags = {}
+    for timeconst in (0.0, 0.04):
+        model = arm_hand_task_scene(SceneConfig(), 0.01)
+        _, space = make_arm_hand(model, ArmHandOptions(twin_weld_timeconst_s=timeconst))
+        weld = model.equality("ee_weld").id
+        assert model.eq_solref[weld].tolist() == ([0.02, 1.0] if timeconst == 0 else [0.04, 1.0])
+        _, x0 = _x0(model)
+        u = initial_command(model)
+        u[model.nu : model.nu + 3] += [0.0, 0.0, -0.05]  # palm 5 cm down
+        with RolloutEngine(model, nthread=1) as engine:
+            result = engine.run(x0, np.tile(u, (1, 5, 1)), space.control_spec)
+        lags[timeconst] = np.linalg.norm(
+            result.sensordata[0, -1, sensor_slice(model, "wrist_pos")] - u[model.nu : model.nu + 3]
+        )
+    assert lags[0.04] > 1.5 * lags[0.0] > 0  # after 50 ms the softer weld is further behind
+
+
 def test_knots_decode_to_the_mocap_pose_with_unit_quaternions_and_slerp(made, twin):
     _, space = made
     assert isinstance(space, ArmHandSpace) and isinstance(space.hand, ActuatorSubsetSpace)
@@ -231,6 +249,7 @@ def test_actuator_subset_space_places_the_hand_and_holds_the_rest():
         ({"workspace_x_min_m": 0.9}, "workspace_x_min_m"),
         ({"ee_pos_explore_m": 0.0}, "ee_pos_explore_m"),
         ({"action_space": "arm"}, "action_space"),
+        ({"twin_weld_timeconst_s": -0.01}, "twin_weld_timeconst_s"),
     ],
 )
 def test_bad_options_name_the_field(kwargs, field):

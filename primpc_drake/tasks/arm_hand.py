@@ -244,6 +244,10 @@ class ArmHandOptions(HandSpaceOptions):
     workspace_y_max_m: float = 0.40
     workspace_above_table_m: float = 0.05
     workspace_top_m: float = 0.80
+    # The twin's palm weld time constant (s; 0: the scene's 0.02): how much lag the
+    # planner predicts for the arm. The plant's impedance-controlled Panda lags its
+    # command; a 0.04 s weld halves the twin's palm error (docs/arm_hand.md).
+    twin_weld_timeconst_s: float = 0.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -265,6 +269,9 @@ class ArmHandOptions(HandSpaceOptions):
                 or not (math.isfinite(value) and value > 0)
             ):
                 raise ValueError(f"ArmHandOptions.{name} must be a finite number > 0, got {value!r}")
+        weld = self.twin_weld_timeconst_s
+        if isinstance(weld, bool) or not isinstance(weld, int | float) or not (math.isfinite(weld) and weld >= 0):
+            raise ValueError(f"ArmHandOptions.twin_weld_timeconst_s must be a finite number >= 0, got {weld!r}")
         for axis in ("x", "y"):
             low, high = getattr(self, f"workspace_{axis}_min_m"), getattr(self, f"workspace_{axis}_max_m")
             if (
@@ -318,10 +325,13 @@ def prism_size_from_model(model: mujoco.MjModel) -> tuple[float, float]:
 def make_arm_hand(
     model: mujoco.MjModel, options: ArmHandOptions = ArmHandOptions(), keyframe: str = "home"
 ) -> tuple[ArmHandTask, ArmHandSpace]:
-    """(ArmHandTask, ArmHandSpace) on the twin ``model`` (``models.arm_hand_task_scene``)."""
+    """(ArmHandTask, ArmHandSpace) on the twin ``model`` (``models.arm_hand_task_scene``).
+    ``options.twin_weld_timeconst_s`` > 0 is set on ``model``'s palm weld (the twin's)."""
     key = model.key(keyframe)
     if model.nmocap != 1:
         raise ValueError(f"the arm-hand twin needs exactly one mocap body (ee_target), the model has {model.nmocap}")
+    if options.twin_weld_timeconst_s > 0:
+        model.eq_solref[model.equality("ee_weld").id] = [options.twin_weld_timeconst_s, 1.0]
     task = ArmHandTask(
         model, options.task_config(), key.qpos.copy(), designed_grasp_in_palm(*prism_size_from_model(model))
     )
