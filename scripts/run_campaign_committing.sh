@@ -13,7 +13,7 @@ commit() {
   # The campaign's own files and finished trials only: a running trial's folder (its
   # log so far) stays out of git until its trial.json exists.
   find "$out" -maxdepth 1 -type f -exec git add -- {} + 2>/dev/null
-  [ -d "$out/figures" ] && git add -- "$out/figures" 2>/dev/null
+  for sub in report figures; do [ -d "$out/$sub" ] && git add -- "$out/$sub" 2>/dev/null; done
   find "$out" -name trial.json -printf '%h\0' | xargs -0 -r git add -- 2>/dev/null
   git diff --cached --quiet -- "$out" ||
     git commit -q -m "results/$(basename "$out"): $finished finished trial(s)" -- "$out" && committed=$finished

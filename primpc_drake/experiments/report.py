@@ -49,6 +49,14 @@ class Table:
 Block = tuple | Table
 
 
+def _placement_text(campaign) -> str:
+    varied = [c for c in campaign.conditions if c.vary_placement]
+    if not varied or campaign.placement_radius_m <= 0:
+        return "Every trial starts from the same placement. "
+    where = "" if len(varied) == len(campaign.conditions) else f" ({len(varied)} of the conditions)"
+    return f"Placements vary within a {2e2 * campaign.placement_radius_m:.1f} cm disc{where}. "
+
+
 def load_campaign_folder(
     out_dir: str | pathlib.Path,
     campaign_file: str | pathlib.Path | None = None,
@@ -390,9 +398,8 @@ def build_report(out_dir: str | pathlib.Path, campaign_file: str | pathlib.Path 
             f"{len(rows)} trials in {len(campaign.conditions)} conditions: {status['completed']} completed, "
             f"{status['failed']} failed, {status['error']} error(s), {status['not_run']} not run, "
             f"{status['pending'] + status['interrupted']} pending. {simulated:.0f} s simulated in "
-            f"{wall / 3600:.2f} trial-hours of wall time. Placements vary within a "
-            f"{2e2 * campaign.placement_radius_m:.1f} cm disc; trial k has seed {campaign.seed} + k in every "
-            f"condition.",
+            f"{wall / 3600:.2f} trial-hours of wall time. {_placement_text(campaign)}Trial k has seed "
+            f"{campaign.seed} + k in every condition.",
         ),
     ]
     for experiment in campaign.experiments:
