@@ -5,38 +5,51 @@
 # palm. Seeds 100-109: none of them was used to choose a setting (docs/arm_hand.md lists
 # the seeds that were). Run and report:
 #
-#   primpc campaign run campaigns/arm_hand.yaml            # -> runs/campaigns/arm_hand/
-#   primpc campaign report runs/campaigns/arm_hand
+#   scripts/run_campaign_committing.sh campaigns/arm_hand.yaml results/arm_hand --workers 1
+#   primpc campaign report results/arm_hand
 #
 # Budget: measured 55-85 s wall per simulated s at N = 500 on 2 threads (a shared 2-core
-# AMD EPYC, docs/arm_hand.md), so a 10 s trial is 9-14 min and the campaign (2 conditions
-# x 10 trials) 3-5 h on such a machine; `--dry-run` prints ~36 min because its rate comes
-# from the N = 350 hand tasks. 10 s: seed 0 reached the target at 5.9 s.
+# AMD EPYC, docs/arm_hand.md), so an 8 s trial is 7-11 min and the campaign (13 trials)
+# 1.5-2.5 h on such a machine; `--dry-run` prints less because its rate comes from the
+# N = 350 hand tasks. Successes so far came at 4.5-5.9 s.
 name: arm_hand
 description: >-
-  Arm-hand reach-grasp-transport, 10 trials at N = 500 on seeds 100-109, with the
-  Franka's Cartesian impedance law in the plant; the fingertip term (w_tips 30) with a
-  2 cm end-effector refine floor (the settings that carried the prism on seed 0)
-  against the paper's two-term cost with the same floors.
+  Arm-hand reach-grasp-transport at N = 500 on seeds 100-109, with the Franka's
+  Cartesian impedance law in the plant and realistic sensing; the fingertip term
+  (w_tips 30), a 2 cm end-effector refine floor and a 0.04 s twin palm weld (the arm's
+  lag) -- 10 trials -- against the paper's two-term cost with the same floors and weld.
 seed: 100
 trials: 10
-duration_s: 10.0
+duration_s: 8.0
 placement_radius_m: 0.0125
 threads_per_trial: 2
 base:
   controller:
     planner: {num_samples: 500}
-  plant: {arm: impedance}
-  logging: {plots: true, replay: false}
+  plant:
+    arm: impedance
+    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/robustness.md)
+      encoder_period_s: 0.003
+      encoder_latency_s: 0.002
+      encoder_noise_rad: 0.002
+      encoder_dropout_probability: 0.002
+      mocap_period_s: 0.008333
+      mocap_latency_s: 0.008
+      mocap_position_noise_m: 0.0003
+      mocap_orientation_noise_rad: 0.005
+      mocap_dropout_probability: 0.05
+  logging: {plots: false, replay: false}
 
 conditions:
-  - {name: arm_hand_tips, label: "Ours (w_tips 30, EE refine 2 cm)", group: Ours, task: arm-hand, num_samples: 500,
-     vary_placement: false, task_options: {w_tips: 30.0, ee_pos_refine_m: 0.02}, paper: "8/10 (9/10 grasped)"}
+  - {name: arm_hand_tips, label: "Ours (w_tips 30, EE refine 2 cm, twin weld 0.04 s)", group: Ours, task: arm-hand,
+     num_samples: 500, vary_placement: false,
+     task_options: {w_tips: 30.0, ee_pos_refine_m: 0.02, twin_weld_timeconst_s: 0.04}, paper: "8/10 (9/10 grasped)"}
   - {name: arm_hand_paper_cost, label: "Paper cost (w_tips 0)", group: Ours, task: arm-hand, num_samples: 500,
-     vary_placement: false, task_options: {w_tips: 0.0, ee_pos_refine_m: 0.02}, paper: "8/10 (9/10 grasped)"}
+     trials: 3, vary_placement: false,
+     task_options: {w_tips: 0.0, ee_pos_refine_m: 0.02, twin_weld_timeconst_s: 0.04}, paper: "8/10 (9/10 grasped)"}
 
 experiments:
   - name: arm_hand
     kind: arm_hand
-    title: "Arm-hand reach-grasp-transport (joint-level Panda, Cartesian impedance)"
+    title: "Arm-hand reach-grasp-transport (joint-level Panda, Cartesian impedance, realistic sensing)"
     conditions: [arm_hand_tips, arm_hand_paper_cost]

@@ -1,5 +1,5 @@
 # Every condition of the paper's Sec. III, with short trials and two seeds (three for
-# grasping, reorientation and arm-hand, whose trials are cheap): a smoke test of
+# grasping and reorientation, whose trials are cheap; one arm-hand trial): a smoke test of
 # the whole pipeline and a first look at the trends, not the paper's statistics (for
 # those, campaigns/paper.yaml). Run and report:
 #
@@ -8,7 +8,7 @@
 #
 # Budget, from the measured cost (~0.45 s wall per planner update at N = 350 on 2
 # threads, one update per 38 ms simulated: ~24 CPU-s per simulated s, scaled with N):
-# `primpc campaign run campaigns/quick.yaml --dry-run` prints ~96 min on 2 cores (the
+# `primpc campaign run campaigns/quick.yaml --dry-run` prints ~97 min on 2 cores (the
 # previous version, 88 min, took 79 min on a 2-core Intel Xeon). The plant-mismatch and
 # robust-rollout rows live in campaigns/robust_rollouts.yaml and robustness.yaml.
 # Conditions that the paper evaluates over attempts (they never complete a turn) get 6 s,
@@ -17,8 +17,8 @@
 #
 name: quick
 description: >-
-  Every condition of the paper (Sec. III) with 2 trials each (3 for grasping,
-  reorientation and arm-hand), 6-12 s of simulated time per rotation trial: checks the
+  Every condition of the paper (Sec. III) with 2 trials each (3 for grasping and
+  reorientation, 1 for arm-hand), 6-12 s of simulated time per rotation trial: checks the
   pipeline end to end; not enough turns for the paper's statistics.
 seed: 0
 trials: 2
@@ -93,8 +93,8 @@ conditions:
   - {name: reorient_mismatch_no_constraint, label: "Without constraint, plant friction x0.5, mass x1.5", task: reorientation,
      trials: 2, duration_s: 9.5, plant_friction_scale: 0.5, plant_mass_scale: 1.5,
      task_options: {drop_constraint: false, amplitude_deg: 20.0, sweep_s: 3.5, hold_s: 1.0, cycles: 1}}
-  # -- arm-hand reach-grasp-transport, N = 500 ---------------------------------------------
-  - {name: arm_hand, label: Arm-hand, task: arm-hand, trials: 3, num_samples: 500, duration_s: 6.0, vary_placement: false, paper: "8/10 (9/10 grasped)"}
+  # -- arm-hand reach-grasp-transport, N = 500: one smoke trial (~10 CPU-min); measured in arm_hand.yaml
+  - {name: arm_hand, label: Arm-hand, task: arm-hand, trials: 1, num_samples: 500, duration_s: 6.0, vary_placement: false, paper: "8/10 (9/10 grasped)"}
 
 experiments:
   - name: rollout_budget

@@ -24,9 +24,13 @@ from primpc_drake.experiments.config import CampaignConfig, ConditionConfig
 CORE_S_PER_ROLLOUT_UPDATE = 0.9 / 350
 PLANT_CORE_S_PER_SIM_S = 0.5
 TRIAL_OVERHEAD_CORE_S = 8.0
-# Rollout step cost of a task's twin relative to the hand scene (README: arm+hand twin
-# 14 vs hand 25 us per rollout step on 2 threads). Unknown tasks count as the hand.
-TASK_COST_FACTOR = {"arm-hand": 0.6}
+# Rollout cost of a task's update relative to the hand scene's, per rollout. Arm-hand,
+# measured only on loaded machines: 1.6 x from results/quick's mean updates (1.04 s at
+# N = 500 vs 0.65 s at N = 350 for grasping, one thread each), ~3.5 x from a 7 s run's
+# wall time on one thread beside three others (1036 s vs a rotation trial's rate); the
+# former 0.6 (bare twin steps, no contacts) made `--dry-run` promise a third of the time.
+# Unknown tasks count as the hand.
+TASK_COST_FACTOR = {"arm-hand": 2.5}
 
 
 @dataclasses.dataclass(frozen=True)
