@@ -16,8 +16,8 @@ name: arm_hand
 description: >-
   Arm-hand reach-grasp-transport at N = 500 on seeds 100-109, with the Franka's
   Cartesian impedance law in the plant and realistic sensing; the fingertip term
-  (w_tips 30), a 2 cm end-effector refine floor and a 0.04 s twin palm weld (the arm's
-  lag) -- 10 trials -- against the paper's two-term cost with the same floors and weld.
+  (w_tips 30) and a 2 cm end-effector refine floor -- 10 trials -- against the paper's
+  two-term cost with the same floors (3 trials).
 seed: 100
 trials: 10
 duration_s: 8.0
@@ -41,12 +41,12 @@ base:
   logging: {plots: false, replay: false}
 
 conditions:
-  - {name: arm_hand_tips, label: "Ours (w_tips 30, EE refine 2 cm, twin weld 0.04 s)", group: Ours, task: arm-hand,
+  - {name: arm_hand_tips, label: "Ours (w_tips 30, EE refine 2 cm)", group: Ours, task: arm-hand,
      num_samples: 500, vary_placement: false,
-     task_options: {w_tips: 30.0, ee_pos_refine_m: 0.02, twin_weld_timeconst_s: 0.04}, paper: "8/10 (9/10 grasped)"}
+     task_options: {w_tips: 30.0, ee_pos_refine_m: 0.02}, paper: "8/10 (9/10 grasped)"}
   - {name: arm_hand_paper_cost, label: "Paper cost (w_tips 0)", group: Ours, task: arm-hand, num_samples: 500,
      trials: 3, vary_placement: false,
-     task_options: {w_tips: 0.0, ee_pos_refine_m: 0.02, twin_weld_timeconst_s: 0.04}, paper: "8/10 (9/10 grasped)"}
+     task_options: {w_tips: 0.0, ee_pos_refine_m: 0.02}, paper: "8/10 (9/10 grasped)"}
 
 experiments:
   - name: arm_hand
