@@ -18,10 +18,12 @@ commit() {
   git diff --cached --quiet -- "$out" ||
     git commit -q -m "results/$(basename "$out"): $finished finished trial(s)" -- "$out" && committed=$finished
 }
-set -m  # job control: the background campaign then keeps SIGINT, which the trap forwards
+set -m  # the campaign in its own process group: only the forwarded signal reaches it
 primpc campaign run "$campaign" --out "$out" --quiet "$@" &
 run=$!
-trap 'kill -INT $run 2>/dev/null' INT TERM
+# SIGTERM stops a campaign as Ctrl-C does (cli/campaign.py); a script started in the
+# background cannot trap SIGINT, so `kill -TERM` this script (or the campaign) to stop.
+trap 'kill -TERM $run 2>/dev/null' INT TERM
 while kill -0 "$run" 2>/dev/null; do sleep 120; [ "$(find "$out" -name trial.json | wc -l)" -gt 0 ] && commit; done
 wait "$run"; status=$?
 primpc campaign report "$out" >/dev/null 2>&1 || true

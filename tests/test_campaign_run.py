@@ -217,3 +217,37 @@ def test_an_exception_in_the_loop_is_recorded_as_an_error_and_rerun_next_time(tm
     monkeypatch.undo()  # "fixed": the next run reruns it
     again = run_campaign(campaign, tmp_path, workers=1, progress=False, log=lambda _: None)
     assert (again.ran, again.completed) == (1, 1)
+
+
+@pytest.mark.timeout(120)
+def test_sigterm_stops_a_campaign_as_ctrl_c_does_even_started_with_sigint_ignored(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from pydrake.common.yaml import yaml_dump
+
+    campaign = {**TINY, "name": "term", "trials": 1, "duration_s": 60.0, "conditions": TINY["conditions"][:1]}
+    campaign.pop("experiments")
+    path = tmp_path / "term.yaml"
+    path.write_text(yaml_dump(campaign))
+    out = tmp_path / "out"
+    ignore_sigint = lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)  # noqa: E731 -- as under nohup / a script's `&`
+    process = subprocess.Popen(
+        [sys.executable, "-m", "primpc_drake.cli", "campaign", "run", str(path), "--out", str(out), "--quiet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        preexec_fn=ignore_sigint,
+    )
+    deadline = time.monotonic() + 60
+    while not (out / "ours" / "trial_000" / "config.yaml").exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(3.0)  # inside the trial's closed loop
+    process.send_signal(signal.SIGTERM)
+    output, _ = process.communicate(timeout=60)
+    assert process.returncode == 130, output
+    assert "1 interrupted" in output
+    assert not (out / "ours" / "trial_000" / "trial.json").exists()  # not finished: the next run reruns it
+    assert (out / "ours" / "trial_000" / "log.txt").exists()
