@@ -23,7 +23,8 @@ name: robustness
 description: >-
   In-hand rotation at 35 / 40 / 45 mm (60 s) and with the plant's object friction or
   mass x0.5 / x1.5 against a nominal twin (30 s), realistic sensing, 5 trials each on
-  seeds the defaults were not tuned on.
+  seeds the defaults were not tuned on; and robust rollouts (4 twins) in the nominal
+  world and against the two hardest mismatches.
 seed: 1000
 trials: 5
 duration_s: 60.0
@@ -60,6 +61,15 @@ conditions:
   - {name: plant_mass_x1.5, label: "plant mass x1.5", plant_mass_scale: 1.5, duration_s: 30.0,
      paper: "80.9-100% across mismatch rows"}
 
+  # -- robust rollouts (planning.ensemble): N spread over 4 randomised twins, mean risk --
+  # Whether they become the default: the nominal world's cost and the two mismatches
+  # most likely to drop the prism (results/robust_rollouts: one twin dropped it).
+  - {name: ensemble_40mm, label: "40 mm, 4 twins", duration_s: 30.0, twin_ensemble: {num_twins: 4, risk: mean}}
+  - {name: plant_friction_x0.5_ensemble, label: "plant friction x0.5, 4 twins", plant_friction_scale: 0.5,
+     duration_s: 30.0, twin_ensemble: {num_twins: 4, risk: mean}}
+  - {name: plant_mass_x1.5_ensemble, label: "plant mass x1.5, 4 twins", plant_mass_scale: 1.5,
+     duration_s: 30.0, twin_ensemble: {num_twins: 4, risk: mean}}
+
 experiments:
   - name: object_size
     kind: object_size
@@ -71,3 +81,8 @@ experiments:
     title: "Rotation with the plant's object off by +-50 % (realistic sensing)"
     reference: size_40mm
     conditions: [size_40mm, plant_friction_x0.5, plant_friction_x1.5, plant_mass_x0.5, plant_mass_x1.5]
+  - name: robust_rollouts
+    kind: model_mismatch
+    title: "One twin vs 4 randomised twins (realistic sensing, 30 s)"
+    reference: ensemble_40mm
+    conditions: [ensemble_40mm, plant_friction_x0.5, plant_friction_x0.5_ensemble, plant_mass_x1.5, plant_mass_x1.5_ensemble]
