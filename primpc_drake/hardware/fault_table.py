@@ -132,12 +132,25 @@ def measure_fault_table(kinds=None, inject_at_s: float = 1.0, base_port: int = 4
     rows = []
     for i, kind in enumerate(kinds):
         row = measure_fault(kind, inject_at_s, base_port + 2 * i, log_dir)
-        # The loop faulted before the injection (a start-up stall on a loaded machine):
-        # nothing was measured, so measure once more; a second such row stays an error.
-        if "never injected" in row.get("error", ""):
+        # A row out of its bounds is measured once more and the second one stands, with the
+        # first named in its note: on a 2-core VM that stalls a real-time thread for up to
+        # ~10 ms every few minutes (docs/hardware.md, `primpc driver floor`), one stall
+        # fires the 10 ms watchdog before an injection or during the garbage row. A real
+        # regression fails both times.
+        if not within_bounds(row):
+            first = _summary(row)
             row = measure_fault(kind, inject_at_s, base_port + 2 * i + 2 * len(kinds), log_dir)
+            row["first_attempt"] = first
         rows.append(row)
     return rows
+
+
+def _summary(row: dict) -> str:
+    if "error" in row:
+        return f"error: {row['error']}"
+    detection = row.get("detection_s")
+    when = "" if detection is None or not math.isfinite(detection) else f" {detection * 1e3:.1f} ms"
+    return f"{row.get('fault_kind') or 'no fault'}{when}"
 
 
 def format_fault_table(rows: list[dict]) -> str:
@@ -157,6 +170,8 @@ def format_fault_table(rows: list[dict]) -> str:
             note = "hand unreachable: keeps its last torque; message says cut the 12 V supply"
         else:
             note = "" if row["detected"] else "NOT DETECTED"
+        if "first_attempt" in row:
+            note += f" (measured twice; first: {row['first_attempt']})"
         off = "never" if row["kind"] == "bus_off" and row["torque_applied_at_exit"] else ms(row["torque_off_s"])
         lines.append(
             f"{row['kind']:<24}{(row['fault_kind'] or '-'):<18}{ms(row['detection_s']):>11}"
