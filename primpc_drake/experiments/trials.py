@@ -28,7 +28,7 @@ TRIAL_OVERHEAD_CORE_S = 8.0
 # measured only on loaded machines: 1.6 x from results/quick's mean updates (1.04 s at
 # N = 500 vs 0.65 s at N = 350 for grasping, one thread each), ~3.5 x from a 7 s run's
 # wall time on one thread beside three others (1036 s vs a rotation trial's rate); the
-# former 0.6 (bare twin steps, no contacts) made `--dry-run` promise a third of the time.
+# former 0.6 (from bare twin step times) made `--dry-run` promise a third of the time.
 # Unknown tasks count as the hand.
 TASK_COST_FACTOR = {"arm-hand": 2.5}
 
