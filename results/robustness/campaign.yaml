@@ -188,9 +188,79 @@ conditions:
   twin_friction_scale: 1.0
   twin_mass_scale: 1.0
   vary_placement: true
+- duration_s: 30.0
+  group: ''
+  label: 40 mm, 4 twins
+  name: ensemble_40mm
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 1.0
+  plant_mass_scale: 1.0
+  task: rotation
+  task_options: {}
+  trials: null
+  twin_ensemble:
+    cvar_fraction: 0.25
+    friction_scale_range: [0.5, 1.5]
+    mass_scale_range: [0.5, 1.5]
+    num_twins: 4
+    object_af_spread_m: 0.0
+    risk: mean
+    seed: 0
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: true
+- duration_s: 30.0
+  group: ''
+  label: plant friction x0.5, 4 twins
+  name: plant_friction_x0.5_ensemble
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 0.5
+  plant_mass_scale: 1.0
+  task: rotation
+  task_options: {}
+  trials: null
+  twin_ensemble:
+    cvar_fraction: 0.25
+    friction_scale_range: [0.5, 1.5]
+    mass_scale_range: [0.5, 1.5]
+    num_twins: 4
+    object_af_spread_m: 0.0
+    risk: mean
+    seed: 0
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: true
+- duration_s: 30.0
+  group: ''
+  label: plant mass x1.5, 4 twins
+  name: plant_mass_x1.5_ensemble
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 1.0
+  plant_mass_scale: 1.5
+  task: rotation
+  task_options: {}
+  trials: null
+  twin_ensemble:
+    cvar_fraction: 0.25
+    friction_scale_range: [0.5, 1.5]
+    mass_scale_range: [0.5, 1.5]
+    num_twins: 4
+    object_af_spread_m: 0.0
+    risk: mean
+    seed: 0
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: true
 description: In-hand rotation at 35 / 40 / 45 mm (60 s) and with the plant's object
   friction or mass x0.5 / x1.5 against a nominal twin (30 s), realistic sensing, 5
-  trials each on seeds the defaults were not tuned on.
+  trials each on seeds the defaults were not tuned on; and robust rollouts (4 twins)
+  in the nominal world and against the two hardest mismatches.
 duration_s: 60.0
 experiments:
 - conditions: [size_35mm, size_40mm, size_45mm]
@@ -206,6 +276,13 @@ experiments:
   pooled: []
   reference: size_40mm
   title: Rotation with the plant's object off by +-50 % (realistic sensing)
+- conditions: [ensemble_40mm, plant_friction_x0.5, plant_friction_x0.5_ensemble, plant_mass_x1.5,
+    plant_mass_x1.5_ensemble]
+  kind: model_mismatch
+  name: robust_rollouts
+  pooled: []
+  reference: ensemble_40mm
+  title: One twin vs 4 randomised twins (realistic sensing, 30 s)
 name: robustness
 placement_radius_m: 0.0125
 seed: 1000
