@@ -64,6 +64,9 @@ def _run(args: argparse.Namespace) -> int:
         retry_failed=args.retry_failed,
     )
     print(summary.describe())
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a second stop during the report just ends it
     if not args.no_report:
         try:
             from primpc_drake.experiments.report import write_report
