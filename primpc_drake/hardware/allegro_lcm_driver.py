@@ -44,7 +44,7 @@ from primpc_drake.hardware.allegro_config import AllegroDriverConfig
 from primpc_drake.hardware.allegro_driver import AllegroHandDriver
 from primpc_drake.hardware.allegro_protocol import NUM_JOINTS, TORQUE_TO_PWM_V4
 from primpc_drake.hardware.clock import Clock, monotonic_clock
-from primpc_drake.hardware.driver_status import DriverState
+from primpc_drake.hardware.driver_status import DriverState, percentile_summary
 from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL, LcmUdp, check_lcm_url
 
 ALLEGRO_COMMAND_CHANNEL = "ALLEGRO_COMMAND"
@@ -268,7 +268,7 @@ class AllegroLcmDriver:
                 "samples": jitter.samples,
                 "over_3ms": jitter.over_3ms,
             },
-            "reaction_latency_s": _percentiles(self.driver.reaction_latency_s()),
+            "reaction_latency_s": percentile_summary(self.driver.reaction_latency_s()),
             "lcm_command_period_jitter_s": {
                 "p50": target.p50_s,
                 "p99": target.p99_s,
@@ -295,18 +295,6 @@ class AllegroLcmDriver:
                 "targets_clamped": stats.targets_clamped,
             },
         }
-
-
-def _percentiles(values: np.ndarray) -> dict:
-    values = values[np.isfinite(values)]
-    if values.size == 0:
-        return {"p50": None, "p99": None, "max": None, "samples": 0}
-    return {
-        "p50": float(np.percentile(values, 50)),
-        "p99": float(np.percentile(values, 99)),
-        "max": float(values.max()),
-        "samples": int(values.size),
-    }
 
 
 def install_stop_signals(stop) -> None:

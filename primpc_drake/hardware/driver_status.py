@@ -36,6 +36,21 @@ class AllegroHandFault(RuntimeError):
     """Raised by ``AllegroHandDriver.check()`` once the driver has faulted."""
 
 
+def percentile_summary(values) -> dict:
+    """``{"p50", "p99", "max", "samples"}`` of the finite ``values`` (None each when there
+    are none): how the drivers, the emulator and the run reports state a timing."""
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return {"p50": None, "p99": None, "max": None, "samples": 0}
+    return {
+        "p50": float(np.percentile(values, 50)),
+        "p99": float(np.percentile(values, 99)),
+        "max": float(values.max()),
+        "samples": int(values.size),
+    }
+
+
 @dataclasses.dataclass(frozen=True)
 class JitterStats:
     """|period - nominal| over the last window of periods (s)."""

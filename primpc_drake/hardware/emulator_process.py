@@ -17,6 +17,7 @@ import time
 
 from primpc_drake.core.config_checks import Config
 from primpc_drake.hardware.allegro_config import CanBusConfig
+from primpc_drake.hardware.driver_status import percentile_summary
 from primpc_drake.hardware.emulator_faults import FAULT_KINDS
 
 # Default cross-process bus of the emulated rig: IPv4 multicast on this host.
@@ -109,23 +110,9 @@ def run_emulator_process(config: EmulatorProcessConfig, stop: threading.Event, o
         "servo_on_at_exit": emulator.servo_on,
         "torque_applied_at_exit": emulator.torque_applied,
         "ticks": emulator.ticks,
-        "tick_lateness_s": _lateness(emulator.tick_lateness_s),
+        "tick_lateness_s": percentile_summary(emulator.tick_lateness_s),
         "position_frames_sent": emulator.position_frames_sent,
         "torque_frames_received": emulator.torque_frames_received,
         "pwm_limit_violations": emulator.pwm_limit_violations,
         "malformed_received": emulator.malformed_received,
-    }
-
-
-def _lateness(values) -> dict:
-    import numpy as np
-
-    late = np.asarray(values, dtype=float)
-    if late.size == 0:
-        return {"p50": None, "p99": None, "max": None, "samples": 0}
-    return {
-        "p50": float(np.percentile(late, 50)),
-        "p99": float(np.percentile(late, 99)),
-        "max": float(late.max()),
-        "samples": int(late.size),
     }

@@ -28,6 +28,7 @@ import numpy as np
 
 from primpc_drake.core import config_checks as checks
 from primpc_drake.core.config_checks import Config
+from primpc_drake.hardware.driver_status import percentile_summary
 from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL, LcmUdp, check_lcm_url
 from primpc_drake.hardware.mocap_source import MocapConfig, MocapSource
 
@@ -132,7 +133,6 @@ def run_mocap_lcm_driver(
     finally:
         source.stop()
         lcm.close()
-    gaps = np.asarray(intervals, dtype=float)
     return {
         "lcm_url": config.lcm_url,
         "channel": config.channel,
@@ -140,9 +140,6 @@ def run_mocap_lcm_driver(
         "source": "fake pose (loopback)" if config.fake_pose else f"{config.mocap.protocol}:{config.mocap.port}",
         "wall_s": time.monotonic() - started,
         "published": published,
-        "pose_interval_s": {
-            "p50": float(np.percentile(gaps, 50)) if gaps.size else None,
-            "max": float(gaps.max()) if gaps.size else None,
-        },
+        "pose_interval_s": percentile_summary(intervals),
         "mocap": dataclasses.asdict(source.stats()),
     }

@@ -46,6 +46,7 @@ import time
 
 import numpy as np
 
+from primpc_drake.hardware.driver_status import percentile_summary
 from primpc_drake.sim.live_meshcat import add_live_tuning, stopped_by_view
 
 
@@ -54,19 +55,6 @@ class HardwareRunResult:
     status: str  # "completed" | "faulted" | "interrupted"
     error: str | None
     metrics: dict
-
-
-def _percentiles(values: np.ndarray) -> dict:
-    values = np.asarray(values, dtype=float)
-    values = values[np.isfinite(values)]
-    if values.size == 0:
-        return {"p50": None, "p99": None, "max": None, "samples": 0}
-    return {
-        "p50": float(np.percentile(values, 50)),
-        "p99": float(np.percentile(values, 99)),
-        "max": float(values.max()),
-        "samples": int(values.size),
-    }
 
 
 def hardware_metrics(hw, root_context, wall_s: float, emulator=None) -> dict:
@@ -92,7 +80,7 @@ def hardware_metrics(hw, root_context, wall_s: float, emulator=None) -> dict:
         "rate_hz": float((stamps.size - 1) / span) if stamps.size > 1 and span > 0 else None,
         "nominal_rate_hz": 1.0 / period,
         "mean_period_s": float(periods.mean()) if periods.size else None,
-        "jitter_s": _percentiles(np.abs(periods - period)),
+        "jitter_s": percentile_summary(np.abs(periods - period)),
         "gaps": int(gaps.size),  # periods >= 1.5 nominal
         "longest_gap_s": float(gaps.max()) if gaps.size else None,
         "slots_without_command": int(np.sum(np.round(gaps / period) - 1)),
@@ -165,7 +153,7 @@ def hardware_metrics(hw, root_context, wall_s: float, emulator=None) -> dict:
         window = (t >= ramp_end + 1e-9) & np.isfinite(measured[:, 0])
         error = np.abs(measured[window, 1:] - sent[window])
         metrics["tracking_error_rad"] = {
-            **_percentiles(error.ravel()),
+            **percentile_summary(error.ravel()),
             "rms": float(np.sqrt(np.mean(error**2))) if error.size else None,
             "from_s": ramp_end,
         }
@@ -174,7 +162,7 @@ def hardware_metrics(hw, root_context, wall_s: float, emulator=None) -> dict:
         frames["position_sets_seen_by_diagram"] = seen
         frames["position_sets_skipped_by_diagram"] = max(0, driver_stats.control_cycles - seen)
         lag = hstatus[:, HARDWARE_STATUS_FIELDS.index("realtime_lag_s")]
-        metrics["realtime_lag_s"] = _percentiles(lag)
+        metrics["realtime_lag_s"] = percentile_summary(lag)
         _, info = hw.log(root_context, "plan_info")
         _, estimate = hw.log(root_context, "estimate")
         computed = info[np.isfinite(info[:, 3]), 3]
