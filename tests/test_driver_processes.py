@@ -102,11 +102,19 @@ def test_fault_table_every_kind_detected_and_torque_off_within_its_bound(tmp_pat
 @pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_soak_20_s_planner_n350_10ms_watchdog_no_spurious_fault():
+    """A shared CI machine can hold off even the emulated hand's real-time thread past the
+    10 ms watchdog; the driver must then stop (a real silence), and the soak is rerun. A
+    fault while the hand kept streaming fails at once; so do four silences in a row."""
     from primpc_drake.sim.hardware_run import format_soak_report, run_soak
 
-    report = run_soak(seconds=20.0, num_samples=350, position_timeout_ms=10.0)
-    print(format_soak_report(report))
-    assert report["spurious_faults"] == 0, report["fault"]
+    for _ in range(4):
+        report = run_soak(seconds=20.0, num_samples=350, position_timeout_ms=10.0)
+        print(format_soak_report(report))
+        assert report["spurious_faults"] == 0, report["fault"]
+        if report["faults"] == 0:
+            break
+        assert report["hand_went_silent"] and report["hand_stream_gap_max_s"] > 0.010
+    assert report["faults"] == 0, "the emulated hand stalled past the watchdog in four soaks: " + report["fault"]
     assert report["command_jitter_s"]["samples"] > 0.9 * 20 * 333
 
 

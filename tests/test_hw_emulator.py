@@ -116,6 +116,27 @@ def test_fault_injection(pair):
     assert garbage.dlc == 5 and error.is_error_frame
 
 
+def test_stream_gap_is_the_longest_host_stall_not_an_injected_silence():
+    channel = f"emu-{uuid.uuid4().hex[:8]}"
+    host = can.Bus(interface="virtual", channel=channel)
+    now_s = [0.0]
+    emulator = AllegroHandEmulator(EmulatorConfig(bus=CanBusConfig("virtual", channel)), clock=lambda: now_s[0])
+    try:
+        host.send(p.encode_set_period(3, 0, 0))
+        for t_s in (0.0, 0.003, 0.006, 0.0165):  # the host held the thread off 10.5 ms once
+            now_s[0] = t_s
+            emulator.tick()
+        assert emulator.stream_gap_max_s == pytest.approx(0.0105)
+        emulator.silence(ticks=10)
+        for t_s in np.arange(0.0195, 0.06, 0.003):  # 10 silent ticks, then streaming again
+            now_s[0] = float(t_s)
+            emulator.tick()
+        assert emulator.stream_gap_max_s == pytest.approx(0.0105)
+    finally:
+        emulator.close()
+        host.shutdown()
+
+
 def test_model_is_menagerie_hand_with_motors():
     emulator = AllegroHandEmulator(
         EmulatorConfig(

@@ -245,7 +245,7 @@ def _soak(args: argparse.Namespace) -> int:
     )
     print(format_soak_report(report))
     _write_json(args.json, report)
-    return 0 if report["spurious_faults"] == 0 else 1
+    return 0 if report["faults"] == 0 else 1
 
 
 def _floor(args: argparse.Namespace) -> int:

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import math
 import threading
 import time
 
@@ -145,6 +146,11 @@ class AllegroHandEmulator:
         self.injected: list[tuple[str, float]] = []  # (kind, clock time) of each inject()
         # Real-time mode: how late each tick's stream went out after its deadline (s).
         self.tick_lateness_s: collections.deque[float] = collections.deque(maxlen=1 << 18)
+        # The longest gap between two position streams, injected silences excluded: one
+        # over the driver's watchdog is a real silence of this hand (its host stalled), so
+        # the fault it causes is not spurious.
+        self.stream_gap_max_s = 0.0
+        self._last_stream_s = math.nan
 
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
@@ -294,6 +300,12 @@ class AllegroHandEmulator:
             silent = self._consume_silence()
             if self.streaming and not silent:
                 self._stream_positions()
+                now_s = self._clock()
+                if math.isfinite(self._last_stream_s):
+                    self.stream_gap_max_s = max(self.stream_gap_max_s, now_s - self._last_stream_s)
+                self._last_stream_s = now_s
+            else:
+                self._last_stream_s = math.nan  # a commanded or injected silence is no stall
             if self.period_ms[2] > 0 and not silent:
                 self._maybe_stream_temperature(period_s)
 

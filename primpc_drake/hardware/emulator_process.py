@@ -111,6 +111,7 @@ def run_emulator_process(config: EmulatorProcessConfig, stop: threading.Event, o
         "torque_applied_at_exit": emulator.torque_applied,
         "ticks": emulator.ticks,
         "tick_lateness_s": percentile_summary(emulator.tick_lateness_s),
+        "stream_gap_max_s": emulator.stream_gap_max_s,
         "position_frames_sent": emulator.position_frames_sent,
         "torque_frames_received": emulator.torque_frames_received,
         "pwm_limit_violations": emulator.pwm_limit_violations,

@@ -481,6 +481,12 @@ def run_soak(
     metrics = result.metrics
     driver = metrics.get("driver", {})
     jitter = driver.get("command_period_jitter_s", {})
+    emulator = metrics.get("emulator", {})
+    # A fault is spurious unless the emulated hand really went silent past the watchdog
+    # (its own host thread stalled): then the driver was right to stop.
+    hand_gap_s = emulator.get("stream_gap_max_s", 0.0)
+    faulted = result.status != "completed"
+    hand_went_silent = faulted and hand_gap_s * 1e3 > position_timeout_ms
     return {
         "machine": machine_line(),
         "load_average": os.getloadavg(),
@@ -490,11 +496,15 @@ def run_soak(
         "position_timeout_ms": position_timeout_ms,
         "rt_priority": rt_priority,
         "status": result.status,
-        "spurious_faults": 0 if result.status == "completed" else 1,
+        "faults": int(faulted),
+        "spurious_faults": int(faulted and not hand_went_silent),
+        "hand_went_silent": hand_went_silent,
+        "hand_stream_gap_max_s": hand_gap_s,
         "fault": result.error,
+        "scheduling": {name: metrics.get(name, {}).get("scheduling") for name in ("driver", "emulator")},
         "command_jitter_s": jitter,
         "reaction_latency_s": driver.get("reaction_latency_s"),
-        "emulator_tick_lateness_s": metrics.get("emulator", {}).get("tick_lateness_s"),
+        "emulator_tick_lateness_s": emulator.get("tick_lateness_s"),
         "machine_wakeup_floor_s": floor,
         "targets": SOAK_TARGETS,
         "metrics": metrics,
@@ -513,13 +523,24 @@ def format_soak_report(report: dict) -> str:
             f"{report['nthread']} threads, watchdog {report['position_timeout_ms']:g} ms, drivers at SCHED_FIFO "
             f"{report['rt_priority']}: {report['status']}",
             f"spurious faults: {report['spurious_faults']} (target 0)"
-            + (f": {report['fault']}" if report["fault"] else ""),
+            + (f": {report['fault']}" if report["spurious_faults"] else ""),
+            *(
+                [
+                    f"not spurious: the emulated hand itself sent no positions for "
+                    f"{_ms(report['hand_stream_gap_max_s'])} (watchdog {report['position_timeout_ms']:g} ms; "
+                    f"its real-time thread was held off by the machine), and the driver stopped as it must: "
+                    f"{report['fault']}"
+                ]
+                if report["hand_went_silent"]
+                else []
+            ),
             f"driver command period jitter (measured in the driver process): p50 {_ms(j.get('p50'))}, p99 "
             f"{_ms(j.get('p99'))} (target <= 1 ms), max {_ms(j.get('max'))} (target <= 3 ms), "
             f"{j.get('samples', 0)} periods, {j.get('over_3ms', 'n/a')} of them off by > 3 ms",
             f"  of which the driver's own reaction (position set in -> torques out): p99 {_ms(r.get('p99'))}, "
             f"max {_ms(r.get('max'))}; the emulated hand's stream lateness: p99 {_ms(e.get('p99'))}, "
             f"max {_ms(e.get('max'))}",
+            "scheduling: " + "; ".join(f"{name} {how}" for name, how in report["scheduling"].items()),
             f"machine floor: a bare SCHED_FIFO 3 ms loop (no work) wakes late by p99 "
             f"{_ms(floor.get('p99'))}, max {_ms(floor.get('max'))}",
             f"{report['machine']}; load average {load} (shared machine)",
