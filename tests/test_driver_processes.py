@@ -75,6 +75,7 @@ def test_bad_command_lines_fail_in_one_line_before_anything_starts(capsys, tmp_p
     _one_line_error(capsys, ["driver", "allegro", "--emulated", "--json", "/proc/primpc.json"], "--json")
     _one_line_error(capsys, ["driver", "allegro", "--emulated", "--json", str(tmp_path)], "--json", "directory")
     _one_line_error(capsys, ["driver", "allegro", "--emulated", "--lcm-url", "tcp://x:1"], "lcm_url")
+    _one_line_error(capsys, ["driver", "mocap", "--rt-priority", "50"], "--rt-priority")  # no hard period
     _one_line_error(capsys, ["driver", "allegro", "--emulated", "--position-timeout-ms", "-1"], "position_timeout_s")
     _one_line_error(capsys, ["driver", "fault-table", "melt"], "melt")
     _one_line_error(capsys, ["driver", "soak", "--json", "/proc/soak.json"], "--json")

@@ -59,9 +59,10 @@ def _common_overrides(args: argparse.Namespace, config):
     given = {
         "lcm_url": getattr(args, "lcm_url", None),
         "duration_s": args.seconds,
-        "rt_priority": getattr(args, "rt_priority", None),
     }
-    changes = {k: v for k, v in given.items() if v is not None and hasattr(config, k)}
+    if hasattr(args, "rt_priority"):
+        given["rt_priority"] = args.rt_priority
+    changes = {k: v for k, v in given.items() if v is not None}
     return dataclasses.replace(config, **changes) if changes else config
 
 
@@ -269,9 +270,12 @@ def _floor(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_common(parser: argparse.ArgumentParser, lcm: bool = True, yaml_schema: str | None = None) -> None:
+def _add_common(
+    parser: argparse.ArgumentParser, lcm: bool = True, yaml_schema: str | None = None, realtime: bool = False
+) -> None:
     """The flags every driver process takes; with ``yaml_schema`` also ``--config`` (that
-    schema's YAML), and flags left out then keep the file's values (defaults None)."""
+    schema's YAML), and flags left out then keep the file's values (defaults None); with
+    ``realtime`` also ``--rt-priority`` (the processes with a hard period: hand and emulator)."""
     from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL
 
     if yaml_schema:
@@ -283,6 +287,8 @@ def _add_common(parser: argparse.ArgumentParser, lcm: bool = True, yaml_schema: 
     seconds_help = "run this long (default 0: until Ctrl-C)"
     parser.add_argument("--seconds", type=float, default=None if yaml_schema else 0.0, help=seconds_help)
     parser.add_argument("--json", default=None, help="write the run's report as JSON to this file")
+    if not realtime:
+        return
     parser.add_argument(
         "--rt-priority",
         type=int,
@@ -312,7 +318,7 @@ def add_driver_parser(subparsers) -> argparse.ArgumentParser:
     )
     allegro.add_argument("--position-timeout-ms", type=float, default=None, help="position watchdog (default 10)")
     allegro.add_argument("--frozen-encoder-ms", type=float, default=None, help="frozen-encoder bound (default 50)")
-    _add_common(allegro, yaml_schema="AllegroLcmDriverConfig (hardware/allegro_lcm_driver.py)")
+    _add_common(allegro, yaml_schema="AllegroLcmDriverConfig (hardware/allegro_lcm_driver.py)", realtime=True)
     allegro.set_defaults(func=_allegro)
 
     mocap = commands.add_parser("mocap", help="motion capture (NatNet / pose-over-UDP) -> LCM OBJECT_POSE")
@@ -340,7 +346,7 @@ def add_driver_parser(subparsers) -> argparse.ArgumentParser:
         help=f"inject KIND at TIME s after the stream starts; KIND: {', '.join(FAULT_KIND_NAMES)}",
     )
     emulator.add_argument("--noise-counts", type=int, default=1, help="encoder dither, +- counts (default 1)")
-    _add_common(emulator, lcm=False)
+    _add_common(emulator, lcm=False, realtime=True)
     emulator.set_defaults(func=_emulator)
 
     franka = commands.add_parser("franka", help="Franka Panda: lcmt_panda_command/status over the franky backend")

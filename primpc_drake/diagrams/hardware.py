@@ -256,6 +256,35 @@ def keyframe_object_pose(twin_model: mujoco.MjModel, keyframe: str, object_joint
     return np.array(qpos[qadr : qadr + 7], dtype=float)
 
 
+@dataclasses.dataclass(frozen=True)
+class HardwareTwin:
+    """What both hardware loops (in-process and over LCM) build the controller from: the
+    task entry, the twin (checked to drive the driver's joints in its order), the task and
+    action space, the object pose held while the mocap has none (``object_pose.fixed_pose``
+    or the keyframe's, unit quaternion), and the first command (the keyframe's posture)."""
+
+    entry: object
+    twin_model: mujoco.MjModel
+    task: object
+    space: object
+    fixed_pose: np.ndarray
+    command0: np.ndarray
+
+
+def hardware_twin(config: HardwareConfig) -> HardwareTwin:
+    entry = get_task(config.task)
+    twin_model = scene_model(entry, config, config.twin)
+    check_driver_joint_order(twin_model)
+    task, space = entry.make(twin_model, config.task_options)
+    fixed_pose = (
+        np.array(config.object_pose.fixed_pose, dtype=float)
+        if config.object_pose.fixed_pose
+        else keyframe_object_pose(twin_model, entry.keyframe, config.controller.estimator.object_joint)
+    )
+    fixed_pose[3:] /= np.linalg.norm(fixed_pose[3:])
+    return HardwareTwin(entry, twin_model, task, space, fixed_pose, initial_command(twin_model, entry.keyframe))
+
+
 def make_pose_source(config: ObjectPoseConfig, fixed_pose: np.ndarray, clock=time.monotonic):
     """The pose source of ``config`` (not started)."""
     from primpc_drake.hardware.mocap_source import MocapSource
@@ -300,29 +329,19 @@ def build_hardware_diagram(
     """
     from primpc_drake.hardware.allegro_driver import AllegroHandDriver
 
-    entry = get_task(config.task)
-    twin_model = scene_model(entry, config, config.twin)
-    check_driver_joint_order(twin_model)
-    task, space = entry.make(twin_model, config.task_options)
+    twin = hardware_twin(config)
+    entry, twin_model, task, space, fixed_pose = twin.entry, twin.twin_model, twin.task, twin.space, twin.fixed_pose
     controller_config = config.controller
-    fixed_pose = (
-        np.array(config.object_pose.fixed_pose)
-        if config.object_pose.fixed_pose
-        else keyframe_object_pose(twin_model, entry.keyframe, controller_config.estimator.object_joint)
-    )
-    fixed_pose[3:] /= np.linalg.norm(fixed_pose[3:])
-
     if driver is None:
         driver = AllegroHandDriver(config.driver, clock=clock)
     if pose_source is None:
         pose_source = make_pose_source(config.object_pose, fixed_pose, clock=clock)
 
     builder = DiagramBuilder()
-    command0 = initial_command(twin_model, entry.keyframe)
     hardware = builder.AddNamedSystem(
         "allegro_hardware",
         AllegroHardwareInterface(
-            driver, pose_source, config.interface, initial_command=command0, initial_pose=fixed_pose, clock=clock
+            driver, pose_source, config.interface, initial_command=twin.command0, initial_pose=fixed_pose, clock=clock
         ),
     )
     live = None

@@ -30,14 +30,8 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
-from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, initial_command, log_ports
-from primpc_drake.diagrams.hardware import (
-    HardwareConfig,
-    check_driver_joint_order,
-    keyframe_object_pose,
-    make_pose_source,
-)
-from primpc_drake.diagrams.simulation import scene_model
+from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, log_ports
+from primpc_drake.diagrams.hardware import HardwareConfig, hardware_twin, make_pose_source
 from primpc_drake.hardware.allegro_lcm_driver import ALLEGRO_COMMAND_CHANNEL, ALLEGRO_STATUS_CHANNEL
 from primpc_drake.hardware.driver_status import AllegroHandFault
 from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL
@@ -48,7 +42,6 @@ from primpc_drake.systems.allegro_lcm import (
     PoseSourceSystem,
 )
 from primpc_drake.systems.object_pose_lcm import ObjectPoseReceiver
-from primpc_drake.tasks.registry import get_task
 
 
 @dataclasses.dataclass
@@ -151,18 +144,10 @@ def build_lcm_hardware_diagram(
     from pydrake.lcm import DrakeLcm
     from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem, LcmSubscriberSystem
 
-    entry = get_task(config.task)
-    twin_model = scene_model(entry, config, config.twin)
-    check_driver_joint_order(twin_model)
-    task, space = entry.make(twin_model, config.task_options)
+    twin = hardware_twin(config)
+    entry, twin_model, task, space, fixed_pose = twin.entry, twin.twin_model, twin.task, twin.space, twin.fixed_pose
     controller_config = config.controller
     period = controller_config.source.period_s
-    fixed_pose = (
-        np.array(config.object_pose.fixed_pose, dtype=float)
-        if config.object_pose.fixed_pose
-        else keyframe_object_pose(twin_model, entry.keyframe, controller_config.estimator.object_joint)
-    )
-    fixed_pose[3:] /= np.linalg.norm(fixed_pose[3:])
     poses_over_lcm = config.object_pose.source == "lcm" and pose_source is None
     if pose_source is None and not poses_over_lcm:
         pose_source = make_pose_source(config.object_pose, fixed_pose, clock=clock)
@@ -174,9 +159,9 @@ def build_lcm_hardware_diagram(
     subscriber = builder.AddNamedSystem(
         "allegro_status_subscriber", LcmSubscriberSystem.Make(ALLEGRO_STATUS_CHANNEL, lcmt_allegro_status, lcm)
     )
-    command0 = initial_command(twin_model, entry.keyframe)
     receiver = builder.AddNamedSystem(
-        "allegro_status_receiver", AllegroStatusReceiver(clock_map, period, status_timeout_s, initial_q=command0)
+        "allegro_status_receiver",
+        AllegroStatusReceiver(clock_map, period, status_timeout_s, initial_q=twin.command0),
     )
     sender = builder.AddNamedSystem(
         "allegro_command_sender", AllegroCommandSender(clock_map, period, config.interface.command_ramp_s)
