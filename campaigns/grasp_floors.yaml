@@ -1,16 +1,19 @@
-# Does the residual's exploration knock the standing prism over? Grasp and lift (Ours,
-# w_height 100, as campaigns/grasp.yaml) with the paper's residual floors 1.0 / 0.1 rad
-# against 0.3 / 0.03 rad, 5 trials each on seeds 300-304 (not those of grasp.yaml).
-# In grasp.yaml's Ours trials the failures were knock-overs (tilt 31-143 deg, no lift).
+# Does the residual's exploration knock the standing prism over? Grasp and lift at
+# w_height 100 (as campaigns/grasp.yaml), the paper's residual floors 1.0 / 0.1 rad against
+# 0.3 / 0.03 rad, for Ours (primitive + residual) and No primitive (joint space, whose
+# sampling std floors are the same two numbers), 10 trials each on seeds 300-309 (not
+# those of grasp.yaml). In grasp.yaml's Ours trials the failures were knock-overs (tilt
+# 31-143 deg, no lift). The 2 x 2 tells whether smaller floors help the primitive only
+# or any sampler.
 #
 #   scripts/run_campaign_committing.sh campaigns/grasp_floors.yaml results/grasp_floors --workers 1
 #   primpc campaign report results/grasp_floors
 name: grasp_floors
 description: >-
-  Grasp and lift, Ours at w_height 100: residual floors 1.0 / 0.1 (paper) vs 0.3 / 0.03 rad,
-  realistic sensing, 5 trials each.
+  Grasp and lift at w_height 100: residual floors 1.0 / 0.1 (paper) vs 0.3 / 0.03 rad,
+  Ours and No primitive, realistic sensing, 10 trials each.
 seed: 300
-trials: 5
+trials: 10
 duration_s: 4.0
 threads_per_trial: 1
 base:
@@ -34,10 +37,15 @@ conditions:
      task_options: {action_space: primitive, w_height: 100.0}}
   - {name: floors_0.3, label: "Ours, residual floors 0.3 / 0.03", group: Ours, task: grasp, vary_placement: false,
      task_options: {action_space: primitive, w_height: 100.0, residual_explore_rad: 0.3, residual_refine_rad: 0.03}}
+  - {name: noprim_floors_1.0, label: "No primitive, std floors 1.0 / 0.1", group: No primitive, task: grasp,
+     vary_placement: false, task_options: {action_space: joint, w_height: 100.0}}
+  - {name: noprim_floors_0.3, label: "No primitive, std floors 0.3 / 0.03", group: No primitive, task: grasp,
+     vary_placement: false,
+     task_options: {action_space: joint, w_height: 100.0, residual_explore_rad: 0.3, residual_refine_rad: 0.03}}
 
 experiments:
   - name: grasp_floors
     kind: grasp
     title: "Grasp and lift: residual floors (realistic sensing)"
     reference: floors_1.0
-    conditions: [floors_1.0, floors_0.3]
+    conditions: [floors_1.0, floors_0.3, noprim_floors_1.0, noprim_floors_0.3]
