@@ -109,11 +109,44 @@ conditions:
   twin_friction_scale: 1.0
   twin_mass_scale: 1.0
   vary_placement: false
-description: 'Grasp and lift, Ours at w_height 100: residual floors 1.0 / 0.1 (paper)
-  vs 0.3 / 0.03 rad, realistic sensing, 5 trials each.'
+- duration_s: null
+  group: No primitive
+  label: No primitive, std floors 1.0 / 0.1
+  name: noprim_floors_1.0
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 1.0
+  plant_mass_scale: 1.0
+  task: grasp
+  task_options: {action_space: joint, w_height: 100.0}
+  trials: null
+  twin_ensemble: null
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: false
+- duration_s: null
+  group: No primitive
+  label: No primitive, std floors 0.3 / 0.03
+  name: noprim_floors_0.3
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 1.0
+  plant_mass_scale: 1.0
+  task: grasp
+  task_options: {action_space: joint, residual_explore_rad: 0.3, residual_refine_rad: 0.03,
+    w_height: 100.0}
+  trials: null
+  twin_ensemble: null
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: false
+description: 'Grasp and lift at w_height 100: residual floors 1.0 / 0.1 (paper) vs
+  0.3 / 0.03 rad, Ours and No primitive, realistic sensing, 10 trials each.'
 duration_s: 4.0
 experiments:
-- conditions: [floors_1.0, floors_0.3]
+- conditions: [floors_1.0, floors_0.3, noprim_floors_1.0, noprim_floors_0.3]
   kind: grasp
   name: grasp_floors
   pooled: []
@@ -123,4 +156,4 @@ name: grasp_floors
 placement_radius_m: 0.0125
 seed: 300
 threads_per_trial: 1
-trials: 5
+trials: 10
