@@ -1,9 +1,11 @@
 """How well the simulated Franka tracked the controller's end-effector command in an
 arm-hand run (docs/arm_hand.md): the plant's palm pose (forward kinematics of the logged
 qpos) against the commanded palm target, the arm's joint speeds against the Franka's
-limits, and the commanded target's speed.
+limits, and the commanded target's speed; with ``--every-s`` also a trace: the plant's
+palm, the commanded palm target, the prism's centre and each fingertip's distance from
+it, every that many seconds.
 
-    python scripts/arm_palm_tracking.py RUN_FOLDER
+    python scripts/arm_palm_tracking.py RUN_FOLDER [--every-s 0.5]
 """
 
 import argparse
@@ -59,7 +61,32 @@ def palm_tracking(run: str) -> dict:
     }
 
 
+def palm_trace(run: str, every_s: float) -> list[str]:
+    config = load_simulation_config(f"{run}/config.yaml")
+    model, _ = plant_scene_model(get_task(config.task), config)
+    signals = np.load(f"{run}/signals.npz")
+    state_t, state = signals["true_state.time_s"], signals["true_state.data"]
+    command_t, command = signals["command.time_s"], signals["command.data"]
+    data = mujoco.MjData(model)
+    palm, prism = model.body("hand/palm").id, model.body("object").id
+    tips = [model.body(f"hand/{finger}_tip").id for finger in ("ff", "mf", "rf", "th")]
+    lines = ["t (s) | palm (m) | commanded palm (m) | prism centre (m) | tips to prism centre (mm)"]
+    for t in np.arange(0.0, state_t[-1], every_s):
+        row = state[np.searchsorted(state_t, t)]
+        data.qpos[:] = row[1 : 1 + model.nq]
+        mujoco.mj_kinematics(model, data)
+        target = command[min(np.searchsorted(command_t, t, side="right"), len(command_t) - 1), -7:-4]
+        tip_mm = [round(1e3 * float(np.linalg.norm(data.xpos[tip] - data.xpos[prism]))) for tip in tips]
+        poses = " | ".join(str(np.round(v, 3)) for v in (data.xpos[palm], target, data.xpos[prism]))
+        lines.append(f"{t:.1f} | {poses} | {tip_mm}")
+    return lines
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", help="an arm-hand run folder (primpc sim arm-hand / a campaign trial)")
-    print(json.dumps(palm_tracking(parser.parse_args().run), indent=1))
+    parser.add_argument("--every-s", type=float, default=0.0, help="also print a trace every this many s")
+    args = parser.parse_args()
+    print(json.dumps(palm_tracking(args.run), indent=1))
+    if args.every_s > 0:
+        print("\n".join(palm_trace(args.run, args.every_s)))
