@@ -63,12 +63,11 @@ from primpc_drake.core import config_checks as checks
 from primpc_drake.diagrams.config import ControllerConfig, RunConfig, config_from_yaml
 from primpc_drake.diagrams.controller import (
     ControllerParts,
-    build_controller_diagram,
     connect_plant,
     initial_command,
     log_ports,
 )
-from primpc_drake.diagrams.live_view import LiveView, LiveViewConfig, prepare_live_view
+from primpc_drake.diagrams.live_view import LiveView, add_controller
 from primpc_drake.diagrams.simulation import scene_model
 from primpc_drake.hardware.allegro_config import AllegroDriverConfig
 from primpc_drake.hardware.driver_status import AllegroHandFault
@@ -344,30 +343,9 @@ def build_hardware_diagram(
             driver, pose_source, config.interface, initial_command=twin.command0, initial_pose=fixed_pose, clock=clock
         ),
     )
-    live = None
-    if meshcat is not None:
-        live = prepare_live_view(
-            meshcat,
-            entry,
-            twin_model,
-            config.task_options,
-            task,
-            space,
-            controller_config,
-            planner_factory,
-            LiveViewConfig(max_time_s=config.duration_s),
-        )
-        planner_factory = live.planner_factory
-    parts = build_controller_diagram(
-        controller_config,
-        twin_model,
-        task,
-        space,
-        keyframe=entry.keyframe,
-        seed=config.seed,
-        planner_factory=planner_factory,
+    parts, controller, live = add_controller(
+        builder, config, entry, twin_model, task, space, planner_factory=planner_factory, meshcat=meshcat
     )
-    controller = builder.AddSystem(parts.diagram)
     connect_plant(builder, hardware, controller)
     if live is not None:
         live.add_to(builder, twin_model, controller.GetOutputPort("estimate"), controller_config.mpc)

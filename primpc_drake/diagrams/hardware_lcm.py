@@ -30,8 +30,9 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
-from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, log_ports
+from primpc_drake.diagrams.controller import ControllerParts, log_ports
 from primpc_drake.diagrams.hardware import HardwareConfig, hardware_twin, make_pose_source
+from primpc_drake.diagrams.live_view import add_controller
 from primpc_drake.hardware.allegro_lcm_driver import ALLEGRO_COMMAND_CHANNEL, ALLEGRO_STATUS_CHANNEL
 from primpc_drake.hardware.driver_status import AllegroHandFault
 from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL
@@ -183,16 +184,9 @@ def build_lcm_hardware_diagram(
         pose = builder.AddNamedSystem(
             "object_pose_source", PoseSourceSystem(pose_source, clock_map, period, fixed_pose)
         )
-    parts = build_controller_diagram(
-        controller_config,
-        twin_model,
-        task,
-        space,
-        keyframe=entry.keyframe,
-        seed=config.seed,
-        planner_factory=planner_factory,
+    parts, controller, _ = add_controller(
+        builder, config, entry, twin_model, task, space, planner_factory=planner_factory
     )
-    controller = builder.AddSystem(parts.diagram)
     builder.Connect(subscriber.get_output_port(), receiver.GetInputPort("lcmt_allegro_status"))
     builder.Connect(receiver.GetOutputPort("joint_positions"), controller.GetInputPort("joint_positions"))
     builder.Connect(pose.GetOutputPort("object_pose"), controller.GetInputPort("object_pose"))

@@ -13,6 +13,7 @@ from collections.abc import Mapping
 
 import mujoco
 
+from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram
 from primpc_drake.planning.live_tuning import TunablePlanner
 from primpc_drake.systems.live_view import LiveMeshcatView, LiveViewConfig
 from primpc_drake.tasks.tunable import TaskTuning
@@ -103,3 +104,46 @@ def prepare_live_view(
         else None
     )
     return LiveView(meshcat, tuning, controller_config.estimator.object_joint, config, planner_factory)
+
+
+def add_controller(
+    builder,
+    run_config,
+    entry,
+    twin_model: mujoco.MjModel,
+    task,
+    action_space,
+    *,
+    planner_factory=None,
+    meshcat=None,
+    command0=None,
+) -> tuple[ControllerParts, object, LiveView | None]:
+    """Add the controller subdiagram of a run (``run_config``: its controller, task
+    options, seed and duration) to ``builder``, with the live view's tuning around its
+    planner when ``meshcat`` is given. Returns (parts, the added system, the live view or
+    None); the caller connects the plant and, with a view, calls ``live.add_to``."""
+    live = None
+    if meshcat is not None:
+        live = prepare_live_view(
+            meshcat,
+            entry,
+            twin_model,
+            run_config.task_options,
+            task,
+            action_space,
+            run_config.controller,
+            planner_factory,
+            LiveViewConfig(max_time_s=run_config.duration_s),
+        )
+        planner_factory = live.planner_factory
+    parts = build_controller_diagram(
+        run_config.controller,
+        twin_model,
+        task,
+        action_space,
+        keyframe=entry.keyframe,
+        seed=run_config.seed,
+        planner_factory=planner_factory,
+        command0=command0,
+    )
+    return parts, builder.AddSystem(parts.diagram), live

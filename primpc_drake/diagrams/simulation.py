@@ -35,8 +35,8 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
 from primpc_drake.diagrams.config import PlantConfig, SimulationConfig, TwinConfig
-from primpc_drake.diagrams.controller import ControllerParts, build_controller_diagram, connect_plant, log_ports
-from primpc_drake.diagrams.live_view import LiveView, LiveViewConfig, prepare_live_view
+from primpc_drake.diagrams.controller import ControllerParts, connect_plant, log_ports
+from primpc_drake.diagrams.live_view import LiveView, add_controller
 from primpc_drake.models.cartesian_impedance import CartesianImpedance
 from primpc_drake.models.perturb import perturb_object, with_solver, with_twin_settings
 from primpc_drake.planning.action_spaces import ActionSpace
@@ -233,34 +233,19 @@ def build_simulation_diagram(
         "mujoco_plant",
         MujocoPlant(plant_model, plant_config, entry.keyframe, control_spec=space.control_spec, arm=arm),
     )
-    # A task's own first command (arm-hand: keyframe ctrl + mocap pose); passed only when
-    # given, so hand tasks build the controller with exactly the hardware diagram's call.
-    extra = {} if entry.initial_command is None else {"command0": entry.initial_command(twin_model, entry.keyframe)}
-    live = None
-    if meshcat is not None:
-        live = prepare_live_view(
-            meshcat,
-            entry,
-            twin_model,
-            config.task_options,
-            task,
-            space,
-            controller_config,
-            planner_factory,
-            LiveViewConfig(max_time_s=config.duration_s),
-        )
-        planner_factory = live.planner_factory
-    parts = build_controller_diagram(
-        controller_config,
+    # A task's own first command (arm-hand: keyframe ctrl + mocap pose); None: the keyframe's.
+    command0 = None if entry.initial_command is None else entry.initial_command(twin_model, entry.keyframe)
+    parts, controller, live = add_controller(
+        builder,
+        config,
+        entry,
         twin_model,
         task,
         space,
-        keyframe=entry.keyframe,
-        seed=config.seed,
         planner_factory=planner_factory,
-        **extra,
+        meshcat=meshcat,
+        command0=command0,
     )
-    controller = builder.AddSystem(parts.diagram)
     connect_plant(builder, plant, controller)
     if live is not None:
         live.add_to(builder, plant_model, plant.GetOutputPort("true_state"), controller_config.mpc)
