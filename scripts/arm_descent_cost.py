@@ -1,0 +1,72 @@
+"""Would lowering the palm pay, in the planner's own eyes? From logged states of an
+arm-hand run, roll the twin out 0.5 s holding the logged command, and again with the
+commanded palm 3 / 5 / 7 cm lower (hand command unchanged), and print each term of the
+task's cost summed over the horizon, the floor constraint and where the prism ends up
+(docs/arm_hand.md).
+
+    python scripts/arm_descent_cost.py RUN_FOLDER [--times-s 2,3,4] [--drops-m 0,0.03,0.05,0.07]
+"""
+
+import argparse
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from primpc_drake.diagrams.config import load_simulation_config
+from primpc_drake.diagrams.simulation import scene_model
+from primpc_drake.tasks.registry import get_task
+
+
+def descent_costs(run: str, times_s: list[float], drops_m: list[float], horizon_steps: int = 50) -> list[str]:
+    config = load_simulation_config(f"{run}/config.yaml")
+    entry = get_task(config.task)
+    twin = scene_model(entry, config, config.twin)
+    task, space = entry.make(twin, config.task_options)
+    signals = np.load(f"{run}/signals.npz")
+    state_t, state = signals["true_state.time_s"], signals["true_state.data"]
+    command_t, command = signals["command.time_s"], signals["command.data"]
+    data = mujoco.MjData(twin)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    lines = ["t (s) | palm down (cm) | cost | world_pos | world_rot | ee_pos | ee_rot | tips | floor | prism dz (mm)"]
+    c = task.config
+    weights = {"world_pos": c.w_world_pos, "world_rot": c.w_world_rot, "ee_pos": c.w_ee_pos, "ee_rot": c.w_ee_rot,
+               "tips": c.w_tips}  # fmt: skip
+    for t in times_s:
+        row = state[np.searchsorted(state_t, t)]
+        u = command[min(np.searchsorted(command_t, t, side="right"), len(command_t) - 1)]
+        mujoco.mj_resetData(twin, data)
+        data.qpos[:], data.qvel[:] = row[1 : 1 + twin.nq], row[1 + twin.nq : 1 + twin.nq + twin.nv]
+        data.mocap_pos[0], data.mocap_quat[0] = u[-7:-4], u[-4:]
+        mujoco.mj_forward(twin, data)
+        x0 = np.empty(mujoco.mj_stateSize(twin, spec))
+        mujoco.mj_getState(twin, data, x0, spec)
+        controls = np.repeat(u[None, None, :], len(drops_m), axis=0).repeat(horizon_steps, axis=1)
+        for i, drop in enumerate(drops_m):
+            controls[i, :, -5] -= drop  # mocap z
+        states, sensordata = rollout.rollout(
+            twin, data, np.repeat(x0[None], len(drops_m), axis=0), controls, control_spec=space.control_spec
+        )
+        terms = task.error_terms(sensordata)
+        floor = task.constraint(states, sensordata) if task.has_constraint else None
+        for i, drop in enumerate(drops_m):
+            parts = {k: weights[k] * float(terms[k][i].sum()) for k in weights}
+            dz_mm = 1e3 * (states[i, -1, 3] - x0[3])  # [time, qpos...]; qpos[2]: the prism's z
+            violated = bool(floor[i].any()) if floor is not None else False
+            lines.append(
+                f"{t:.1f} | {100 * drop:.0f} | {sum(parts.values()):.2f} | "
+                + " | ".join(f"{parts[k]:.2f}" for k in weights)
+                + f" | {'violated' if violated else 'ok'} | {dz_mm:+.1f}"
+            )
+    return lines
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", help="an arm-hand run folder with signals.npz")
+    parser.add_argument("--times-s", default="2,3,4")
+    parser.add_argument("--drops-m", default="0,0.03,0.05,0.07")
+    args = parser.parse_args()
+    times = [float(v) for v in args.times_s.split(",")]
+    drops = [float(v) for v in args.drops_m.split(",")]
+    print("\n".join(descent_costs(args.run, times, drops)))
