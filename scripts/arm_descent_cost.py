@@ -1,10 +1,10 @@
 """Would lowering the palm pay, in the planner's own eyes? From logged states of an
 arm-hand run, roll the twin out 0.5 s holding the logged command, and again with the
-commanded palm 3 / 5 / 7 cm lower (hand command unchanged), and print each term of the
-task's cost summed over the horizon, the floor constraint and where the prism ends up
-(docs/arm_hand.md).
+commanded palm 3 / 5 / 7 cm lower (hand command unchanged, or with ``--open-hand`` the
+grasp scene's open posture), and print each term of the task's cost summed over the
+horizon, the floor constraint and where the prism ends up (docs/arm_hand.md).
 
-    python scripts/arm_descent_cost.py RUN_FOLDER [--times-s 2,3,4] [--drops-m 0,0.03,0.05,0.07]
+    python scripts/arm_descent_cost.py RUN_FOLDER [--times-s 2,3,4] [--drops-m 0,0.03,0.05,0.07] [--open-hand]
 """
 
 import argparse
@@ -15,10 +15,13 @@ from mujoco import rollout
 
 from primpc_drake.diagrams.config import load_simulation_config
 from primpc_drake.diagrams.simulation import scene_model
+from primpc_drake.models.grasp_scene import OPEN_POSTURE
 from primpc_drake.tasks.registry import get_task
 
 
-def descent_costs(run: str, times_s: list[float], drops_m: list[float], horizon_steps: int = 50) -> list[str]:
+def descent_costs(
+    run: str, times_s: list[float], drops_m: list[float], open_hand: bool = False, horizon_steps: int = 50
+) -> list[str]:
     config = load_simulation_config(f"{run}/config.yaml")
     entry = get_task(config.task)
     twin = scene_model(entry, config, config.twin)
@@ -26,6 +29,7 @@ def descent_costs(run: str, times_s: list[float], drops_m: list[float], horizon_
     signals = np.load(f"{run}/signals.npz")
     state_t, state = signals["true_state.time_s"], signals["true_state.data"]
     command_t, command = signals["command.time_s"], signals["command.data"]
+    hand = [i for i in range(twin.nu) if twin.actuator(i).name.startswith("hand/")]
     data = mujoco.MjData(twin)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     lines = ["t (s) | palm down (cm) | cost | world_pos | world_rot | ee_pos | ee_rot | tips | floor | prism dz (mm)"]
@@ -34,7 +38,10 @@ def descent_costs(run: str, times_s: list[float], drops_m: list[float], horizon_
                "tips": c.w_tips}  # fmt: skip
     for t in times_s:
         row = state[np.searchsorted(state_t, t)]
-        u = command[min(np.searchsorted(command_t, t, side="right"), len(command_t) - 1)]
+        u = command[min(np.searchsorted(command_t, t, side="right"), len(command_t) - 1)].copy()
+        if open_hand:
+            low, high = twin.actuator_ctrlrange[hand].T
+            u[hand] = np.clip(np.asarray(OPEN_POSTURE, dtype=float), low, high)
         mujoco.mj_resetData(twin, data)
         data.qpos[:], data.qvel[:] = row[1 : 1 + twin.nq], row[1 + twin.nq : 1 + twin.nq + twin.nv]
         data.mocap_pos[0], data.mocap_quat[0] = u[-7:-4], u[-4:]
@@ -66,7 +73,8 @@ if __name__ == "__main__":
     parser.add_argument("run", help="an arm-hand run folder with signals.npz")
     parser.add_argument("--times-s", default="2,3,4")
     parser.add_argument("--drops-m", default="0,0.03,0.05,0.07")
+    parser.add_argument("--open-hand", action="store_true", help="the hand commanded open, not as logged")
     args = parser.parse_args()
     times = [float(v) for v in args.times_s.split(",")]
     drops = [float(v) for v in args.drops_m.split(",")]
-    print("\n".join(descent_costs(args.run, times, drops)))
+    print("\n".join(descent_costs(args.run, times, drops, args.open_hand)))
