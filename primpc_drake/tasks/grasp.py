@@ -42,7 +42,7 @@ import numpy as np
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, quat_to_rotvec
-from primpc_drake.core.time_series import unique_times
+from primpc_drake.core.time_series import checked_log, unique_times
 from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.primitives.io import load_primitive
@@ -197,19 +197,8 @@ def grasp_metrics(
     last consecutive such sample; its duration is last - first sample time. Success: a
     stretch of at least ``min_hold_s``.
     """
-    t = np.asarray(time_s, dtype=float)
-    c = np.asarray(clearance_m, dtype=float)
-    tilt = np.zeros_like(t) if tilt_rad is None else np.asarray(tilt_rad, dtype=float)
-    if not (t.ndim == c.ndim == tilt.ndim == 1 and t.size == c.size == tilt.size):
-        raise ValueError(
-            f"time_s, clearance_m, tilt_rad must be 1-D of one length, got {t.shape}, {c.shape}, {tilt.shape}"
-        )
-    if t.size == 0:
-        raise ValueError("time_s: empty log")
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(c)) and np.all(np.isfinite(tilt))):
-        raise ValueError("time_s / clearance_m / tilt_rad contain NaN or inf")
-    if np.any(np.diff(t) <= 0):
-        raise ValueError("time_s must be strictly increasing")
+    tilt = np.zeros(np.shape(time_s)) if tilt_rad is None else tilt_rad
+    t, c, tilt = checked_log(time_s, clearance_m=clearance_m, tilt_rad=tilt)
     if not (math.isfinite(success_lift_m) and success_lift_m > 0 and math.isfinite(min_hold_s) and min_hold_s >= 0):
         raise ValueError(f"need success_lift_m > 0 and min_hold_s >= 0, got {success_lift_m!r}, {min_hold_s!r}")
     lifted = c >= success_lift_m

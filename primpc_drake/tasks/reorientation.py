@@ -48,6 +48,7 @@ from primpc_drake.core.quaternions import (
     quat_to_rotvec,
     twist_swing_z,
 )
+from primpc_drake.core.time_series import checked_log
 from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.rollout import state_slices
 from primpc_drake.planning.task import Task
@@ -232,19 +233,7 @@ def reorientation_metrics(
     time_s: np.ndarray, heading_rad_: np.ndarray, dropped: np.ndarray, profile: HeadingProfile = HeadingProfile()
 ) -> ReorientationMetrics:
     """Metrics of one trial from samples of time (s), unwrapped heading (rad) and drop flags."""
-    t = np.asarray(time_s, dtype=float)
-    psi = np.asarray(heading_rad_, dtype=float)
-    dropped = np.asarray(dropped, dtype=bool)
-    if not (t.ndim == psi.ndim == dropped.ndim == 1 and t.size == psi.size == dropped.size):
-        raise ValueError(
-            f"time_s, heading_rad, dropped must be 1-D of one length, got {t.shape}, {psi.shape}, {dropped.shape}"
-        )
-    if t.size == 0:
-        raise ValueError("time_s: empty log")
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(psi))):
-        raise ValueError("time_s / heading_rad contain NaN or inf")
-    if np.any(np.diff(t) <= 0):
-        raise ValueError("time_s must be strictly increasing")
+    t, psi, dropped = checked_log(time_s, heading_rad=heading_rad_, dropped=np.asarray(dropped, dtype=bool))
     drop_index = int(np.argmax(dropped)) if dropped.any() else None
     end = drop_index if drop_index is not None else t.size  # samples [0, end) count
     t_in, error = t[:end], np.degrees(psi[:end] - profile.desired_rad(t[:end]))

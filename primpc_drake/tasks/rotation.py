@@ -49,7 +49,7 @@ import numpy as np
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import contact_flags, read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, twist_swing_z
-from primpc_drake.core.time_series import unique_times
+from primpc_drake.core.time_series import checked_log, unique_times
 from primpc_drake.planning.task import Task
 from primpc_drake.primitives.io import load_primitive
 from primpc_drake.primitives.rotation_primitive import CYCLE_GAIT, cycle_for_prism
@@ -186,19 +186,7 @@ def rotation_metrics(
     time_s: np.ndarray, psi_rad: np.ndarray, dropped: np.ndarray, direction: int = 1
 ) -> RotationMetrics:
     """Metrics of one trial from samples of time (s), unwrapped angle (rad), drop flags."""
-    time_s = np.asarray(time_s, dtype=float)
-    psi = np.asarray(psi_rad, dtype=float)
-    dropped = np.asarray(dropped, dtype=bool)
-    if not (time_s.ndim == psi.ndim == dropped.ndim == 1 and time_s.size == psi.size == dropped.size):
-        raise ValueError(
-            f"time_s, psi_rad, dropped must be 1-D of one length, got {time_s.shape}, {psi.shape}, {dropped.shape}"
-        )
-    if time_s.size == 0:
-        raise ValueError("time_s: empty log")
-    if not (np.all(np.isfinite(time_s)) and np.all(np.isfinite(psi))):
-        raise ValueError("time_s / psi_rad contain NaN or inf")
-    if np.any(np.diff(time_s) <= 0):
-        raise ValueError("time_s must be strictly increasing")
+    time_s, psi, dropped = checked_log(time_s, psi_rad=psi_rad, dropped=np.asarray(dropped, dtype=bool))
     if direction not in (1, -1):
         raise ValueError(f"direction must be +1 or -1, got {direction!r}")
 
