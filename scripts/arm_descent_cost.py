@@ -1,10 +1,10 @@
 """Would lowering the palm pay, in the planner's own eyes? From logged states of an
 arm-hand run, roll the twin out 0.5 s holding the logged command, and again with the
-commanded palm 3 / 5 / 7 cm lower (hand command unchanged, or with ``--open-hand`` the
-grasp scene's open posture), and print each term of the task's cost summed over the
+commanded palm 3 / 5 / 7 cm lower (hand command unchanged, or with ``--hand-rad`` 16
+joint targets, ``open`` for the grasp scene's open posture), and print each term of the task's cost summed over the
 horizon, the floor constraint and where the prism ends up (docs/arm_hand.md).
 
-    python scripts/arm_descent_cost.py RUN_FOLDER [--times-s 2,3,4] [--drops-m 0,0.03,0.05,0.07] [--open-hand]
+    python scripts/arm_descent_cost.py RUN [--times-s 2,3,4] [--drops-m 0,0.03,0.05,0.07] [--hand-rad open|Q1,..,Q16]
 """
 
 import argparse
@@ -20,7 +20,7 @@ from primpc_drake.tasks.registry import get_task
 
 
 def descent_costs(
-    run: str, times_s: list[float], drops_m: list[float], open_hand: bool = False, horizon_steps: int = 50
+    run: str, times_s: list[float], drops_m: list[float], hand_rad=None, horizon_steps: int = 50
 ) -> list[str]:
     config = load_simulation_config(f"{run}/config.yaml")
     entry = get_task(config.task)
@@ -39,9 +39,9 @@ def descent_costs(
     for t in times_s:
         row = state[np.searchsorted(state_t, t)]
         u = command[min(np.searchsorted(command_t, t, side="right"), len(command_t) - 1)].copy()
-        if open_hand:
+        if hand_rad is not None:
             low, high = twin.actuator_ctrlrange[hand].T
-            u[hand] = np.clip(np.asarray(OPEN_POSTURE, dtype=float), low, high)
+            u[hand] = np.clip(np.asarray(hand_rad, dtype=float), low, high)
         mujoco.mj_resetData(twin, data)
         data.qpos[:], data.qvel[:] = row[1 : 1 + twin.nq], row[1 + twin.nq : 1 + twin.nq + twin.nv]
         data.mocap_pos[0], data.mocap_quat[0] = u[-7:-4], u[-4:]
@@ -73,8 +73,13 @@ if __name__ == "__main__":
     parser.add_argument("run", help="an arm-hand run folder with signals.npz")
     parser.add_argument("--times-s", default="2,3,4")
     parser.add_argument("--drops-m", default="0,0.03,0.05,0.07")
-    parser.add_argument("--open-hand", action="store_true", help="the hand commanded open, not as logged")
+    parser.add_argument("--hand-rad", default=None, help="hand joint targets instead of the logged: open or 16 values")
     args = parser.parse_args()
     times = [float(v) for v in args.times_s.split(",")]
     drops = [float(v) for v in args.drops_m.split(",")]
-    print("\n".join(descent_costs(args.run, times, drops, args.open_hand)))
+    hand = None
+    if args.hand_rad is not None:
+        hand = OPEN_POSTURE if args.hand_rad == "open" else [float(v) for v in args.hand_rad.split(",")]
+        if len(hand) != 16:
+            parser.error(f"--hand-rad: 16 joint targets (ff, mf, rf, th x 4), got {len(hand)}")
+    print("\n".join(descent_costs(args.run, times, drops, hand)))
