@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from primpc_drake.core.mujoco_sensors import sensor_slice
-from primpc_drake.core.quaternions import quat_from_rotvec, quat_mul, rotate, rotvec_from_quat
+from primpc_drake.core.quaternions import quat_conj, quat_from_rotvec, quat_mul, rotate, rotvec_from_quat
 from primpc_drake.models.arm_hand_task_scene import designed_grasp_in_palm, initial_command
 from primpc_drake.models.grasp_scene import OPEN_POSTURE
 from primpc_drake.models.hex_prism import hex_prism_vertices
@@ -208,6 +208,30 @@ def test_fingertip_term_is_the_squared_gap_to_the_prism_surface(twin):
     np.testing.assert_allclose(
         task.stage_costs(sd) - no_tips.stage_costs(sd), 30.0 * task.error_terms(sd)["tips"], atol=1e-12
     )
+
+
+def test_gated_fingertip_term_fades_with_the_palm_s_distance_from_its_grasp_pose(twin):
+    """tips_gate_m g scales the tips term by exp(-e^2 / g^2), e the palm's distance from
+    its designed grasp pose: 1 there, e^-1 at e = g, ~0 far away."""
+    start = twin.key("home").qpos
+    p_obj, q_obj = start[0:3], start[3:7]
+    grasp_pos, grasp_quat = designed_grasp_in_palm()
+    palm_quat = quat_mul(q_obj, quat_conj(grasp_quat))  # the designed relative orientation
+    palm_at_grasp = p_obj - rotate(palm_quat, grasp_pos)
+    offsets = np.array([[0.0, 0.0, 0.0], [0.03, 0.0, 0.0], [0.0, 0.3, 0.0]])  # world frame, m
+    n = len(offsets)
+    sd = _sensordata(
+        twin, np.tile(p_obj, (n, 1)), np.tile(q_obj, (n, 1)), palm_at_grasp + offsets, np.tile(palm_quat, (n, 1))
+    )
+    for name in ("ff", "mf", "rf", "th"):
+        sd[0, :, sensor_slice(twin, f"{name}_tip_pos")] = p_obj + [0.0, 0.0, 0.06]  # 2 cm above the top
+    ungated = ArmHandTask(twin, ArmHandConfig(w_tips=30.0), start, (grasp_pos, grasp_quat)).error_terms(sd)
+    gated = ArmHandTask(twin, ArmHandConfig(w_tips=30.0, tips_gate_m=0.03), start, (grasp_pos, grasp_quat))
+    terms = gated.error_terms(sd)
+    np.testing.assert_allclose(terms["ee_pos"][0], [0.0, 0.03**2, 0.3**2], atol=1e-9)
+    np.testing.assert_allclose(terms["tips"][0], ungated["tips"][0] * np.exp([0.0, -1.0, -100.0]), rtol=1e-6)
+    with pytest.raises(ValueError, match="tips_gate_m"):
+        ArmHandConfig(tips_gate_m=-0.01)
 
 
 def test_canonical_grasp_is_the_symmetric_copy_nearest_the_start(twin, made):

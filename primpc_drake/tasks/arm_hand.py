@@ -18,7 +18,10 @@ Running cost per simulated step:
   length; 0 on or inside it). With the paper's terms alone closing the fingers changes
   no cost until the prism moves with the palm, and on the joint-level plant the hand
   hovered above the prism without touching it; with ``w_tips 30`` it closes, lifts and
-  holds it (docs/arm_hand.md).
+  holds it (docs/arm_hand.md). ``tips_gate_m`` > 0 scales it by
+  exp(-||p_rel - p_rel_des||^2 / gate^2), so that it counts only as the palm nears its
+  grasp pose: ungated, curling the fingers in the air above or beside the prism pays
+  (a hand that made a fist 5.5 cm beside it, docs/arm_hand.md).
 * Orientation errors are rotation angles (rad); with ``symmetric_orientation`` each is
   the smallest over the prism's 12 symmetries, since a hexagonal prism turned by 60 deg
   *is* the same pose.
@@ -97,6 +100,7 @@ class ArmHandConfig:
     w_ee_pos: float = 10.0
     w_ee_rot: float = 0.5
     w_tips: float = 0.0
+    tips_gate_m: float = 0.0
     target_dx_m: float = 0.0
     target_dy_m: float = -0.20
     target_dz_m: float = 0.10
@@ -104,7 +108,7 @@ class ArmHandConfig:
     floor_constraint: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("w_world_pos", "w_world_rot", "w_ee_pos", "w_ee_rot", "w_tips"):
+        for name in ("w_world_pos", "w_world_rot", "w_ee_pos", "w_ee_rot", "w_tips", "tips_gate_m"):
             value = getattr(self, name)
             if (
                 isinstance(value, bool)
@@ -175,12 +179,17 @@ class ArmHandTask(Task):
         rel_pos = rotate(quat_conj(palm_quat), pos - palm_pos)
         rel_quat = quat_mul(quat_conj(palm_quat), quat)
         sym = self._rotation_symmetries
+        ee_pos = np.sum((rel_pos - self.grasp_pos) ** 2, axis=-1)
+        tips = self.tip_gaps(sensordata, pos, quat)
+        gate = self.config.tips_gate_m
+        if gate > 0:  # the fingertips count only as the palm nears its grasp pose
+            tips = tips * np.exp(-ee_pos / gate**2)
         return {
             "world_pos": np.sum((pos - self.target_pos) ** 2, axis=-1),
             "world_rot": orientation_error(self.q0, quat, sym) ** 2,
-            "ee_pos": np.sum((rel_pos - self.grasp_pos) ** 2, axis=-1),
+            "ee_pos": ee_pos,
             "ee_rot": orientation_error(self.grasp_quat, rel_quat, sym) ** 2,
-            "tips": self.tip_gaps(sensordata, pos, quat),
+            "tips": tips,
         }
 
     def tip_gaps(self, sensordata: np.ndarray, pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
@@ -226,6 +235,7 @@ class ArmHandOptions(HandSpaceOptions):
     w_ee_pos: float = ArmHandConfig.w_ee_pos
     w_ee_rot: float = ArmHandConfig.w_ee_rot
     w_tips: float = ArmHandConfig.w_tips
+    tips_gate_m: float = ArmHandConfig.tips_gate_m
     target_dx_m: float = ArmHandConfig.target_dx_m
     target_dy_m: float = ArmHandConfig.target_dy_m
     target_dz_m: float = ArmHandConfig.target_dz_m
@@ -292,6 +302,7 @@ class ArmHandOptions(HandSpaceOptions):
             w_ee_pos=self.w_ee_pos,
             w_ee_rot=self.w_ee_rot,
             w_tips=self.w_tips,
+            tips_gate_m=self.tips_gate_m,
             target_dx_m=self.target_dx_m,
             target_dy_m=self.target_dy_m,
             target_dz_m=self.target_dz_m,
