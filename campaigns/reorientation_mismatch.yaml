@@ -1,11 +1,16 @@
 # Does the rollout drop constraint prevent drops when the twin is wrong? Heading
 # reorientation (joint-space sampling, as in the paper) with the plant's prism slipperier
-# and heavier than the twin believes (friction x0.5, mass x1.5: the hardest pair of
-# campaigns/robustness.yaml), with and without the constraint, realistic sensing.
-# With a perfect twin the constraint has nothing to prevent (results/quick: 3/3 vs 3/3).
-# One 30 deg cycle at the paper's 6 deg/s (5 s sweep, 1.5 s hold each way: 13 s, run
-# 13.5 s) instead of the paper's 60 deg x 2 cycles (52 s), to fit 2 cores; 5 trials per
-# arm on seeds 400-404, placements within a 2.5 cm disc. Run, resume and report:
+# and heavier than the twin believes (friction x0.5, mass x1.5: the hardest pair of the
+# paper's +-50 % and of campaigns/robustness.yaml), with and without the constraint,
+# realistic sensing. With a perfect twin the constraint has nothing to prevent
+# (results/quick: 3/3 vs 3/3).
+# - mild_*: one 30 deg cycle at the paper's 6 deg/s (5 s sweeps, 1.5 s holds: 13 s). One
+#   trial each: bit-identical runs (no rollout the constraint rejects ever mattered), so
+#   more trials of it measure nothing.
+# - fast60_*: the paper's 60 deg at twice its rate (5 s sweeps, 12 deg/s), one cycle:
+#   13 s, run 13.5 s; 5 trials per arm on seeds 400-404, placements within a 2.5 cm disc.
+#   Without the constraint first, so that a stopped campaign shows whether drops happen.
+# The paper's 60 deg x 2 cycles at 6 deg/s (52 s per trial) does not fit 2 cores.
 #
 #   scripts/run_campaign_committing.sh campaigns/reorientation_mismatch.yaml results/reorientation_mismatch --workers 1
 #   primpc campaign report results/reorientation_mismatch
@@ -35,18 +40,31 @@ base:
   logging: {plots: false, replay: false}
 
 conditions:
-  - {name: mismatch_constraint, label: "With constraint, plant friction x0.5, mass x1.5", task: reorientation,
+  - {name: mismatch_constraint, label: "With constraint, 30 deg at 6 deg/s", task: reorientation, trials: 1,
      plant_friction_scale: 0.5, plant_mass_scale: 1.5,
      task_options: {drop_constraint: true, amplitude_deg: 30.0, sweep_s: 5.0, hold_s: 1.5, cycles: 1},
      paper: "8/10 complete (hardware)"}
-  - {name: mismatch_no_constraint, label: "Without constraint, plant friction x0.5, mass x1.5", task: reorientation,
+  - {name: mismatch_no_constraint, label: "Without constraint, 30 deg at 6 deg/s", task: reorientation, trials: 1,
      plant_friction_scale: 0.5, plant_mass_scale: 1.5,
      task_options: {drop_constraint: false, amplitude_deg: 30.0, sweep_s: 5.0, hold_s: 1.5, cycles: 1},
      paper: "3/10 complete (hardware)"}
+  - {name: fast60_no_constraint, label: "Without constraint, 60 deg at 12 deg/s", task: reorientation,
+     plant_friction_scale: 0.5, plant_mass_scale: 1.5,
+     task_options: {drop_constraint: false, amplitude_deg: 60.0, sweep_s: 5.0, hold_s: 1.5, cycles: 1},
+     paper: "3/10 complete (hardware, 6 deg/s)"}
+  - {name: fast60_constraint, label: "With constraint, 60 deg at 12 deg/s", task: reorientation,
+     plant_friction_scale: 0.5, plant_mass_scale: 1.5,
+     task_options: {drop_constraint: true, amplitude_deg: 60.0, sweep_s: 5.0, hold_s: 1.5, cycles: 1},
+     paper: "8/10 complete (hardware, 6 deg/s)"}
 
 experiments:
-  - name: reorientation
+  - name: reorientation_mild
     kind: reorientation
-    title: "Reorientation with a wrong twin: with and without the rollout constraint (realistic sensing)"
+    title: "Reorientation with a wrong twin, 30 deg at 6 deg/s: with and without the rollout constraint"
     reference: mismatch_constraint
     conditions: [mismatch_constraint, mismatch_no_constraint]
+  - name: reorientation_fast60
+    kind: reorientation
+    title: "Reorientation with a wrong twin, 60 deg at 12 deg/s: with and without the rollout constraint"
+    reference: fast60_constraint
+    conditions: [fast60_constraint, fast60_no_constraint]
