@@ -9,7 +9,8 @@ committed=-1
 commit() {
   local finished
   finished=$(find "$out" -name trial.json 2>/dev/null | wc -l)
-  [ "$finished" -eq "$committed" ] && return
+  # No new trial: nothing to commit, except at the end (the final report).
+  [ "$finished" -eq "$committed" ] && [ "${1:-}" != final ] && return
   # The campaign's own files and finished trials only: a running trial's folder (its
   # log so far) stays out of git until its trial.json exists.
   find "$out" -maxdepth 1 -type f -exec git add -- {} + 2>/dev/null
@@ -27,5 +28,5 @@ trap 'kill -TERM $run 2>/dev/null' INT TERM
 while kill -0 "$run" 2>/dev/null; do sleep 120; [ "$(find "$out" -name trial.json | wc -l)" -gt 0 ] && commit; done
 wait "$run"; status=$?
 primpc campaign report "$out" >/dev/null 2>&1 || true
-commit
+commit final
 exit $status
