@@ -78,7 +78,7 @@ base:
 conditions:
 - duration_s: null
   group: ''
-  label: With constraint, plant friction x0.5, mass x1.5
+  label: With constraint, 30 deg at 6 deg/s
   name: mismatch_constraint
   num_samples: null
   object_af_m: null
@@ -88,14 +88,14 @@ conditions:
   task: reorientation
   task_options: {amplitude_deg: 30.0, cycles: 1.0, drop_constraint: true, hold_s: 1.5,
     sweep_s: 5.0}
-  trials: null
+  trials: 1
   twin_ensemble: null
   twin_friction_scale: 1.0
   twin_mass_scale: 1.0
   vary_placement: true
 - duration_s: null
   group: ''
-  label: Without constraint, plant friction x0.5, mass x1.5
+  label: Without constraint, 30 deg at 6 deg/s
   name: mismatch_no_constraint
   num_samples: null
   object_af_m: null
@@ -104,6 +104,40 @@ conditions:
   plant_mass_scale: 1.5
   task: reorientation
   task_options: {amplitude_deg: 30.0, cycles: 1.0, drop_constraint: false, hold_s: 1.5,
+    sweep_s: 5.0}
+  trials: 1
+  twin_ensemble: null
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: true
+- duration_s: null
+  group: ''
+  label: Without constraint, 60 deg at 12 deg/s
+  name: fast60_no_constraint
+  num_samples: null
+  object_af_m: null
+  paper: 3/10 complete (hardware, 6 deg/s)
+  plant_friction_scale: 0.5
+  plant_mass_scale: 1.5
+  task: reorientation
+  task_options: {amplitude_deg: 60.0, cycles: 1.0, drop_constraint: false, hold_s: 1.5,
+    sweep_s: 5.0}
+  trials: null
+  twin_ensemble: null
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: true
+- duration_s: null
+  group: ''
+  label: With constraint, 60 deg at 12 deg/s
+  name: fast60_constraint
+  num_samples: null
+  object_af_m: null
+  paper: 8/10 complete (hardware, 6 deg/s)
+  plant_friction_scale: 0.5
+  plant_mass_scale: 1.5
+  task: reorientation
+  task_options: {amplitude_deg: 60.0, cycles: 1.0, drop_constraint: true, hold_s: 1.5,
     sweep_s: 5.0}
   trials: null
   twin_ensemble: null
@@ -117,11 +151,18 @@ duration_s: 13.5
 experiments:
 - conditions: [mismatch_constraint, mismatch_no_constraint]
   kind: reorientation
-  name: reorientation
+  name: reorientation_mild
   pooled: []
   reference: mismatch_constraint
-  title: 'Reorientation with a wrong twin: with and without the rollout constraint
-    (realistic sensing)'
+  title: 'Reorientation with a wrong twin, 30 deg at 6 deg/s: with and without the
+    rollout constraint'
+- conditions: [fast60_constraint, fast60_no_constraint]
+  kind: reorientation
+  name: reorientation_fast60
+  pooled: []
+  reference: fast60_constraint
+  title: 'Reorientation with a wrong twin, 60 deg at 12 deg/s: with and without the
+    rollout constraint'
 name: reorientation_mismatch
 placement_radius_m: 0.0125
 seed: 400
