@@ -122,7 +122,7 @@ conditions:
   task: reorientation
   task_options: {amplitude_deg: 60.0, cycles: 1.0, drop_constraint: false, hold_s: 1.5,
     sweep_s: 5.0}
-  trials: null
+  trials: 1
   twin_ensemble: null
   twin_friction_scale: 1.0
   twin_mass_scale: 1.0
@@ -139,14 +139,48 @@ conditions:
   task: reorientation
   task_options: {amplitude_deg: 60.0, cycles: 1.0, drop_constraint: true, hold_s: 1.5,
     sweep_s: 5.0}
+  trials: 1
+  twin_ensemble: null
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: true
+- duration_s: null
+  group: ''
+  label: Without constraint, 60 deg at 12 deg/s, friction x0.3, mass x2
+  name: stress60_no_constraint
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 0.3
+  plant_mass_scale: 2.0
+  task: reorientation
+  task_options: {amplitude_deg: 60.0, cycles: 1.0, drop_constraint: false, hold_s: 1.5,
+    sweep_s: 5.0}
   trials: null
   twin_ensemble: null
   twin_friction_scale: 1.0
   twin_mass_scale: 1.0
   vary_placement: true
-description: Reorientation (30 deg, one cycle) with and without the rollout drop constraint,
-  plant friction x0.5 and mass x1.5 against a nominal twin, realistic sensing, 5 trials
-  each.
+- duration_s: null
+  group: ''
+  label: With constraint, 60 deg at 12 deg/s, friction x0.3, mass x2
+  name: stress60_constraint
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 0.3
+  plant_mass_scale: 2.0
+  task: reorientation
+  task_options: {amplitude_deg: 60.0, cycles: 1.0, drop_constraint: true, hold_s: 1.5,
+    sweep_s: 5.0}
+  trials: null
+  twin_ensemble: null
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: true
+description: Reorientation (one cycle, 30 or 60 deg) with and without the rollout
+  drop constraint, plant friction x0.5 and mass x1.5 (and x0.3 / x2 beyond the paper's
+  range) against a nominal twin, realistic sensing.
 duration_s: 13.5
 experiments:
 - conditions: [mismatch_constraint, mismatch_no_constraint]
@@ -163,6 +197,13 @@ experiments:
   reference: fast60_constraint
   title: 'Reorientation with a wrong twin, 60 deg at 12 deg/s: with and without the
     rollout constraint'
+- conditions: [stress60_constraint, stress60_no_constraint]
+  kind: reorientation
+  name: reorientation_stress60
+  pooled: []
+  reference: stress60_constraint
+  title: Reorientation beyond the paper's mismatch (friction x0.3, mass x2), 60 deg
+    at 12 deg/s
 name: reorientation_mismatch
 placement_radius_m: 0.0125
 seed: 400
