@@ -38,11 +38,14 @@ base:
 
 conditions:
   - {name: grasp_ours, label: "Ours (w_height 100)", group: Ours, task: grasp, vary_placement: false,
-     task_options: {action_space: primitive, w_height: 100.0}, paper: "9/10"}
+     task_options: {action_space: primitive, w_height: 100.0, residual_explore_rad: 1.0, residual_refine_rad: 0.1},
+     paper: "9/10"}
   - {name: grasp_noprim, label: "No primitive (w_height 100)", group: No primitive, task: grasp,
-     vary_placement: false, task_options: {action_space: joint, w_height: 100.0}, paper: "0/10"}
+     vary_placement: false, task_options: {action_space: joint, w_height: 100.0, residual_explore_rad: 1.0, residual_refine_rad: 0.1},
+     paper: "0/10"}
   - {name: grasp_ours_paper_w, label: "Ours (paper weights 10 / 1)", group: Ours, task: grasp, trials: 5,
-     vary_placement: false, task_options: {action_space: primitive}, paper: "9/10 (the paper's cost)"}
+     vary_placement: false, task_options: {action_space: primitive, w_height: 10.0, w_rot: 1.0, residual_explore_rad: 1.0,
+     residual_refine_rad: 0.1}, paper: "9/10 (the paper's cost)"}
 
 experiments:
   - name: grasp

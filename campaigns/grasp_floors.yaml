@@ -34,11 +34,12 @@ base:
 
 conditions:
   - {name: floors_1.0, label: "Ours, residual floors 1.0 / 0.1 (paper)", group: Ours, task: grasp, vary_placement: false,
-     task_options: {action_space: primitive, w_height: 100.0}}
+     task_options: {action_space: primitive, w_height: 100.0, residual_explore_rad: 1.0, residual_refine_rad: 0.1}}
   - {name: floors_0.3, label: "Ours, residual floors 0.3 / 0.03", group: Ours, task: grasp, vary_placement: false,
      task_options: {action_space: primitive, w_height: 100.0, residual_explore_rad: 0.3, residual_refine_rad: 0.03}}
   - {name: noprim_floors_1.0, label: "No primitive, std floors 1.0 / 0.1", group: No primitive, task: grasp,
-     vary_placement: false, task_options: {action_space: joint, w_height: 100.0}}
+     vary_placement: false,
+     task_options: {action_space: joint, w_height: 100.0, residual_explore_rad: 1.0, residual_refine_rad: 0.1}}
   - {name: noprim_floors_0.3, label: "No primitive, std floors 0.3 / 0.03", group: No primitive, task: grasp,
      vary_placement: false,
      task_options: {action_space: joint, w_height: 100.0, residual_explore_rad: 0.3, residual_refine_rad: 0.03}}

@@ -77,7 +77,8 @@ conditions:
   - {name: grasp_noprim, label: "No primitive (w_height 100)", group: No primitive, task: grasp, trials: 3,
      duration_s: 4.0, vary_placement: false, task_options: {action_space: joint, w_height: 100.0}, paper: "0/10"}
   - {name: grasp_ours_paper_w, label: "Ours (paper weights 10 / 1)", group: Ours, task: grasp, trials: 3,
-     duration_s: 4.0, vary_placement: false, task_options: {action_space: primitive}}
+     duration_s: 4.0, vary_placement: false,
+     task_options: {action_space: primitive, w_height: 10.0, w_rot: 1.0, residual_explore_rad: 1.0, residual_refine_rad: 0.1}}
   # -- reorientation (the task samples in joint space, as in the paper) ---------------------
   # A one-cycle, 20 deg sequence at the paper's 6 deg/s (3.5 s sweep, 1 s hold each way:
   # 9 s, run 9.5 s) so that a short trial can complete it; paper.yaml runs the full 60 deg x 2 cycles.

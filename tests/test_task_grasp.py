@@ -101,7 +101,8 @@ def test_primitive_space_spans_flexion_and_leaves_abduction_to_the_residual(twin
     assert no_residual.dim == no_residual.primitive.dim
     _, joint = make_grasp(twin, GraspOptions(action_space="joint"))
     assert isinstance(joint, JointSpace) and joint.dim == 16
-    np.testing.assert_allclose(joint.floors()[0], 1.0)
+    np.testing.assert_allclose(joint.floors()[0], 0.3)  # the grasp's measured floors, 0.3 / 0.03 rad
+    np.testing.assert_allclose(joint.floors()[1], 0.03)
     # Grasping keeps the clamp latch by default (tasks.action_space_options); the option reaches the space.
     assert space.absorb_clamp is False
     assert make_grasp(twin, GraspOptions(absorb_clamp=True))[1].absorb_clamp is True
@@ -137,7 +138,7 @@ def test_a_primitive_over_other_joints_is_refused(twin, tmp_path):
     [
         ({"w_height": -1.0}, "w_height"),
         ({"action_space": "free"}, "action_space"),
-        ({"residual_explore_rad": 0.05}, "residual_explore_rad"),
+        ({"residual_explore_rad": 0.02}, "residual_explore_rad"),  # below the refine floor 0.03
         ({"coef_refine_scale": 0.0}, "coef_refine_scale"),
         ({"success_lift_m": float("nan")}, "success_lift_m"),
         ({"absorb_clamp": 1.0}, "absorb_clamp"),

@@ -109,14 +109,20 @@ class GraspTask(Task):
 class GraspOptions(HandSpaceOptions):
     """Everything ``primpc sim grasp`` can be told (``task_options``); units in the names.
 
-    Floors as the paper's: residual (or joint) 1.0 / 0.1 rad, primitive coefficients
-    1.0 / 0.3 times each coefficient's range in the extraction data.
+    Defaults measured here, not the paper's (docs/experiments.md, ``results/grasp`` and
+    ``results/grasp_floors``): ``w_height`` 100 (the paper's 10 / 1 lifted 0/5: closing
+    on a standing prism tilts it before the lift pays), residual (or joint) floors 0.3 /
+    0.03 rad (the paper's 1.0 / 0.1 knock the standing prism over more often: lifted and
+    held 8-9/10 against 6/10 over seeds 300-309). Coefficient floors as the paper's: 1.0 /
+    0.3 times each coefficient's range in the extraction data.
     """
 
-    w_height: float = GraspConfig.w_height
+    w_height: float = 100.0
     w_rot: float = GraspConfig.w_rot
     lift_target_m: float = GraspConfig.lift_target_m
     success_lift_m: float = 0.05  # metrics: lowest point of the prism this far above the table
+    residual_explore_rad: float = 0.3
+    residual_refine_rad: float = 0.03
     # HandSpaceOptions: action_space, primitive_file, floors; absorb_clamp off: a closed
     # grasp latches (tasks.action_space_options).
 

@@ -86,7 +86,8 @@ conditions:
   plant_friction_scale: 1.0
   plant_mass_scale: 1.0
   task: grasp
-  task_options: {action_space: primitive, w_height: 100.0}
+  task_options: {action_space: primitive, residual_explore_rad: 1.0, residual_refine_rad: 0.1,
+    w_height: 100.0}
   trials: null
   twin_ensemble: null
   twin_friction_scale: 1.0
@@ -102,7 +103,8 @@ conditions:
   plant_friction_scale: 1.0
   plant_mass_scale: 1.0
   task: grasp
-  task_options: {action_space: joint, w_height: 100.0}
+  task_options: {action_space: joint, residual_explore_rad: 1.0, residual_refine_rad: 0.1,
+    w_height: 100.0}
   trials: null
   twin_ensemble: null
   twin_friction_scale: 1.0
@@ -118,7 +120,8 @@ conditions:
   plant_friction_scale: 1.0
   plant_mass_scale: 1.0
   task: grasp
-  task_options: {action_space: primitive}
+  task_options: {action_space: primitive, residual_explore_rad: 1.0, residual_refine_rad: 0.1,
+    w_height: 10.0, w_rot: 1.0}
   trials: 5
   twin_ensemble: null
   twin_friction_scale: 1.0
