@@ -45,6 +45,11 @@ conditions:
      task_options: {action_space: joint, w_height: 100.0, residual_explore_rad: 0.3, residual_refine_rad: 0.03}}
 
 experiments:
+  - name: grasp_defaults
+    kind: grasp
+    title: "Grasp and lift at the defaults (floors 0.3 / 0.03, w_height 100): Ours vs No primitive (realistic sensing)"
+    reference: floors_0.3
+    conditions: [floors_0.3, noprim_floors_0.3]
   - name: grasp_floors
     kind: grasp
     title: "Grasp and lift: residual floors (realistic sensing)"
