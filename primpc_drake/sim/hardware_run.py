@@ -483,10 +483,11 @@ def run_soak(
     jitter = driver.get("command_period_jitter_s", {})
     emulator = metrics.get("emulator", {})
     # A fault is spurious unless the emulated hand really went silent past the watchdog
-    # (its own host thread stalled): then the driver was right to stop.
+    # (its own host thread stalled) and the driver stopped for that: it was right to.
     hand_gap_s = emulator.get("stream_gap_max_s", 0.0)
     faulted = result.status != "completed"
-    hand_went_silent = faulted and hand_gap_s * 1e3 > position_timeout_ms
+    watchdog_fault = "no position frames" in ((driver.get("fault") or {}).get("message") or "")
+    hand_went_silent = faulted and watchdog_fault and hand_gap_s * 1e3 > position_timeout_ms
     return {
         "machine": machine_line(),
         "load_average": os.getloadavg(),
