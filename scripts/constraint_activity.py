@@ -1,0 +1,64 @@
+"""How often the planner's rollouts break the task's constraint, seen from a logged run:
+at each of the given times, the twin's state from the run's estimate, a cold planner
+(the run's task, action space and planner settings, warm-started at the logged command)
+updated a few times, and the share of its rollouts the constraint stopped
+(``PlannerStats.num_violated``, divergences included). With the constraint off the same rollouts run on, so this is
+what the ``drop_constraint`` switch acts on (docs/robustness.md).
+
+    python scripts/constraint_activity.py RUN_FOLDER [--times-s 1,2,3,4,5] [--updates 3]
+"""
+
+import argparse
+import dataclasses
+
+import mujoco
+import numpy as np
+
+from primpc_drake.diagrams.config import load_simulation_config
+from primpc_drake.diagrams.simulation import scene_model
+from primpc_drake.planning.planner import SamplingPlanner
+from primpc_drake.tasks.registry import get_task
+
+
+def constraint_activity(run: str, times_s: list[float], updates: int) -> list[str]:
+    config = load_simulation_config(f"{run}/config.yaml")
+    entry = get_task(config.task)
+    twin = scene_model(entry, config, config.twin)
+    options = dict(config.task_options)
+    if "drop_constraint" in options:
+        options["drop_constraint"] = True  # count what the constraint would stop
+    task, space = entry.make(twin, options)
+    signals = np.load(f"{run}/signals.npz")
+    est_t, est = signals["estimate.time_s"], signals["estimate.data"]
+    command_t, command = signals["command.time_s"], signals["command.data"]
+    planner_config = config.controller.planner.planner_config(config.seed)
+    data = mujoco.MjData(twin)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    lines = [f"t (s) | rollouts stopped by the constraint, of {planner_config.num_samples}, per update"]
+    with SamplingPlanner(twin, task, space, dataclasses.replace(planner_config, seed=config.seed)) as planner:
+        for t in times_s:
+            row = est[min(np.searchsorted(est_t, t), len(est_t) - 1)]
+            u = command[min(np.searchsorted(command_t, t, side="right"), len(command_t) - 1)]
+            mujoco.mj_resetData(twin, data)
+            data.time = t
+            data.qpos[:], data.qvel[:] = row[1 : 1 + twin.nq], row[1 + twin.nq : 1 + twin.nq + twin.nv]
+            data.ctrl[:] = u[: twin.nu]
+            mujoco.mj_forward(twin, data)
+            state = np.empty(mujoco.mj_stateSize(twin, spec))
+            mujoco.mj_getState(twin, data, state, spec)
+            planner.reset(t, u)
+            counts = []
+            for k in range(updates):
+                planner.update(t + 0.01 * k, state)
+                counts.append(planner.last_stats.num_violated)
+            lines.append(f"{t:.2f} | {counts}")
+    return lines
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", help="a run folder with signals.npz (reorientation, grasp, rotation)")
+    parser.add_argument("--times-s", default="1,2,3,4,5")
+    parser.add_argument("--updates", type=int, default=3)
+    args = parser.parse_args()
+    print("\n".join(constraint_activity(args.run, [float(v) for v in args.times_s.split(",")], args.updates)))
