@@ -67,6 +67,11 @@ conditions:
   - {name: stress60_constraint, label: "With constraint, 60 deg at 12 deg/s, friction x0.3, mass x2",
      task: reorientation, plant_friction_scale: 0.3, plant_mass_scale: 2.0,
      task_options: {drop_constraint: true, amplitude_deg: 60.0, sweep_s: 5.0, hold_s: 1.5, cycles: 1}}
+  # Robust rollouts (planning.ensemble): N spread over 4 randomised twins, mean risk; a
+  # rollout that drops in any twin is infeasible, so a slip the nominal twin misses can count.
+  - {name: stress60_ensemble_constraint, label: "With constraint, 4 twins, 60 deg at 12 deg/s, friction x0.3, mass x2",
+     task: reorientation, plant_friction_scale: 0.3, plant_mass_scale: 2.0, twin_ensemble: {num_twins: 4, risk: mean},
+     task_options: {drop_constraint: true, amplitude_deg: 60.0, sweep_s: 5.0, hold_s: 1.5, cycles: 1}}
 
 experiments:
   - name: reorientation_mild
@@ -83,4 +88,4 @@ experiments:
     kind: reorientation
     title: "Reorientation beyond the paper's mismatch (friction x0.3, mass x2), 60 deg at 12 deg/s"
     reference: stress60_constraint
-    conditions: [stress60_constraint, stress60_no_constraint]
+    conditions: [stress60_constraint, stress60_no_constraint, stress60_ensemble_constraint]
