@@ -178,6 +178,30 @@ conditions:
   twin_friction_scale: 1.0
   twin_mass_scale: 1.0
   vary_placement: true
+- duration_s: null
+  group: ''
+  label: With constraint, 4 twins, 60 deg at 12 deg/s, friction x0.3, mass x2
+  name: stress60_ensemble_constraint
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 0.3
+  plant_mass_scale: 2.0
+  task: reorientation
+  task_options: {amplitude_deg: 60.0, cycles: 1.0, drop_constraint: true, hold_s: 1.5,
+    sweep_s: 5.0}
+  trials: null
+  twin_ensemble:
+    cvar_fraction: 0.25
+    friction_scale_range: [0.5, 1.5]
+    mass_scale_range: [0.5, 1.5]
+    num_twins: 4
+    object_af_spread_m: 0.0
+    risk: mean
+    seed: 0
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: true
 description: Reorientation (one cycle, 30 or 60 deg) with and without the rollout
   drop constraint, plant friction x0.5 and mass x1.5 (and x0.3 / x2 beyond the paper's
   range) against a nominal twin, realistic sensing.
@@ -197,7 +221,7 @@ experiments:
   reference: fast60_constraint
   title: 'Reorientation with a wrong twin, 60 deg at 12 deg/s: with and without the
     rollout constraint'
-- conditions: [stress60_constraint, stress60_no_constraint]
+- conditions: [stress60_constraint, stress60_no_constraint, stress60_ensemble_constraint]
   kind: reorientation
   name: reorientation_stress60
   pooled: []
