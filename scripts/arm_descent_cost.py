@@ -13,22 +13,15 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from primpc_drake.diagrams.config import load_simulation_config
-from primpc_drake.diagrams.simulation import scene_model
 from primpc_drake.models.grasp_scene import OPEN_POSTURE
-from primpc_drake.tasks.registry import get_task
+from primpc_drake.sim.run_folder import load_run_twin
 
 
 def descent_costs(
     run: str, times_s: list[float], drops_m: list[float], hand_rad=None, horizon_steps: int = 50
 ) -> list[str]:
-    config = load_simulation_config(f"{run}/config.yaml")
-    entry = get_task(config.task)
-    twin = scene_model(entry, config, config.twin)
-    task, space = entry.make(twin, config.task_options)
-    signals = np.load(f"{run}/signals.npz")
-    state_t, state = signals["true_state.time_s"], signals["true_state.data"]
-    command_t, command = signals["command.time_s"], signals["command.data"]
+    _, _, twin, task, space, signals = load_run_twin(run)
+    (state_t, state), (command_t, command) = signals["true_state"], signals["command"]
     hand = [i for i in range(twin.nu) if twin.actuator(i).name.startswith("hand/")]
     data = mujoco.MjData(twin)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS

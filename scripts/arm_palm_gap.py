@@ -13,23 +13,16 @@ import json
 import mujoco
 import numpy as np
 
-from primpc_drake.diagrams.config import load_simulation_config
-from primpc_drake.diagrams.simulation import scene_model
-from primpc_drake.tasks.registry import get_task
+from primpc_drake.sim.run_folder import load_run_twin
 
 WINDOW_EVERY_S = 0.25
 
 
 def palm_gap(run: str, timeconsts_s: list[float], window_s: float) -> list[dict]:
-    config = load_simulation_config(f"{run}/config.yaml")
+    config, _, twin, _, space, signals = load_run_twin(run)
     if config.task != "arm-hand":
         raise SystemExit(f"{run}: a {config.task!r} run, not arm-hand")
-    entry = get_task(config.task)
-    twin = scene_model(entry, config, config.twin)
-    _, space = entry.make(twin, config.task_options)
-    signals = np.load(f"{run}/signals.npz")
-    state_t, state = signals["true_state.time_s"], signals["true_state.data"]
-    command_t, command = signals["command.time_s"], signals["command.data"]
+    (state_t, state), (command_t, command) = signals["true_state"], signals["command"]
     nq, palm = twin.nq, twin.body("hand/palm").id
     sim_t = state[:, 0]
     rows = []

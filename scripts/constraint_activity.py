@@ -15,22 +15,16 @@ import mujoco
 import numpy as np
 
 from primpc_drake.diagrams.config import load_simulation_config
-from primpc_drake.diagrams.simulation import scene_model
 from primpc_drake.planning.planner import SamplingPlanner
-from primpc_drake.tasks.registry import get_task
+from primpc_drake.sim.run_folder import load_run_twin
 
 
 def constraint_activity(run: str, times_s: list[float], updates: int) -> list[str]:
-    config = load_simulation_config(f"{run}/config.yaml")
-    entry = get_task(config.task)
-    twin = scene_model(entry, config, config.twin)
-    options = dict(config.task_options)
+    options = dict(load_simulation_config(f"{run}/config.yaml").task_options)
     if "drop_constraint" in options:
         options["drop_constraint"] = True  # count what the constraint would stop
-    task, space = entry.make(twin, options)
-    signals = np.load(f"{run}/signals.npz")
-    est_t, est = signals["estimate.time_s"], signals["estimate.data"]
-    command_t, command = signals["command.time_s"], signals["command.data"]
+    config, _, twin, task, space, signals = load_run_twin(run, options)
+    (est_t, est), (command_t, command) = signals["estimate"], signals["command"]
     planner_config = config.controller.planner.planner_config(config.seed)
     data = mujoco.MjData(twin)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS

@@ -152,3 +152,19 @@ def read_signals(run_dir: str | pathlib.Path) -> Signals:
     with np.load(pathlib.Path(run_dir) / "signals.npz") as z:
         names = sorted({key.rsplit(".", 1)[0] for key in z.files})
         return {name: (z[f"{name}.time_s"], z[f"{name}.data"]) for name in names}
+
+
+def load_run_twin(run_dir: str | pathlib.Path, task_options: dict | None = None):
+    """(config, task entry, twin model, task, action space, signals) of a run folder: the
+    planner's twin and task as the run built them, ``task_options`` replacing the run's;
+    for probes that replay a logged run through the planner's model."""
+    from primpc_drake.diagrams.config import load_simulation_config
+    from primpc_drake.diagrams.simulation import scene_model
+    from primpc_drake.tasks.registry import get_task
+
+    run_dir = pathlib.Path(run_dir)
+    config = load_simulation_config(run_dir / "config.yaml")
+    entry = get_task(config.task)
+    twin = scene_model(entry, config, config.twin)
+    task, space = entry.make(twin, config.task_options if task_options is None else task_options)
+    return config, entry, twin, task, space, read_signals(run_dir)
