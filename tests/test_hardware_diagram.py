@@ -21,6 +21,7 @@ from pydrake.systems.analysis import Simulator, SimulatorStatus
 from primpc_drake.cli.hardware import add_hardware_parser
 from primpc_drake.diagrams import controller as controller_module
 from primpc_drake.diagrams import hardware as hardware_module
+from primpc_drake.diagrams import live_view as live_view_module
 from primpc_drake.diagrams import simulation as simulation_module
 from primpc_drake.diagrams.config import ControllerConfig, PlannerSettings, SimulationConfig, config_from_yaml
 from primpc_drake.diagrams.hardware import (
@@ -81,9 +82,11 @@ def status_of(hw, root_context) -> dict[str, float]:
 
 
 def test_the_controller_subdiagram_is_the_one_the_simulation_builds(monkeypatch):
-    # One function builds both: the hardware module uses the controller module's builder.
-    assert hardware_module.build_controller_diagram is controller_module.build_controller_diagram
-    assert simulation_module.build_controller_diagram is controller_module.build_controller_diagram
+    # One function builds both: both diagrams add their controller with live_view.add_controller,
+    # which calls the controller module's builder.
+    assert hardware_module.add_controller is live_view_module.add_controller
+    assert simulation_module.add_controller is live_view_module.add_controller
+    assert live_view_module.build_controller_diagram is controller_module.build_controller_diagram
     calls = []
     original = controller_module.build_controller_diagram
 
@@ -92,8 +95,7 @@ def test_the_controller_subdiagram_is_the_one_the_simulation_builds(monkeypatch)
         calls.append((args, kwargs, parts))
         return parts
 
-    monkeypatch.setattr(hardware_module, "build_controller_diagram", spy)
-    monkeypatch.setattr(simulation_module, "build_controller_diagram", spy)
+    monkeypatch.setattr(live_view_module, "build_controller_diagram", spy)
     sim = simulation_module.build_simulation_diagram(SimulationConfig(controller=ControllerConfig(planner=TINY)))
     hw = build_hardware_diagram(tiny_config())
     try:
