@@ -100,6 +100,22 @@ def test_fault_table_every_kind_detected_and_torque_off_within_its_bound(tmp_pat
     assert all(row["pwm_limit_violations"] == 0 for row in rows)
 
 
+@pytest.mark.parametrize(
+    ("fault_kind", "gap_s", "silent"),
+    [
+        ("position_timeout", 0.0106, True),  # the hand really went quiet 10.6 ms: the driver was right
+        ("position_timeout", 0.0041, False),  # the hand streamed; the driver faulted anyway: spurious
+        ("frozen_encoder", 0.0106, False),  # another rule fired: not the silence's doing
+        (None, 0.0106, False),
+    ],
+)
+def test_a_soak_fault_is_the_hands_silence_only_on_the_watchdog_past_its_limit(fault_kind, gap_s, silent):
+    from primpc_drake.sim.hardware_run import hand_silence_faulted
+
+    driver = {"fault": {"kind": fault_kind, "message": "..."}}
+    assert hand_silence_faulted(driver, {"stream_gap_max_s": gap_s}, position_timeout_ms=10.0) is silent
+
+
 @pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_soak_20_s_planner_n350_10ms_watchdog_no_spurious_fault():

@@ -452,6 +452,14 @@ def format_process_report(metrics: dict) -> str:
 SOAK_TARGETS = {"spurious_faults": 0, "command_jitter_p99_s": 0.001, "command_jitter_max_s": 0.003}
 
 
+def hand_silence_faulted(driver_report: dict, emulator_report: dict, position_timeout_ms: float) -> bool:
+    """Whether the driver stopped on its position watchdog because the emulated hand really
+    went silent past it (its own host thread stalled; ``stream_gap_max_s``): the driver was
+    right to stop, so the fault is not spurious."""
+    watchdog = (driver_report.get("fault") or {}).get("kind") == "position_timeout"
+    return watchdog and emulator_report.get("stream_gap_max_s", 0.0) * 1e3 > position_timeout_ms
+
+
 def run_soak(
     seconds: float = 600.0,
     num_samples: int = 350,
@@ -482,12 +490,9 @@ def run_soak(
     driver = metrics.get("driver", {})
     jitter = driver.get("command_period_jitter_s", {})
     emulator = metrics.get("emulator", {})
-    # A fault is spurious unless the emulated hand really went silent past the watchdog
-    # (its own host thread stalled) and the driver stopped for that: it was right to.
     hand_gap_s = emulator.get("stream_gap_max_s", 0.0)
     faulted = result.status != "completed"
-    watchdog_fault = "no position frames" in ((driver.get("fault") or {}).get("message") or "")
-    hand_went_silent = faulted and watchdog_fault and hand_gap_s * 1e3 > position_timeout_ms
+    hand_went_silent = faulted and hand_silence_faulted(driver, emulator, position_timeout_ms)
     return {
         "machine": machine_line(),
         "load_average": os.getloadavg(),
@@ -518,6 +523,11 @@ def format_soak_report(report: dict) -> str:
     e = report["emulator_tick_lateness_s"] or {}
     floor = report["machine_wakeup_floor_s"]
     load = ", ".join(f"{v:.1f}" for v in report["load_average"])
+    silence = (
+        f"not spurious: the emulated hand itself sent no positions for {_ms(report['hand_stream_gap_max_s'])} "
+        f"(watchdog {report['position_timeout_ms']:g} ms; its real-time thread was held off by the machine), "
+        f"and the driver stopped as it must: {report['fault']}"
+    )
     return "\n".join(
         [
             f"soak: {report['seconds']:g} s, emulated hand, planner N = {report['num_samples']} on "
@@ -525,16 +535,7 @@ def format_soak_report(report: dict) -> str:
             f"{report['rt_priority']}: {report['status']}",
             f"spurious faults: {report['spurious_faults']} (target 0)"
             + (f": {report['fault']}" if report["spurious_faults"] else ""),
-            *(
-                [
-                    f"not spurious: the emulated hand itself sent no positions for "
-                    f"{_ms(report['hand_stream_gap_max_s'])} (watchdog {report['position_timeout_ms']:g} ms; "
-                    f"its real-time thread was held off by the machine), and the driver stopped as it must: "
-                    f"{report['fault']}"
-                ]
-                if report["hand_went_silent"]
-                else []
-            ),
+            *([silence] if report["hand_went_silent"] else []),
             f"driver command period jitter (measured in the driver process): p50 {_ms(j.get('p50'))}, p99 "
             f"{_ms(j.get('p99'))} (target <= 1 ms), max {_ms(j.get('max'))} (target <= 3 ms), "
             f"{j.get('samples', 0)} periods, {j.get('over_3ms', 'n/a')} of them off by > 3 ms",
