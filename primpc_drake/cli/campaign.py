@@ -9,6 +9,7 @@ import argparse
 import os
 import pathlib
 import re
+import signal
 import sys
 
 RAY_ADDRESS = re.compile(r"^(auto|local|(ray://)?[A-Za-z0-9_.-]+:[0-9]{1,5})$")
@@ -23,8 +24,6 @@ def _stop_signals_interrupt() -> None:
     partial log, finished trials are kept), however it was started: a campaign launched
     in the background of a script or under nohup inherits SIGINT ignored, and a
     supervisor stops it with SIGTERM."""
-    import signal
-
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, _raise_interrupt)
 
@@ -64,8 +63,6 @@ def _run(args: argparse.Namespace) -> int:
         retry_failed=args.retry_failed,
     )
     print(summary.describe())
-    import signal
-
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a second stop during the report just ends it
     if not args.no_report:
         try:

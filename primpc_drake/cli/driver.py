@@ -59,9 +59,8 @@ def _common_overrides(args: argparse.Namespace, config):
     given = {
         "lcm_url": getattr(args, "lcm_url", None),
         "duration_s": args.seconds,
+        "rt_priority": getattr(args, "rt_priority", None),  # only the realtime processes take it
     }
-    if hasattr(args, "rt_priority"):
-        given["rt_priority"] = args.rt_priority
     changes = {k: v for k, v in given.items() if v is not None}
     return dataclasses.replace(config, **changes) if changes else config
 

@@ -12,14 +12,18 @@ def unique_times(time_s: np.ndarray, *arrays: np.ndarray) -> tuple[np.ndarray, .
     return (time_s[keep], *(np.asarray(a)[keep] for a in arrays))
 
 
+def _bool_or_float(values) -> np.ndarray:
+    values = np.asarray(values)
+    return values if values.dtype == bool else values.astype(float)
+
+
 def checked_log(time_s, **series) -> tuple[np.ndarray, ...]:
     """``time_s`` and the named ``series`` of one trial's log as 1-D arrays of one length
     (bool series, drop flags, stay bool; the rest float and finite), nonempty, the time
     strictly increasing; a one-line ``ValueError`` naming them otherwise. Returns (time,
     *series) in order."""
     t = np.asarray(time_s, dtype=float)
-    arrays = {name: np.asarray(v) for name, v in series.items()}
-    arrays = {name: a if a.dtype == bool else a.astype(float) for name, a in arrays.items()}
+    arrays = {name: _bool_or_float(v) for name, v in series.items()}
     if not (t.ndim == 1 and all(a.ndim == 1 and a.size == t.size for a in arrays.values())):
         shapes = ", ".join(str(a.shape) for a in (t, *arrays.values()))
         raise ValueError(f"{', '.join(['time_s', *arrays])} must be 1-D of one length, got {shapes}")
