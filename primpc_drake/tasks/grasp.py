@@ -113,7 +113,7 @@ class GraspOptions(HandSpaceOptions):
     ``results/grasp_floors``): ``w_height`` 100 (the paper's 10 / 1 lifted 0/5: closing
     on a standing prism tilts it before the lift pays), residual (or joint) floors 0.3 /
     0.03 rad (the paper's 1.0 / 0.1 knock the standing prism over more often: lifted and
-    held 8-9/10 against 6/10 over seeds 300-309). Coefficient floors as the paper's: 1.0 /
+    held 9/10 against 7/10 over seeds 300-309). Coefficient floors as the paper's: 1.0 /
     0.3 times each coefficient's range in the extraction data.
     """
 
