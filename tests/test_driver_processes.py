@@ -101,19 +101,22 @@ def test_fault_table_every_kind_detected_and_torque_off_within_its_bound(tmp_pat
 
 
 @pytest.mark.parametrize(
-    ("fault_kind", "gap_s", "silent"),
+    ("fault_kind", "send_gap_s", "arrival_gap_s", "silent"),
     [
-        ("position_timeout", 0.0106, True),  # the hand really went quiet 10.6 ms: the driver was right
-        ("position_timeout", 0.0041, False),  # the hand streamed; the driver faulted anyway: spurious
-        ("frozen_encoder", 0.0106, False),  # another rule fired: not the silence's doing
-        (None, 0.0106, False),
+        ("position_timeout", 0.0106, 0.0, True),  # the hand really went quiet 10.6 ms: the driver was right
+        ("position_timeout", 0.0088, 0.0102, True),  # stalled after its own clock read: the bus saw 10.2 ms
+        ("position_timeout", 0.0041, 0.0043, False),  # the hand streamed; the driver faulted anyway: spurious
+        ("frozen_encoder", 0.0106, 0.0106, False),  # another rule fired: not the silence's doing
+        (None, 0.0106, 0.0106, False),
     ],
 )
-def test_a_soak_fault_is_the_hands_silence_only_on_the_watchdog_past_its_limit(fault_kind, gap_s, silent):
+def test_a_soak_fault_is_the_hands_silence_only_on_the_watchdog_past_its_limit(
+    fault_kind, send_gap_s, arrival_gap_s, silent
+):
     from primpc_drake.sim.hardware_run import hand_silence_faulted
 
-    driver = {"fault": {"kind": fault_kind, "message": "..."}}
-    assert hand_silence_faulted(driver, {"stream_gap_max_s": gap_s}, position_timeout_ms=10.0) is silent
+    driver = {"fault": {"kind": fault_kind, "message": "..."}, "position_arrival_gap_max_s": arrival_gap_s}
+    assert hand_silence_faulted(driver, {"stream_gap_max_s": send_gap_s}, position_timeout_ms=10.0) is silent
 
 
 @pytest.mark.slow
@@ -130,7 +133,7 @@ def test_soak_20_s_planner_n350_10ms_watchdog_no_spurious_fault():
         assert report["spurious_faults"] == 0, report["fault"]
         if report["faults"] == 0:
             break
-        assert report["hand_went_silent"] and report["hand_stream_gap_max_s"] > 0.010
+        assert report["hand_went_silent"]
     assert report["faults"] == 0, "the emulated hand stalled past the watchdog in four soaks: " + report["fault"]
     assert report["command_jitter_s"]["samples"] > 0.9 * 20 * 333
 

@@ -111,8 +111,39 @@ def test_a_hand_that_stops_answering_info_requests_faults(rig, monkeypatch):
         rig.emulator, "_answer", lambda mid: None if mid == Req.HAND_INFO else answer(rig.emulator, mid)
     )
     steps = _steps_until_faulted(rig, MID, 40)
-    assert steps is not None and steps * PERIOD_S <= 0.05 + 2 * PERIOD_S
+    # Counted from the first request left unanswered (sent within one 6 ms request period).
+    assert steps is not None and steps * PERIOD_S <= 0.05 + 0.006 + 2 * PERIOD_S
     assert rig.driver.fault_kind == "info_timeout" and "no HAND_INFO answer" in rig.driver.status().message
+
+
+@pytest.mark.parametrize("phase", [0, 1])  # the stall starts with / without a request out
+def test_a_driver_held_off_past_the_info_timeout_does_not_blame_the_hand(rig, phase):
+    """The driver's own process stalls 90 ms (no polls, so no requests) while the hand keeps
+    streaming: on waking it reads fresh positions and asks again; the hand is not late."""
+    rig.step(2)
+    _track(rig, MID, 10 + phase)
+    for _ in range(30):  # 90 ms: the emulator ticks, the driver does not
+        rig.emulator.tick()
+        rig.clock.advance(PERIOD_S)
+    _track(rig, MID, 20)
+    assert rig.driver.status().state is not DriverState.FAULTED, rig.driver.status().message
+
+
+def test_position_arrival_gaps_come_from_the_bus_stamps_and_count_the_silence_at_a_fault():
+    from primpc_drake.hardware.allegro_control_core import AllegroControlCore
+    from primpc_drake.hardware.allegro_protocol import encode_finger_pose
+
+    core = AllegroControlCore(AllegroDriverConfig())
+    core.begin(0.0)
+    for read_s, bus_s in ((0.003, 100.003), (0.006, 100.006), (0.015, 100.0095), (0.018, 0.0)):
+        for finger in range(4):
+            frame = encode_finger_pose(finger, MID[4 * finger : 4 * finger + 4])
+            frame.timestamp = bus_s  # 0: a bus that does not stamp, ignored
+            core.handle_frame(frame, read_s)
+    # Read 9 ms apart (this process was late), but on the bus only 3.5 ms apart.
+    assert core.stats().position_arrival_gap_max_s == pytest.approx(0.0035)
+    core.close_arrival_gaps(100.0215)  # the watchdog fired: the silence still open counts
+    assert core.stats().position_arrival_gap_max_s == pytest.approx(0.012)
 
 
 class _FlakyBus:

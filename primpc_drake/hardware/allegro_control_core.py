@@ -107,7 +107,15 @@ class AllegroControlCore:
         self._finger_q_prev = np.full((NUM_FINGERS, JOINTS_PER_FINGER), math.nan)
         self._finger_changed_s = np.full(NUM_FINGERS, math.nan)  # last time a finger's values changed
         self._finger_torque_on = np.zeros(NUM_FINGERS, dtype=bool)  # last batch: |torque| >= frozen_torque_min_nm
-        self._info_rx_s = math.nan  # last HAND_INFO answer
+        # The oldest HAND_INFO request still unanswered (nan: none). The info watchdog counts
+        # from it, not from the last answer: a driver that was itself held off sent no
+        # requests meanwhile, and a hand cannot be late answering a question never asked.
+        self._info_asked_s = math.nan
+        # Each finger's last position frame by the bus's receive stamp (the kernel's, on
+        # SocketCAN and UDP), and the longest gap between two: the hand's silence as the bus
+        # saw it, free of this process's scheduling (the watchdog uses read times).
+        self._finger_arrival_s = np.full(NUM_FINGERS, math.nan)
+        self._arrival_gap_max_s = 0.0
         self.fault_kind = ""  # which rule faulted ("" while not faulted)
         self.fault_time_s = math.nan
 
@@ -168,7 +176,7 @@ class AllegroControlCore:
 
     def begin(self, now_s: float) -> None:
         self._started_s = now_s
-        self._info_rx_s = now_s  # the startup sequence requested one
+        self._info_asked_s = now_s  # the startup sequence requested one
         self._next_info_s = now_s + self.config.safety.info_request_period_s
         self._set_state(DriverState.HOLDING, "waiting for position frames from the hand", now_s)
 
@@ -206,6 +214,7 @@ class AllegroControlCore:
         try:
             if Req.FINGER_POSE <= message_id < Req.FINGER_POSE + NUM_FINGERS:
                 finger, q = decode_finger_pose(msg)
+                self._note_arrival(finger, msg.timestamp)
                 self._on_finger_pose(finger, q, now_s)
             elif message_id == Req.HAND_INFO:
                 self._on_hand_info(decode_hand_info(msg), now_s)
@@ -323,6 +332,8 @@ class AllegroControlCore:
             self._finger_torque_on = on
         if now_s >= self._next_info_s:
             out.append(encode_request(Req.HAND_INFO, hand_id=self.hand_id))
+            if math.isnan(self._info_asked_s):
+                self._info_asked_s = now_s
             self._next_info_s = now_s + self.config.safety.info_request_period_s
         return out
 
@@ -367,9 +378,9 @@ class AllegroControlCore:
                 kind="position_timeout",
             )
             return
-        if safety.info_timeout_s > 0 and now_s - self._info_rx_s > safety.info_timeout_s + _EPS_S:
+        if safety.info_timeout_s > 0 and now_s - self._info_asked_s > safety.info_timeout_s + _EPS_S:
             self.fault(
-                f"no HAND_INFO answer for {(now_s - self._info_rx_s) * 1e3:.1f} ms (limit "
+                f"no HAND_INFO answer for {(now_s - self._info_asked_s) * 1e3:.1f} ms after a request (limit "
                 f"{safety.info_timeout_s * 1e3:.0f} ms): the hand's fault bits cannot be seen",
                 now_s,
                 kind="info_timeout",
@@ -406,9 +417,23 @@ class AllegroControlCore:
         if self._cycle_mask == _ALL_FINGERS:
             self._complete_cycle(now_s, incomplete=False)
 
+    def _note_arrival(self, finger: int, stamp_s: float) -> None:
+        if stamp_s <= 0:  # a bus that does not stamp (python-can's default 0)
+            return
+        last_s = self._finger_arrival_s[finger]
+        if math.isfinite(last_s):
+            self._arrival_gap_max_s = max(self._arrival_gap_max_s, stamp_s - last_s)
+        self._finger_arrival_s[finger] = stamp_s
+
+    def close_arrival_gaps(self, bus_now_s: float) -> None:
+        """Count the silences still open at ``bus_now_s`` (the bus stamps' clock) in the
+        longest arrival gap: at a position-watchdog fault the frame that ends it never comes."""
+        if np.any(np.isfinite(self._finger_arrival_s)):
+            self._arrival_gap_max_s = max(self._arrival_gap_max_s, float(np.nanmax(bus_now_s - self._finger_arrival_s)))
+
     def _on_hand_info(self, info: HandInfo, now_s: float) -> None:
         self.hand_info = info
-        self._info_rx_s = now_s
+        self._info_asked_s = math.nan
         if info.faults:
             self.fault(
                 f"hand reports a fault in its info frame: {info.fault_text()} (status 0x{int(info.status):02x})",
@@ -522,4 +547,5 @@ class AllegroControlCore:
             last_rejection=self.last_rejection,
             command_period_jitter=self._command_jitter.stats(),
             target_period_jitter=self._target_jitter.stats(),
+            position_arrival_gap_max_s=self._arrival_gap_max_s,
         )

@@ -205,7 +205,12 @@ class AllegroHandDriver:
         with self._lock:
             for frame, stamp_s in received:
                 self._core.handle_frame(frame, stamp_s)
+            kind = self._core.fault_kind
             frames = self._core.update(self._clock())
+            if self._core.fault_kind == "position_timeout" and not kind:
+                # python-can stamps received frames on the wall clock (the kernel's receive
+                # time on SocketCAN and UDP): the silence that tripped the watchdog, as the bus saw it.
+                self._core.close_arrival_gaps(time.time())
         self._send(frames)
 
     def _run(self) -> None:

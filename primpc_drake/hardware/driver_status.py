@@ -109,3 +109,6 @@ class DriverStats:
     command_period_jitter: JitterStats  # between torque-command batches sent to the hand
     target_period_jitter: JitterStats  # between set_position_targets calls
     send_retries: int = 0  # frames that failed once and went out on a retry (transient errors)
+    # Longest gap between one finger's position frames by the bus's receive stamps (0 on a
+    # bus without stamps): how long the hand was silent, whatever this process was doing.
+    position_arrival_gap_max_s: float = 0.0

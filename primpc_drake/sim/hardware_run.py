@@ -452,12 +452,20 @@ def format_process_report(metrics: dict) -> str:
 SOAK_TARGETS = {"spurious_faults": 0, "command_jitter_p99_s": 0.001, "command_jitter_max_s": 0.003}
 
 
+def hand_silence_s(driver_report: dict, emulator_report: dict) -> float:
+    """The emulated hand's longest silence: the longer of its own send gap
+    (``stream_gap_max_s``, its clock after each stream) and the gap between one finger's
+    frames by the bus's receive stamps at the driver (``position_arrival_gap_max_s``): a
+    stall between the hand's send and its own clock reading is seen only by the second."""
+    return max(emulator_report.get("stream_gap_max_s", 0.0), driver_report.get("position_arrival_gap_max_s", 0.0))
+
+
 def hand_silence_faulted(driver_report: dict, emulator_report: dict, position_timeout_ms: float) -> bool:
     """Whether the driver stopped on its position watchdog because the emulated hand really
-    went silent past it (its own host thread stalled; ``stream_gap_max_s``): the driver was
-    right to stop, so the fault is not spurious."""
+    went silent past it (:func:`hand_silence_s`): the driver was right to stop, so the
+    fault is not spurious."""
     watchdog = (driver_report.get("fault") or {}).get("kind") == "position_timeout"
-    return watchdog and emulator_report.get("stream_gap_max_s", 0.0) * 1e3 > position_timeout_ms
+    return watchdog and hand_silence_s(driver_report, emulator_report) * 1e3 > position_timeout_ms
 
 
 def run_soak(
@@ -491,6 +499,7 @@ def run_soak(
     jitter = driver.get("command_period_jitter_s", {})
     emulator = metrics.get("emulator", {})
     hand_gap_s = emulator.get("stream_gap_max_s", 0.0)
+    arrival_gap_s = driver.get("position_arrival_gap_max_s", 0.0)
     faulted = result.status != "completed"
     hand_went_silent = faulted and hand_silence_faulted(driver, emulator, position_timeout_ms)
     return {
@@ -506,6 +515,7 @@ def run_soak(
         "spurious_faults": int(faulted and not hand_went_silent),
         "hand_went_silent": hand_went_silent,
         "hand_stream_gap_max_s": hand_gap_s,
+        "position_arrival_gap_max_s": arrival_gap_s,
         "fault": result.error,
         "scheduling": {name: metrics.get(name, {}).get("scheduling") for name in ("driver", "emulator")},
         "command_jitter_s": jitter,
@@ -524,9 +534,10 @@ def format_soak_report(report: dict) -> str:
     floor = report["machine_wakeup_floor_s"]
     load = ", ".join(f"{v:.1f}" for v in report["load_average"])
     silence = (
-        f"not spurious: the emulated hand itself sent no positions for {_ms(report['hand_stream_gap_max_s'])} "
-        f"(watchdog {report['position_timeout_ms']:g} ms; its real-time thread was held off by the machine), "
-        f"and the driver stopped as it must: {report['fault']}"
+        f"not spurious: the emulated hand went silent (its own longest send gap "
+        f"{_ms(report['hand_stream_gap_max_s'])}, one finger's longest gap by the bus's receive stamps "
+        f"{_ms(report['position_arrival_gap_max_s'])}; watchdog {report['position_timeout_ms']:g} ms: the "
+        f"machine held it off), and the driver stopped as it must: {report['fault']}"
     )
     return "\n".join(
         [
