@@ -214,3 +214,25 @@ def test_a_target_moving_at_0_3_m_s_lags_by_d_v_over_k_unless_fed_forward(plant_
         assert lag.max() < trail_m + 0.002
     else:  # plus D v / K = 2 sqrt(2000) / 2000 s * 0.3 m/s = 13 mm
         assert lag.min() > trail_m + 0.010
+
+
+def test_follow_targets_is_the_plants_desired_pose_update_for_many_trajectories_at_once():
+    from primpc_drake.core.quaternions import quat_from_rotvec
+    from primpc_drake.models.cartesian_impedance import STATE_SIZE, advance_desired, follow_targets
+
+    rng = np.random.default_rng(3)
+    config = CartesianImpedanceConfig()
+    pos = 0.5 + np.cumsum(0.03 * rng.standard_normal((4, 20, 3)), axis=1)
+    quat = quat_from_rotvec(np.cumsum(0.1 * rng.standard_normal((4, 20, 3)), axis=1))
+    start_pos, start_quat = np.array([0.5, 0.0, 0.5]), np.array([1.0, 0.0, 0.0, 0.0])
+    got_pos, got_quat = follow_targets(pos, quat, start_pos, start_quat, 0.005, config)
+    for n in range(4):
+        state = np.zeros(STATE_SIZE)
+        state[0:3], state[3:7] = start_pos, start_quat
+        for t in range(20):
+            for _ in range(5):
+                advance_desired(state, pos[n, t], quat[n, t], config)
+            np.testing.assert_allclose(got_pos[n, t], state[0:3], atol=1e-12)
+            np.testing.assert_allclose(got_quat[n, t], state[3:7], atol=1e-12)
+    with pytest.raises(ValueError, match="whole number of periods"):
+        follow_targets(pos, quat, start_pos, start_quat, 0.0025, config, period_s=0.001)

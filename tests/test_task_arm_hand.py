@@ -352,3 +352,31 @@ def test_the_plant_scene_is_the_twin_with_a_joint_level_arm(twin):
     hand = [i for i in range(twin.nu) if twin.actuator(i).name.startswith("hand/")]
     np.testing.assert_array_equal(plant.actuator_gainprm[hand], twin.actuator_gainprm[hand])
     np.testing.assert_array_equal(plant.actuator_biasprm[hand], twin.actuator_biasprm[hand])
+
+
+def test_the_twin_follows_a_palm_step_as_the_arm_law_does_and_the_hand_as_commanded(twin):
+    """A 20 cm step of the palm target: with ``twin_follows_law`` the twin's copy leaves the
+    measured palm at rest, never faster than the law's 0.5 m/s nor accelerating past its
+    10 m/s^2, and arrives; the hand's entries pass through; without it nothing changes."""
+    from primpc_drake.models.cartesian_impedance import CartesianImpedanceConfig
+
+    law = CartesianImpedanceConfig()
+    follows, _ = make_arm_hand(twin, ArmHandOptions(twin_follows_law=True))
+    plain, _ = make_arm_hand(twin, ArmHandOptions())
+    data, x0 = _x0(twin)
+    palm = data.body("hand/palm")
+    steps, dt = 80, twin.opt.timestep
+    controls = np.zeros((2, steps, twin.nu + 7))
+    controls[:, :, : twin.nu] = np.linspace(0.0, 1.0, twin.nu)
+    controls[:, :, twin.nu : twin.nu + 3] = palm.xpos + np.array([0.0, 0.2, 0.0])
+    controls[:, :, twin.nu + 3 :] = palm.xquat
+    assert plain.rollout_controls(controls, x0) is controls
+    shaped = follows.rollout_controls(controls, x0)
+    assert shaped.shape == controls.shape and np.array_equal(shaped[..., : twin.nu], controls[..., : twin.nu])
+    path = np.concatenate((np.broadcast_to(palm.xpos, (2, 1, 3)), shaped[:, :, twin.nu : twin.nu + 3]), axis=1)
+    speed = np.linalg.norm(np.diff(path, axis=1), axis=-1) / dt
+    assert np.all(speed[:, 0] <= law.max_acceleration_m_s2 * dt + 1e-9)  # from rest
+    assert speed.max() <= law.max_speed_m_s + 1e-9 and speed.max() > 0.9 * law.max_speed_m_s
+    assert np.all(np.abs(np.diff(speed, axis=1)) <= law.max_acceleration_m_s2 * dt + 1e-9)
+    np.testing.assert_allclose(shaped[:, -1, twin.nu : twin.nu + 3], controls[:, -1, twin.nu : twin.nu + 3], atol=1e-6)
+    np.testing.assert_allclose(np.abs(shaped[:, :, twin.nu + 3 :] @ palm.xquat), 1.0, atol=1e-9)

@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 
 from primpc_drake.core import config_checks as checks
+from primpc_drake.core.quaternions import quat_conj, quat_from_rotvec, quat_mul, rotvec_from_quat
 
 # Franka Panda limits (FCI documentation, Panda specifications).
 PANDA_TORQUE_LIMITS_NM = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
@@ -145,6 +146,73 @@ def _conj(q: np.ndarray) -> np.ndarray:
     return np.array([q[0], -q[1], -q[2], -q[3]])
 
 
+def _limited_velocity(gap: np.ndarray, velocity: np.ndarray, v_max: float, a_max: float, dt: float) -> np.ndarray:
+    """The velocity (..., 3) one period later, heading for ``gap`` (..., 3): at most
+    ``v_max``, at most what still stops at the gap (sqrt(2 a d)), changed by <= a_max dt."""
+    dist = np.linalg.norm(gap, axis=-1, keepdims=True)
+    speed = np.minimum(np.minimum(v_max, np.sqrt(2.0 * a_max * dist)), dist / dt)
+    wanted = gap * np.divide(speed, dist, out=np.zeros_like(dist), where=dist > 0)
+    change = wanted - velocity
+    norm = np.linalg.norm(change, axis=-1, keepdims=True)
+    return velocity + change * np.minimum(1.0, np.divide(a_max * dt, norm, out=np.ones_like(norm), where=norm > 0))
+
+
+def _advance(pose: tuple[np.ndarray, ...], target_pos, target_quat, config: CartesianImpedanceConfig) -> tuple:
+    """(position, quaternion, linear, angular velocity) one law period later, vectorised
+    over leading axes: straight line, shortest rotation (world-frame rotation vectors)."""
+    pos, quat, v_lin, v_ang = pose
+    c, dt = config, config.period_s
+    v_lin = _limited_velocity(target_pos - pos, v_lin, c.max_speed_m_s, c.max_acceleration_m_s2, dt)
+    gap = rotvec_from_quat(quat_mul(target_quat, quat_conj(quat)))
+    v_ang = _limited_velocity(gap, v_ang, c.max_angular_speed_rad_s, c.max_angular_acceleration_rad_s2, dt)
+    quat = quat_mul(quat_from_rotvec(v_ang * dt), quat)
+    return pos + v_lin * dt, quat / np.linalg.norm(quat, axis=-1, keepdims=True), v_lin, v_ang
+
+
+def advance_desired(
+    state: np.ndarray, target_pos: np.ndarray, target_quat: np.ndarray, config: CartesianImpedanceConfig
+) -> None:
+    """Move the desired pose of ``state`` (the law's: desired pose, last torque, desired
+    velocity) one period towards the target: its velocity changes by at most the
+    acceleration limits, its speed stays under the speed limits and under what still
+    stops at the target (sqrt(2 a d)); straight line, shortest rotation."""
+    pose = (state[0:3], state[3:7], state[14:17], state[17:20])
+    target = (np.asarray(target_pos, dtype=float), np.asarray(target_quat, dtype=float))
+    state[0:3], state[3:7], state[14:17], state[17:20] = _advance(pose, *target, config)
+
+
+def follow_targets(
+    target_pos: np.ndarray,
+    target_quat: np.ndarray,
+    start_pos: np.ndarray,
+    start_quat: np.ndarray,
+    step_s: float,
+    config: CartesianImpedanceConfig,
+    period_s: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The desired pose the law makes of commanded targets (N, T, 3) / (N, T, 4), one
+    target per ``step_s``, starting at rest at ``start_pos`` / ``start_quat``: (N, T, 3) /
+    (N, T, 4), the pose at each step's end. :func:`advance_desired` period by period, for
+    N command trajectories at once; ``period_s`` (default the law's) must divide
+    ``step_s`` (a 10 ms period is 2 mm off the 1 ms law over 0.5 s, at a sixth the cost)."""
+    target_pos, target_quat = np.asarray(target_pos, dtype=float), np.asarray(target_quat, dtype=float)
+    config = config if period_s is None else dataclasses.replace(config, period_s=period_s)
+    periods = step_s / config.period_s
+    if target_pos.ndim != 3 or target_pos.shape[2] != 3 or target_quat.shape != target_pos.shape[:2] + (4,):
+        raise ValueError(f"targets must be (N, T, 3) and (N, T, 4), got {target_pos.shape}, {target_quat.shape}")
+    if not (periods >= 1 and abs(periods - round(periods)) < 1e-6):
+        raise ValueError(f"step_s must be a whole number of periods ({config.period_s} s), got {step_s!r}")
+    n, steps = target_pos.shape[:2]
+    zeros = np.zeros((n, 3))
+    pose = (zeros + start_pos, np.zeros((n, 4)) + start_quat, zeros, zeros)
+    out_pos, out_quat = np.empty_like(target_pos), np.empty_like(target_quat)
+    for t in range(steps):
+        for _ in range(round(periods)):
+            pose = _advance(pose, target_pos[:, t], target_quat[:, t], config)
+        out_pos[:, t], out_quat[:, t] = pose[0], pose[1]
+    return out_pos, out_quat
+
+
 class CartesianImpedance:
     """The law for the arm joints ``arm_joints`` (names, base to flange) of ``model``,
     tracking the world pose of body ``ee_body``.
@@ -178,8 +246,6 @@ class CartesianImpedance:
         self._tau_max = np.asarray(c.torque_limits_nm, dtype=float)
         self._dtau_max = c.torque_rate_limit_nm_s * c.period_s
         self._v_max = np.asarray(c.joint_velocity_limits_rad_s, dtype=float)
-        self._v_lin, self._v_ang = c.max_speed_m_s, c.max_angular_speed_rad_s
-        self._a_lin, self._a_ang = c.max_acceleration_m_s2, c.max_angular_acceleration_rad_s2
         self._e_max_m = c.max_position_error_m
         self._e_max_vec = math.sin(c.max_rotation_error_rad / 2)  # |vec(q)| of that angle
         self._jacp = np.zeros((3, model.nv))
@@ -197,35 +263,8 @@ class CartesianImpedance:
         return np.concatenate((pos, quat, tau, np.zeros(6)))
 
     def advance_desired(self, state: np.ndarray, target_pos: np.ndarray, target_quat: np.ndarray) -> None:
-        """Move the desired pose of ``state`` one period towards the target: its velocity
-        changes by at most the acceleration limits, its speed stays under the speed limits
-        and under what still stops at the target (sqrt(2 a d)); straight line, shortest
-        rotation."""
-        dt = self.config.period_s
-        for i, (v_max, a_max) in enumerate(((self._v_lin, self._a_lin), (self._v_ang, self._a_ang))):
-            if i == 0:
-                gap = np.asarray(target_pos, dtype=float) - state[0:3]
-            else:
-                rel = _quat_mul(np.asarray(target_quat, dtype=float), _conj(state[3:7]))
-                gap = np.zeros(3)
-                mujoco.mju_quat2Vel(gap, rel if rel[0] >= 0 else -rel, 1.0)  # world rotation vector
-            velocity = state[14 + 3 * i : 17 + 3 * i]
-            dist = float(np.linalg.norm(gap))
-            wanted = gap * (min(v_max, math.sqrt(2.0 * a_max * dist), dist / dt) / dist) if dist > 0 else gap
-            change = wanted - velocity
-            norm = float(np.linalg.norm(change))
-            if norm > a_max * dt:
-                change *= a_max * dt / norm
-            velocity += change
-            if i == 0:
-                state[0:3] += velocity * dt
-            else:
-                angle = float(np.linalg.norm(velocity)) * dt  # world-frame rotation this period
-                if angle > 0:
-                    half = angle / 2
-                    axis = velocity / np.linalg.norm(velocity)
-                    q = _quat_mul(np.concatenate(([math.cos(half)], math.sin(half) * axis)), state[3:7])
-                    state[3:7] = q / np.linalg.norm(q)
+        """:func:`advance_desired` with this law's limits."""
+        advance_desired(state, target_pos, target_quat, self.config)
 
     def torques(
         self, data: mujoco.MjData, target_pos: np.ndarray, target_quat: np.ndarray, state: np.ndarray

@@ -291,7 +291,7 @@ class SamplingPlanner:
             samples = optimizer.sample(dist, explore, refine)
             samples = space.project(samples)
             latent = space.interpolate(samples, self._knot_offsets_s, self._step_offsets_s, cfg.interpolation)
-            controls = np.ascontiguousarray(space.decode(latent))
+            controls = np.ascontiguousarray(task.rollout_controls(space.decode(latent), x0))
             if self._ensemble is None:
                 result = self._engine.run(x0, controls, space.control_spec, constraint)
                 simulated += result.steps_simulated

@@ -48,6 +48,14 @@ class Task(abc.ABC):
             return None
         return any_contact(sensordata, list(self.violating_contacts))
 
+    def rollout_controls(self, controls: np.ndarray, state: np.ndarray) -> np.ndarray:
+        """The commands (N, T, ncontrol) as the twin's actuators receive them, rolling out
+        from the measured full-physics ``state``; unchanged by default. A robot whose own
+        controller shapes each command (an arm's Cartesian controller rate-limits its pose
+        target) has the twin's copy shaped the same way here, so the rollouts predict what
+        the plant will do; the plan, what is sent, is not shaped."""
+        return controls
+
     def update_reference(self, time_s: float, state: np.ndarray) -> None:  # noqa: B027 -- optional hook
         """Hook called at each replanning with the plan time (s) and the measured
         full-physics state, before any rollout; e.g. to keep a heading target one

@@ -54,9 +54,11 @@ from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, rotate
 from primpc_drake.models.arm_hand_task_scene import designed_grasp_in_palm
+from primpc_drake.models.cartesian_impedance import CartesianImpedanceConfig, follow_targets
 from primpc_drake.models.grasp_scene import OPEN_POSTURE
 from primpc_drake.models.hand_scene import FINGERS, HAND_PREFIX
 from primpc_drake.planning.action_spaces import ActuatorSubsetSpace, ArmHandSpace
+from primpc_drake.planning.rollout import state_slices
 from primpc_drake.planning.task import Task
 from primpc_drake.tasks.action_space_options import HandSpaceOptions
 from primpc_drake.tasks.grasp import GraspOptions, grasp_hand_space
@@ -106,6 +108,7 @@ class ArmHandConfig:
     target_dz_m: float = 0.10
     symmetric_orientation: bool = True
     floor_constraint: bool = True
+    twin_follows_law: bool = False
 
     def __post_init__(self) -> None:
         for name in ("w_world_pos", "w_world_rot", "w_ee_pos", "w_ee_rot", "w_tips", "tips_gate_m"):
@@ -120,6 +123,9 @@ class ArmHandConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
                 raise ValueError(f"ArmHandConfig.{name} must be a finite number, got {value!r}")
+        for name in ("symmetric_orientation", "floor_constraint", "twin_follows_law"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"ArmHandConfig.{name} must be true or false, got {getattr(self, name)!r}")
 
     @property
     def target_offset_m(self) -> np.ndarray:
@@ -164,6 +170,12 @@ class ArmHandTask(Task):
         af, length = prism_size_from_model(model)
         self.prism_radius_m, self.prism_half_length_m = af / 2, length / 2
         self._start_palm: tuple[np.ndarray, np.ndarray] | None = None
+        # The twin's palm weld follows its mocap target at once; the plant's arm (its
+        # impedance law, the Franka's controller) follows a rate-limited copy of it.
+        self._model, self._data = model, mujoco.MjData(model)
+        self._qpos = state_slices(model)["qpos"]
+        self._palm = int(model.body(f"{HAND_PREFIX}palm").id)
+        self._law = CartesianImpedanceConfig()
 
     def canonicalise_grasp(self, palm_quat: np.ndarray) -> None:
         """Pick, among the symmetric copies of the desired grasp orientation, the one nearest
@@ -205,6 +217,19 @@ class ArmHandTask(Task):
             total = total + radial**2 + axial**2
         return total
 
+    def rollout_controls(self, controls: np.ndarray, state: np.ndarray) -> np.ndarray:
+        """With ``twin_follows_law``: the palm targets (the controls' last 7 entries) as the
+        plant's law makes them its desired pose (speed / acceleration limits, from the
+        measured palm at rest), so the weld follows what the arm will do, not the command."""
+        if not self.config.twin_follows_law:
+            return controls
+        self._data.qpos[:] = state[self._qpos]
+        mujoco.mj_kinematics(self._model, self._data)
+        step_s = self._model.opt.timestep
+        start = self._data.xpos[self._palm], self._data.xquat[self._palm]
+        pos, quat = follow_targets(controls[..., -7:-4], controls[..., -4:], *start, step_s, self._law, step_s)
+        return np.concatenate((controls[..., :-7], pos, quat), axis=-1)
+
     def stage_costs(self, sensordata: np.ndarray) -> np.ndarray:
         c = self.config
         e = self.error_terms(sensordata)
@@ -241,6 +266,9 @@ class ArmHandOptions(HandSpaceOptions):
     target_dz_m: float = ArmHandConfig.target_dz_m
     symmetric_orientation: bool = True
     floor_constraint: bool = True
+    # The twin's palm follows its targets as the plant's arm law shapes them (its speed and
+    # acceleration limits) rather than at once (docs/arm_hand.md: 2-4x less palm error).
+    twin_follows_law: bool = ArmHandConfig.twin_follows_law
     success_radius_m: float = 0.03  # metrics: paper's 3 cm
     lift_m: float = 0.02  # metrics: clearance that counts as grasped and lifted
     # HandSpaceOptions: action_space, primitive_file, floors; absorb_clamp off as the grasp's.
@@ -308,6 +336,7 @@ class ArmHandOptions(HandSpaceOptions):
             target_dz_m=self.target_dz_m,
             symmetric_orientation=self.symmetric_orientation,
             floor_constraint=self.floor_constraint,
+            twin_follows_law=self.twin_follows_law,
         )
 
     def check_files(self) -> None:
