@@ -380,3 +380,23 @@ def test_the_twin_follows_a_palm_step_as_the_arm_law_does_and_the_hand_as_comman
     assert np.all(np.abs(np.diff(speed, axis=1)) <= law.max_acceleration_m_s2 * dt + 1e-9)
     np.testing.assert_allclose(shaped[:, -1, twin.nu : twin.nu + 3], controls[:, -1, twin.nu : twin.nu + 3], atol=1e-6)
     np.testing.assert_allclose(np.abs(shaped[:, :, twin.nu + 3 :] @ palm.xquat), 1.0, atol=1e-9)
+
+
+def test_a_rollout_may_not_tip_the_standing_prism_past_the_limit_unless_it_lies_already(twin):
+    task, _ = make_arm_hand(twin, ArmHandOptions(tip_limit_deg=45.0))
+    plain, _ = make_arm_hand(twin, ArmHandOptions())
+    quat, floor = sensor_slice(twin, "object_quat"), sensor_slice(twin, "object_floor_contact")
+    sensordata = np.zeros((4, 1, twin.nsensordata))
+    for n, deg in enumerate((0.0, 30.0, 60.0, 170.0)):  # 170: upside down is upright too
+        sensordata[n, 0, quat] = quat_from_rotvec(np.array([math.radians(deg), 0.0, 0.0]))
+    _, x0 = _x0(twin)
+    task.update_reference(0.0, x0)
+    assert task.has_constraint and task.constraint(None, sensordata)[:, 0].tolist() == [False, False, True, False]
+    assert plain.constraint(None, sensordata)[:, 0].tolist() == [False] * 4  # off: the floor contact only
+    sensordata[0, 0, floor] = 1.0
+    assert task.constraint(None, sensordata)[:, 0].tolist() == [True, False, True, False]
+    lying = x0.copy()
+    lying[1 + 3 : 1 + 7] = quat_from_rotvec(np.array([math.radians(80.0), 0.0, 0.0]))
+    task.update_reference(0.1, lying)  # knocked over already: only the floor still counts
+    assert task.reference_state() is True
+    assert task.constraint(None, sensordata)[:, 0].tolist() == [True, False, False, False]

@@ -109,9 +109,10 @@ class ArmHandConfig:
     symmetric_orientation: bool = True
     floor_constraint: bool = True
     twin_follows_law: bool = False
+    tip_limit_deg: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("w_world_pos", "w_world_rot", "w_ee_pos", "w_ee_rot", "w_tips", "tips_gate_m"):
+        for name in ("w_world_pos", "w_world_rot", "w_ee_pos", "w_ee_rot", "w_tips", "tips_gate_m", "tip_limit_deg"):
             value = getattr(self, name)
             if (
                 isinstance(value, bool)
@@ -176,6 +177,7 @@ class ArmHandTask(Task):
         self._qpos = state_slices(model)["qpos"]
         self._palm = int(model.body(f"{HAND_PREFIX}palm").id)
         self._law = CartesianImpedanceConfig()
+        self._tipped = False  # the measured prism already past tip_limit_deg (then not held to it)
 
     def canonicalise_grasp(self, palm_quat: np.ndarray) -> None:
         """Pick, among the symmetric copies of the desired grasp orientation, the one nearest
@@ -216,6 +218,38 @@ class ArmHandTask(Task):
             axial = np.maximum(np.abs(rel[..., 2]) - self.prism_half_length_m, 0.0)
             total = total + radial**2 + axial**2
         return total
+
+    # -- tip constraint ----------------------------------------------------------------
+    def tilt_rad(self, quat: np.ndarray) -> np.ndarray:
+        """Angle (rad) between the prism's axis and the vertical, either end up, (...,)."""
+        q = np.asarray(quat, dtype=float)
+        axis_z = 1.0 - 2.0 * (q[..., 1] ** 2 + q[..., 2] ** 2)  # world z of the body z axis
+        return np.arccos(np.clip(np.abs(axis_z), 0.0, 1.0))
+
+    @property
+    def has_constraint(self) -> bool:
+        return bool(self.violating_contacts) or self.config.tip_limit_deg > 0
+
+    def constraint(self, state: np.ndarray, sensordata: np.ndarray) -> np.ndarray | None:
+        """The floor contact, and with ``tip_limit_deg``: a rollout may not tip the prism
+        past it (knocking it over on the way in); a prism measured past it already is not
+        held to it, or every rollout would fail."""
+        violated = super().constraint(state, sensordata)
+        limit = self.config.tip_limit_deg
+        if limit <= 0 or self._tipped:
+            return violated
+        tipped = self.tilt_rad(read(sensordata, self._quat)) > math.radians(limit)
+        return tipped if violated is None else violated | tipped
+
+    def update_reference(self, time_s: float, state: np.ndarray) -> None:
+        quat = np.asarray(state)[self._qpos][3:7]
+        self._tipped = bool(self.tilt_rad(quat / np.linalg.norm(quat)) > math.radians(self.config.tip_limit_deg))
+
+    def reference_state(self) -> bool:
+        return self._tipped
+
+    def set_reference_state(self, state: bool) -> None:
+        self._tipped = bool(state)
 
     def rollout_controls(self, controls: np.ndarray, state: np.ndarray) -> np.ndarray:
         """With ``twin_follows_law``: the palm targets (the controls' last 7 entries) as the
@@ -269,6 +303,9 @@ class ArmHandOptions(HandSpaceOptions):
     # The twin's palm follows its targets as the plant's arm law shapes them (its speed and
     # acceleration limits) rather than at once (docs/arm_hand.md: 2-4x less palm error).
     twin_follows_law: bool = ArmHandConfig.twin_follows_law
+    # A rollout may not tip the standing prism past this (deg; 0: off): knocking it over
+    # on the way in ended two of three runs (docs/arm_hand.md).
+    tip_limit_deg: float = ArmHandConfig.tip_limit_deg
     success_radius_m: float = 0.03  # metrics: paper's 3 cm
     lift_m: float = 0.02  # metrics: clearance that counts as grasped and lifted
     # HandSpaceOptions: action_space, primitive_file, floors; absorb_clamp off as the grasp's.
@@ -337,6 +374,7 @@ class ArmHandOptions(HandSpaceOptions):
             symmetric_orientation=self.symmetric_orientation,
             floor_constraint=self.floor_constraint,
             twin_follows_law=self.twin_follows_law,
+            tip_limit_deg=self.tip_limit_deg,
         )
 
     def check_files(self) -> None:
