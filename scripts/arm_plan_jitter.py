@@ -1,0 +1,59 @@
+"""How much the arm-hand plan's palm knots move from one update to the next, seen from
+one logged state (docs/arm_hand.md): a planner with the run's settings, reset at the
+logged command, updated ``--updates`` times from the same measured state while its clock
+advances one update period each time; per update, the sampling std of each knot's palm
+position and how far each knot's mean moved (cm). A plan whose knots move further than
+their std between updates is made rough by the warm start's shift, not by the sampler.
+
+    python scripts/arm_plan_jitter.py RUN_FOLDER --time-s 2.0 [--updates 12] [--period-s 0.04]
+"""
+
+import argparse
+import dataclasses
+
+import mujoco
+import numpy as np
+
+from primpc_drake.planning.planner import SamplingPlanner
+from primpc_drake.sim.run_folder import load_run_twin
+
+
+def plan_jitter(run: str, time_s: float, updates: int, period_s: float) -> list[str]:
+    config, _, twin, task, space, signals = load_run_twin(run)
+    if config.task != "arm-hand":
+        raise SystemExit(f"{run}: a {config.task!r} run, not arm-hand")
+    (est_t, est), (command_t, command) = signals["estimate"], signals["command"]
+    row = est[min(np.searchsorted(est_t, time_s), len(est_t) - 1)]
+    u = command[min(np.searchsorted(command_t, time_s, side="right"), len(command_t) - 1)]
+    data, spec = mujoco.MjData(twin), mujoco.mjtState.mjSTATE_FULLPHYSICS
+    data.time = time_s
+    data.qpos[:], data.qvel[:] = row[1 : 1 + twin.nq], row[1 + twin.nq : 1 + twin.nq + twin.nv]
+    data.ctrl[:] = u[: twin.nu]
+    mujoco.mj_forward(twin, data)
+    state = np.empty(mujoco.mj_stateSize(twin, spec))
+    mujoco.mj_getState(twin, data, state, spec)
+    pos = slice(space.hand.dim, space.hand.dim + 3)
+    planner_config = config.controller.planner.planner_config(config.seed)
+    lines = ["update | palm-position std per knot (cm) | knot means moved since the last update (cm)"]
+    with SamplingPlanner(twin, task, space, dataclasses.replace(planner_config, seed=config.seed)) as planner:
+        planner.reset(time_s, u)
+        previous = None
+        for k in range(updates):
+            planner.update(time_s + period_s * k, state)
+            snapshot = planner.snapshot()
+            mean, std = snapshot.mean[:, pos], snapshot.std[:, pos]
+            spread = np.linalg.norm(std, axis=-1) / np.sqrt(3) * 100
+            moved = "-" if previous is None else np.round(np.linalg.norm(mean - previous, axis=-1) * 100, 1).tolist()
+            lines.append(f"{k} | {np.round(spread, 1).tolist()} | {moved}")
+            previous = mean.copy()
+    return lines
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", help="an arm-hand run folder with signals.npz")
+    parser.add_argument("--time-s", type=float, required=True)
+    parser.add_argument("--updates", type=int, default=12)
+    parser.add_argument("--period-s", type=float, default=0.04, help="plan time between updates (default 0.04 s)")
+    args = parser.parse_args()
+    print("\n".join(plan_jitter(args.run, args.time_s, args.updates, args.period_s)))
