@@ -107,3 +107,26 @@ def test_config_and_argument_errors():
         cem.update(fresh_state(), np.zeros((4, 3, 2)), np.zeros(4), np.ones(4))
     with pytest.raises(ValueError, match="SamplingState.std"):
         SamplingState(mean=np.zeros((2, 2)), std=np.zeros((2, 3)), rng=np.random.default_rng())
+
+
+def test_mean_smoothing_moves_the_mean_that_share_of_the_way_to_the_elites_and_still_converges():
+    samples = np.stack([np.full((3, 2), v) for v in (0.0, 4.0, 8.0, 100.0)])
+    costs = np.array([3.0, 1.0, 2.0, 9.0])  # elites (2): the 4.0 and 8.0 rows, mean 6.0
+    state = fresh_state()
+    state.mean[:] = 2.0
+    for alpha, expected in ((0.0, 6.0), (0.25, 0.25 * 2.0 + 0.75 * 6.0)):
+        new = Cem(CemConfig(num_elites=2, mean_smoothing=alpha), 4).update(state, samples, costs)
+        np.testing.assert_allclose(new.mean, expected)
+        np.testing.assert_allclose(new.std, 2.0)  # the elites' own spread, never smoothed
+    target = np.array([[0.7, -1.3], [2.0, 0.4], [-0.5, 1.1]])
+    cem, state = Cem(CemConfig(num_elites=10, mean_smoothing=0.5), 200), fresh_state()
+    for _ in range(60):
+        samples = cem.sample(state, EXPLORE, REFINE)
+        state = cem.update(state, samples, np.sum((samples - target) ** 2, axis=(1, 2)))
+    np.testing.assert_allclose(state.mean, target, atol=0.03)
+
+
+@pytest.mark.parametrize("alpha", [-0.1, 1.0, True, "0.5"])
+def test_mean_smoothing_outside_zero_to_one_is_refused(alpha):
+    with pytest.raises(ValueError, match="CemConfig.mean_smoothing must be a number in"):
+        CemConfig(mean_smoothing=alpha)

@@ -22,15 +22,23 @@ from primpc_drake.planning.optimizers.base import (
 
 @dataclasses.dataclass
 class CemConfig(Config):
-    """Elites N_e (the paper's 10; at most N are used) and the explore share."""
+    """Elites N_e (the paper's 10; at most N are used), the explore share, and
+    ``mean_smoothing`` alpha in [0, 1): the new mean is alpha x the warm start + (1 -
+    alpha) x the elites' mean (0, the paper's, refits outright). Where the cost barely
+    separates the candidates the elites are a near-random draw and an outright refit
+    moves the plan by their spread every update (docs/arm_hand.md)."""
 
     num_elites: int = 10
     explore_fraction: float = 0.5
+    mean_smoothing: float = 0.0
 
     def check(self) -> None:
         if isinstance(self.num_elites, bool) or int(self.num_elites) != self.num_elites or self.num_elites < 1:
             raise ValueError(f"CemConfig.num_elites must be an integer >= 1, got {self.num_elites!r}")
         check_explore_fraction("CemConfig", self.explore_fraction)
+        alpha = self.mean_smoothing
+        if isinstance(alpha, bool) or not isinstance(alpha, int | float) or not 0.0 <= alpha < 1.0:
+            raise ValueError(f"CemConfig.mean_smoothing must be a number in [0, 1), got {alpha!r}")
 
 
 class Cem(Optimizer):
@@ -49,4 +57,6 @@ class Cem(Optimizer):
         # Stable sort: ties (equal costs) resolve by sample index, never by luck.
         order = np.argsort(scores[candidates_ok], kind="stable")
         elites = candidates[candidates_ok[order[: min(self.config.num_elites, self.num_samples)]]]
-        return SamplingState(mean=elites.mean(axis=0), std=elites.std(axis=0), rng=state.rng)
+        alpha = self.config.mean_smoothing
+        mean = elites.mean(axis=0) if alpha == 0 else alpha * state.mean + (1.0 - alpha) * elites.mean(axis=0)
+        return SamplingState(mean=mean, std=elites.std(axis=0), rng=state.rng)
