@@ -11,27 +11,17 @@ their std between updates is made rough by the warm start's shift, not by the sa
 import argparse
 import dataclasses
 
-import mujoco
 import numpy as np
 
 from primpc_drake.planning.planner import SamplingPlanner
-from primpc_drake.sim.run_folder import load_run_twin
+from primpc_drake.sim.run_folder import load_run_twin, logged_twin_state
 
 
 def plan_jitter(run: str, time_s: float, updates: int, period_s: float) -> list[str]:
     config, _, twin, task, space, signals = load_run_twin(run)
     if config.task != "arm-hand":
         raise SystemExit(f"{run}: a {config.task!r} run, not arm-hand")
-    (est_t, est), (command_t, command) = signals["estimate"], signals["command"]
-    row = est[min(np.searchsorted(est_t, time_s), len(est_t) - 1)]
-    u = command[min(np.searchsorted(command_t, time_s, side="right"), len(command_t) - 1)]
-    data, spec = mujoco.MjData(twin), mujoco.mjtState.mjSTATE_FULLPHYSICS
-    data.time = time_s
-    data.qpos[:], data.qvel[:] = row[1 : 1 + twin.nq], row[1 + twin.nq : 1 + twin.nq + twin.nv]
-    data.ctrl[:] = u[: twin.nu]
-    mujoco.mj_forward(twin, data)
-    state = np.empty(mujoco.mj_stateSize(twin, spec))
-    mujoco.mj_getState(twin, data, state, spec)
+    state, u = logged_twin_state(twin, signals, time_s)
     pos = slice(space.hand.dim, space.hand.dim + 3)
     planner_config = config.controller.planner.planner_config(config.seed)
     lines = ["update | palm-position std per knot (cm) | knot means moved since the last update (cm)"]

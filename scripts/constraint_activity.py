@@ -11,12 +11,9 @@ what the ``drop_constraint`` switch acts on (docs/robustness.md).
 import argparse
 import dataclasses
 
-import mujoco
-import numpy as np
-
 from primpc_drake.diagrams.config import load_simulation_config
 from primpc_drake.planning.planner import SamplingPlanner
-from primpc_drake.sim.run_folder import load_run_twin
+from primpc_drake.sim.run_folder import load_run_twin, logged_twin_state
 
 
 def constraint_activity(run: str, times_s: list[float], updates: int) -> list[str]:
@@ -24,22 +21,11 @@ def constraint_activity(run: str, times_s: list[float], updates: int) -> list[st
     if "drop_constraint" in options:
         options["drop_constraint"] = True  # count what the constraint would stop
     config, _, twin, task, space, signals = load_run_twin(run, options)
-    (est_t, est), (command_t, command) = signals["estimate"], signals["command"]
     planner_config = config.controller.planner.planner_config(config.seed)
-    data = mujoco.MjData(twin)
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     lines = [f"t (s) | rollouts stopped by the constraint, of {planner_config.num_samples}, per update"]
     with SamplingPlanner(twin, task, space, dataclasses.replace(planner_config, seed=config.seed)) as planner:
         for t in times_s:
-            row = est[min(np.searchsorted(est_t, t), len(est_t) - 1)]
-            u = command[min(np.searchsorted(command_t, t, side="right"), len(command_t) - 1)]
-            mujoco.mj_resetData(twin, data)
-            data.time = t
-            data.qpos[:], data.qvel[:] = row[1 : 1 + twin.nq], row[1 + twin.nq : 1 + twin.nq + twin.nv]
-            data.ctrl[:] = u[: twin.nu]
-            mujoco.mj_forward(twin, data)
-            state = np.empty(mujoco.mj_stateSize(twin, spec))
-            mujoco.mj_getState(twin, data, state, spec)
+            state, u = logged_twin_state(twin, signals, t)
             planner.reset(t, u)
             counts = []
             for k in range(updates):

@@ -103,3 +103,18 @@ def test_ctrl_c_stops_the_run_and_keeps_the_log(tmp_path):
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert metrics["status"] == "interrupted"
     assert read_signals(tmp_path / "run")["command"][0][-1] == pytest.approx(0.078)
+
+
+def test_a_probe_restarts_the_twin_from_the_logged_estimate_and_the_command_in_force():
+    from primpc_drake.sim.run_folder import logged_twin_state
+    from primpc_drake.tasks.scenes import SceneConfig, hand_scene
+
+    twin = hand_scene(SceneConfig(), 0.01)
+    rows = np.arange(3)[:, None] + np.linspace(0.0, 0.1, 1 + twin.nq + twin.nv)[None, :]
+    commands = np.stack([np.full(twin.nu, 0.1 * k) for k in range(3)])
+    signals = {"estimate": (np.array([0.0, 0.5, 1.0]), rows), "command": (np.array([0.0, 0.4, 0.8]), commands)}
+    state, command = logged_twin_state(twin, signals, 0.5)
+    np.testing.assert_array_equal(command, commands[1])  # issued at 0.4 s, still in force at 0.5 s
+    assert state[0] == 0.5
+    np.testing.assert_allclose(state[1 : 1 + twin.nq], rows[1, 1 : 1 + twin.nq])
+    np.testing.assert_allclose(state[1 + twin.nq : 1 + twin.nq + twin.nv], rows[1, 1 + twin.nq :])

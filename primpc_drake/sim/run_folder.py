@@ -168,3 +168,20 @@ def load_run_twin(run_dir: str | pathlib.Path, task_options: dict | None = None)
     twin = scene_model(entry, config, config.twin)
     task, space = entry.make(twin, config.task_options if task_options is None else task_options)
     return config, entry, twin, task, space, read_signals(run_dir)
+
+
+def logged_twin_state(twin: mujoco.MjModel, signals: Signals, time_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(full-physics state of ``twin``, command) at ``time_s`` of a run: the estimate
+    there (what the planner was given) and the command then in force, the twin's ctrl
+    set from it; for probes that restart the planner from a logged moment."""
+    (est_t, est), (command_t, command) = signals["estimate"], signals["command"]
+    row = est[min(int(np.searchsorted(est_t, time_s)), len(est_t) - 1)]
+    u = command[max(int(np.searchsorted(command_t, time_s, side="right")) - 1, 0)]  # the last issued by then
+    data, spec = mujoco.MjData(twin), mujoco.mjtState.mjSTATE_FULLPHYSICS
+    data.time = time_s
+    data.qpos[:], data.qvel[:] = row[1 : 1 + twin.nq], row[1 + twin.nq : 1 + twin.nq + twin.nv]
+    data.ctrl[:] = u[: twin.nu]
+    mujoco.mj_forward(twin, data)
+    state = np.empty(mujoco.mj_stateSize(twin, spec))
+    mujoco.mj_getState(twin, data, state, spec)
+    return state, u
