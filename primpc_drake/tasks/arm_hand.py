@@ -22,6 +22,10 @@ Running cost per simulated step:
   exp(-||p_rel - p_rel_des||^2 / gate^2), so that it counts only as the palm nears its
   grasp pose: ungated, curling the fingers in the air above or beside the prism pays
   (a hand that made a fist 5.5 cm beside it, docs/arm_hand.md).
+* Twin and constraint options (ours, off by default, docs/arm_hand.md):
+  ``twin_follows_law`` shapes each rollout's palm targets as the plant's impedance law
+  shapes its desired pose (``Task.rollout_controls``), ``tip_limit_deg`` rejects rollouts
+  that tip the standing prism past it.
 * Orientation errors are rotation angles (rad); with ``symmetric_orientation`` each is
   the smallest over the prism's 12 symmetries, since a hexagonal prism turned by 60 deg
   *is* the same pose.
@@ -242,6 +246,8 @@ class ArmHandTask(Task):
         return tipped if violated is None else violated | tipped
 
     def update_reference(self, time_s: float, state: np.ndarray) -> None:
+        if self.config.tip_limit_deg <= 0:
+            return
         quat = np.asarray(state)[self._qpos][3:7]
         self._tipped = bool(self.tilt_rad(quat / np.linalg.norm(quat)) > math.radians(self.config.tip_limit_deg))
 
