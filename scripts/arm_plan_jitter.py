@@ -13,7 +13,7 @@ import dataclasses
 
 import numpy as np
 
-from primpc_drake.planning.planner import SamplingPlanner
+from primpc_drake.planning.planner import SamplingPlanner, shift_plan
 from primpc_drake.sim.run_folder import load_run_twin, logged_twin_state
 
 
@@ -24,17 +24,20 @@ def plan_jitter(run: str, time_s: float, updates: int, period_s: float) -> list[
     state, u = logged_twin_state(twin, signals, time_s)
     pos = slice(space.hand.dim, space.hand.dim + 3)
     planner_config = config.controller.planner.planner_config(config.seed)
-    lines = ["update | palm-position std per knot (cm) | knot means moved since the last update (cm)"]
+    lines = ["update | palm-position std per knot (cm) | knot means moved by the shift | by the refit (cm)"]
+    cm = lambda a, b: np.round(np.linalg.norm(a - b, axis=-1) * 100, 1).tolist()  # noqa: E731
     with SamplingPlanner(twin, task, space, dataclasses.replace(planner_config, seed=config.seed)) as planner:
         planner.reset(time_s, u)
         previous = None
         for k in range(updates):
-            planner.update(time_s + period_s * k, state)
+            now = time_s + period_s * k
+            warm = shift_plan(planner.plan, now, planner_config.horizon_s, planner_config.num_knots).knots[:, pos]
+            planner.update(now, state)
             snapshot = planner.snapshot()
             mean, std = snapshot.mean[:, pos], snapshot.std[:, pos]
-            spread = np.linalg.norm(std, axis=-1) / np.sqrt(3) * 100
-            moved = "-" if previous is None else np.round(np.linalg.norm(mean - previous, axis=-1) * 100, 1).tolist()
-            lines.append(f"{k} | {np.round(spread, 1).tolist()} | {moved}")
+            spread = np.round(np.linalg.norm(std, axis=-1) / np.sqrt(3) * 100, 1).tolist()
+            shift = "-" if previous is None else cm(warm, previous)
+            lines.append(f"{k} | {spread} | {shift} | {cm(mean, warm)}")
             previous = mean.copy()
     return lines
 
