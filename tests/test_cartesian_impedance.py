@@ -235,4 +235,4 @@ def test_follow_targets_is_the_plants_desired_pose_update_for_many_trajectories_
             np.testing.assert_allclose(got_pos[n, t], state[0:3], atol=1e-12)
             np.testing.assert_allclose(got_quat[n, t], state[3:7], atol=1e-12)
     with pytest.raises(ValueError, match="whole number of periods"):
-        follow_targets(pos, quat, start_pos, start_quat, 0.0025, config, period_s=0.001)
+        follow_targets(pos, quat, start_pos, start_quat, 0.0025, config)  # the law's 1 ms period

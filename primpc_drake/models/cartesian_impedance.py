@@ -175,10 +175,38 @@ def advance_desired(
     """Move the desired pose of ``state`` (the law's: desired pose, last torque, desired
     velocity) one period towards the target: its velocity changes by at most the
     acceleration limits, its speed stays under the speed limits and under what still
-    stops at the target (sqrt(2 a d)); straight line, shortest rotation."""
-    pose = (state[0:3], state[3:7], state[14:17], state[17:20])
-    target = (np.asarray(target_pos, dtype=float), np.asarray(target_quat, dtype=float))
-    state[0:3], state[3:7], state[14:17], state[17:20] = _advance(pose, *target, config)
+    stops at the target (sqrt(2 a d)); straight line, shortest rotation.
+
+    The plant runs this every 1 ms step, so it is scalar code (~20 us); the vectorised
+    :func:`_advance` (~160 us for one pose) is the same arithmetic for
+    :func:`follow_targets`, held equal to this by test."""
+    c, dt = config, config.period_s
+    linear = (c.max_speed_m_s, c.max_acceleration_m_s2)
+    angular = (c.max_angular_speed_rad_s, c.max_angular_acceleration_rad_s2)
+    for i, (v_max, a_max) in enumerate((linear, angular)):
+        if i == 0:
+            gap = np.asarray(target_pos, dtype=float) - state[0:3]
+        else:
+            rel = _quat_mul(np.asarray(target_quat, dtype=float), _conj(state[3:7]))
+            gap = np.zeros(3)
+            mujoco.mju_quat2Vel(gap, rel if rel[0] >= 0 else -rel, 1.0)  # world rotation vector
+        velocity = state[14 + 3 * i : 17 + 3 * i]
+        dist = float(np.linalg.norm(gap))
+        wanted = gap * (min(v_max, math.sqrt(2.0 * a_max * dist), dist / dt) / dist) if dist > 0 else gap
+        change = wanted - velocity
+        norm = float(np.linalg.norm(change))
+        if norm > a_max * dt:
+            change *= a_max * dt / norm
+        velocity += change
+        if i == 0:
+            state[0:3] += velocity * dt
+        else:
+            angle = float(np.linalg.norm(velocity)) * dt  # world-frame rotation this period
+            if angle > 0:
+                half = angle / 2
+                axis = velocity / np.linalg.norm(velocity)
+                q = _quat_mul(np.concatenate(([math.cos(half)], math.sin(half) * axis)), state[3:7])
+                state[3:7] = q / np.linalg.norm(q)
 
 
 def follow_targets(
@@ -188,15 +216,13 @@ def follow_targets(
     start_quat: np.ndarray,
     step_s: float,
     config: CartesianImpedanceConfig,
-    period_s: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The desired pose the law makes of commanded targets (N, T, 3) / (N, T, 4), one
     target per ``step_s``, starting at rest at ``start_pos`` / ``start_quat``: (N, T, 3) /
     (N, T, 4), the pose at each step's end. :func:`advance_desired` period by period, for
-    N command trajectories at once; ``period_s`` (default the law's) must divide
-    ``step_s`` (a 10 ms period is 2 mm off the 1 ms law over 0.5 s, at a sixth the cost)."""
+    N command trajectories at once; ``config.period_s`` must divide ``step_s`` (a copy at
+    a 10 ms period is 2 mm off the 1 ms law over 0.5 s, at a sixth the cost)."""
     target_pos, target_quat = np.asarray(target_pos, dtype=float), np.asarray(target_quat, dtype=float)
-    config = config if period_s is None else dataclasses.replace(config, period_s=period_s)
     periods = step_s / config.period_s
     if target_pos.ndim != 3 or target_pos.shape[2] != 3 or target_quat.shape != target_pos.shape[:2] + (4,):
         raise ValueError(f"targets must be (N, T, 3) and (N, T, 4), got {target_pos.shape}, {target_quat.shape}")
@@ -262,16 +288,12 @@ class CartesianImpedance:
         tau = np.clip(data.qfrc_bias[self.dofs], -self._tau_max, self._tau_max)
         return np.concatenate((pos, quat, tau, np.zeros(6)))
 
-    def advance_desired(self, state: np.ndarray, target_pos: np.ndarray, target_quat: np.ndarray) -> None:
-        """:func:`advance_desired` with this law's limits."""
-        advance_desired(state, target_pos, target_quat, self.config)
-
     def torques(
         self, data: mujoco.MjData, target_pos: np.ndarray, target_quat: np.ndarray, state: np.ndarray
     ) -> np.ndarray:
         """(7,) joint torques (Nm) to apply now, from ``data`` after ``mj_step1`` (or
         ``mj_forward``: positions, velocities and bias forces current). Updates ``state``."""
-        self.advance_desired(state, target_pos, target_quat)
+        advance_desired(state, target_pos, target_quat, self.config)
         p_d, q_d = state[0:3], state[3:7]
         # The desired pose's velocity (world; m/s, rad/s).
         twist_d = state[14:20] if self.config.velocity_feedforward else np.zeros(6)

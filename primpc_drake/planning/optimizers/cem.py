@@ -58,5 +58,5 @@ class Cem(Optimizer):
         order = np.argsort(scores[candidates_ok], kind="stable")
         elites = candidates[candidates_ok[order[: min(self.config.num_elites, self.num_samples)]]]
         alpha = self.config.mean_smoothing
-        mean = elites.mean(axis=0) if alpha == 0 else alpha * state.mean + (1.0 - alpha) * elites.mean(axis=0)
+        mean = alpha * state.mean + (1.0 - alpha) * elites.mean(axis=0)  # alpha 0: exactly the elites' mean
         return SamplingState(mean=mean, std=elites.std(axis=0), rng=state.rng)
