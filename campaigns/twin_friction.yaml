@@ -1,0 +1,54 @@
+# Why does the slippery plant (object friction x0.5) drop the prism in the first 4 s of
+# campaigns/robustness.yaml, and does a twin that believes the object slipperier than
+# nominal keep it? A twin that knows the truth (x0.5) bounds what any twin choice can do;
+# a conservative twin (x0.7) is the candidate default, and its cost is read in the
+# nominal world. Short runs (10 s: both robustness drops came before 4 s), 40 mm,
+# realistic sensing as campaigns/robustness.yaml, seeds 4000+ (no default tuned on them).
+#
+#   primpc campaign run campaigns/twin_friction.yaml --out results/twin_friction --workers 1
+#   primpc campaign report results/twin_friction
+name: twin_friction
+description: >-
+  Plant object friction x0.5 against a twin at x1.0 (nominal), x0.7 (conservative) and x0.5
+  (the truth), and the nominal plant against the conservative twin; 10 s, realistic sensing.
+seed: 4000
+trials: 3
+duration_s: 10.0
+placement_radius_m: 0.0125
+threads_per_trial: 1
+base:
+  controller:
+    planner: {num_samples: 350}
+  plant:
+    sensors:
+      encoder_period_s: 0.003
+      encoder_latency_s: 0.002
+      encoder_noise_rad: 0.002
+      encoder_dropout_probability: 0.002
+      mocap_period_s: 0.008333
+      mocap_latency_s: 0.008
+      mocap_position_noise_m: 0.0003
+      mocap_orientation_noise_rad: 0.005
+      mocap_dropout_probability: 0.05
+  logging: {plots: false, replay: false}
+
+conditions:
+  - {name: slippery_twin_nominal, label: "plant friction x0.5, twin x1.0", plant_friction_scale: 0.5}
+  - {name: slippery_twin_true, label: "plant friction x0.5, twin x0.5 (the truth)", plant_friction_scale: 0.5,
+     twin_friction_scale: 0.5}
+  - {name: slippery_twin_0.7, label: "plant friction x0.5, twin x0.7", plant_friction_scale: 0.5,
+     twin_friction_scale: 0.7}
+  - {name: nominal_twin_0.7, label: "nominal plant, twin x0.7", twin_friction_scale: 0.7}
+  - {name: nominal_twin_nominal, label: "nominal plant, twin x1.0"}
+
+experiments:
+  - name: twin_friction
+    kind: model_mismatch
+    title: "Slippery plant: which friction should the twin believe? (10 s, realistic sensing)"
+    reference: slippery_twin_nominal
+    conditions: [slippery_twin_nominal, slippery_twin_true, slippery_twin_0.7]
+  - name: conservative_twin_cost
+    kind: model_mismatch
+    title: "What a conservative twin costs in the nominal world (10 s)"
+    reference: nominal_twin_nominal
+    conditions: [nominal_twin_nominal, nominal_twin_0.7]
