@@ -6,19 +6,24 @@ position and how far each knot's mean moved (cm). A plan whose knots move furthe
 their std between updates is made rough by the warm start's shift, not by the sampler.
 
     python scripts/arm_plan_jitter.py RUN_FOLDER --time-s 2.0 [--updates 12] [--period-s 0.04]
+        [--option KEY=VALUE ...]   # a task option replacing the run's (e.g. ee_knot_correlation=0.8)
 """
 
 import argparse
 import dataclasses
+import pathlib
 
 import numpy as np
 
+from primpc_drake.core.typed_values import parse_key_values
+from primpc_drake.diagrams.config import load_simulation_config
 from primpc_drake.planning.planner import SamplingPlanner, shift_plan
 from primpc_drake.sim.run_folder import load_run_twin, logged_twin_state
 
 
-def plan_jitter(run: str, time_s: float, updates: int, period_s: float) -> list[str]:
-    config, _, twin, task, space, signals = load_run_twin(run)
+def plan_jitter(run: str, time_s: float, updates: int, period_s: float, options: dict | None = None) -> list[str]:
+    config = load_simulation_config(pathlib.Path(run) / "config.yaml")
+    config, _, twin, task, space, signals = load_run_twin(run, {**config.task_options, **(options or {})})
     if config.task != "arm-hand":
         raise SystemExit(f"{run}: a {config.task!r} run, not arm-hand")
     state, u = logged_twin_state(twin, signals, time_s)
@@ -48,5 +53,10 @@ if __name__ == "__main__":
     parser.add_argument("--time-s", type=float, required=True)
     parser.add_argument("--updates", type=int, default=12)
     parser.add_argument("--period-s", type=float, default=0.04, help="plan time between updates (default 0.04 s)")
+    parser.add_argument("--option", action="append", default=[], metavar="KEY=VALUE", help="task option (repeatable)")
     args = parser.parse_args()
-    print("\n".join(plan_jitter(args.run, args.time_s, args.updates, args.period_s)))
+    print(
+        "\n".join(
+            plan_jitter(args.run, args.time_s, args.updates, args.period_s, parse_key_values(args.option, "--option"))
+        )
+    )

@@ -8,6 +8,7 @@ import pytest
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.quaternions import quat_from_rotvec, quat_mul, rotvec_from_quat
 from primpc_drake.planning.action_spaces import ArmHandSpace, JointSpace, PrimitiveResidualSpace
+from primpc_drake.planning.action_spaces.arm_hand import ActuatorSubsetSpace
 from primpc_drake.planning.rollout import RolloutEngine
 from primpc_drake.primitives.primitive import Primitive
 
@@ -267,6 +268,16 @@ def test_arm_hand_zero_interpolation_holds_orientation():
 def test_rotvec_quaternion_maps_are_inverse_near_zero_and_pi():
     rot = np.array([[0.0, 0.0, 0.0], [1e-10, 0.0, 0.0], [0.3, -0.2, 0.5], [0.0, 0.0, np.pi - 1e-9]])
     np.testing.assert_allclose(rotvec_from_quat(quat_from_rotvec(rot)), rot, atol=1e-9)
+
+
+def test_arm_hand_pose_noise_is_correlated_over_the_knots_and_the_hand_keeps_its_own():
+    space = arm_hand_space(pose_knot_correlation=0.8)
+    np.testing.assert_array_equal(space.knot_correlation(), [0.0, 0.0, 0.8, 0.8, 0.8, 0.8, 0.8, 0.8])
+    inner = JointSpace(np.array([-1.0]), np.array([1.0]))
+    subset = ActuatorSubsetSpace(inner, (1,), np.zeros(2), -np.ones(2), np.ones(2))
+    np.testing.assert_array_equal(subset.knot_correlation(), [0.0])
+    with pytest.raises(ValueError, match="pose_knot_correlation"):
+        arm_hand_space(pose_knot_correlation=-0.2)
 
 
 def test_arm_hand_requires_a_ctrl_only_hand():

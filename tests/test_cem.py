@@ -130,3 +130,28 @@ def test_mean_smoothing_moves_the_mean_that_share_of_the_way_to_the_elites_and_s
 def test_mean_smoothing_outside_zero_to_one_is_refused(alpha):
     with pytest.raises(ValueError, match="CemConfig.mean_smoothing must be a number in"):
         CemConfig(mean_smoothing=alpha)
+
+
+def test_knot_correlation_makes_each_dimensions_noise_an_ar1_sequence_over_the_knots():
+    # dim 0 correlated 0.9 from knot to knot, dim 1 independent; both keep their floor std.
+    cem = Cem(CemConfig(num_elites=10, explore_fraction=1.0), 20001)
+    state = fresh_state(shape=(6, 2))
+    samples = cem.sample(state, EXPLORE, REFINE, np.array([0.9, 0.0]))[1:]
+    np.testing.assert_allclose(samples.std(axis=0), np.broadcast_to(EXPLORE, (6, 2)), rtol=0.03)
+    lag1 = [np.corrcoef(samples[:, k, d], samples[:, k + 1, d])[0, 1] for d in (0, 1) for k in range(5)]
+    np.testing.assert_allclose(lag1[:5], 0.9, atol=0.01)
+    np.testing.assert_allclose(lag1[5:], 0.0, atol=0.03)
+    far = np.corrcoef(samples[:, 0, 0], samples[:, 5, 0])[0, 1]
+    assert far == pytest.approx(0.9**5, abs=0.02)
+
+
+def test_zero_knot_correlation_draws_exactly_the_independent_samples():
+    cem = Cem(CemConfig(num_elites=2), 16)
+    independent = cem.sample(fresh_state(seed=5), EXPLORE, REFINE)
+    np.testing.assert_array_equal(cem.sample(fresh_state(seed=5), EXPLORE, REFINE, np.zeros(2)), independent)
+
+
+@pytest.mark.parametrize("rho", [[1.0, 0.0], [-0.1, 0.0], [0.5]])
+def test_knot_correlation_outside_zero_to_one_or_misshaped_is_refused(rho):
+    with pytest.raises(ValueError, match="knot_correlation"):
+        Cem(CemConfig(num_elites=2), 8).sample(fresh_state(), EXPLORE, REFINE, np.array(rho))

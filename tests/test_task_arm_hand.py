@@ -274,6 +274,8 @@ def test_actuator_subset_space_places_the_hand_and_holds_the_rest():
         ({"ee_pos_explore_m": 0.0}, "ee_pos_explore_m"),
         ({"action_space": "arm"}, "action_space"),
         ({"twin_weld_timeconst_s": -0.01}, "twin_weld_timeconst_s"),
+        ({"ee_knot_correlation": 1.0}, "ee_knot_correlation"),
+        ({"ee_knot_correlation": True}, "ee_knot_correlation"),
     ],
 )
 def test_bad_options_name_the_field(kwargs, field):

@@ -285,10 +285,11 @@ class SamplingPlanner:
         dist = SamplingState(mean=warm.knots, std=self._dist.std, rng=self._dist.rng)
         constraint = task.constraint if task.has_constraint else None
         explore, refine = space.floors()
+        correlation = space.knot_correlation()
         simulated = 0
         optimizer = self._optimizer
         for _ in range(cfg.iterations):
-            samples = optimizer.sample(dist, explore, refine)
+            samples = optimizer.sample(dist, explore, refine, correlation)
             samples = space.project(samples)
             latent = space.interpolate(samples, self._knot_offsets_s, self._step_offsets_s, cfg.interpolation)
             controls = np.ascontiguousarray(task.rollout_controls(space.decode(latent), x0))

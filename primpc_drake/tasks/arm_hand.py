@@ -320,6 +320,10 @@ class ArmHandOptions(HandSpaceOptions):
     ee_pos_refine_m: float = 0.005
     ee_rot_explore_rad: float = 0.3
     ee_rot_refine_rad: float = 0.03
+    # How much the palm pose's sampling noise carries from knot to knot ([0, 1); 0: the
+    # paper's independent knots). Correlated noise gives smooth candidates, so the elites'
+    # mean stops jumping between knots where the cost barely separates palm positions.
+    ee_knot_correlation: float = 0.0
     workspace_x_min_m: float = 0.25
     workspace_x_max_m: float = 0.85
     workspace_y_min_m: float = -0.40
@@ -351,6 +355,9 @@ class ArmHandOptions(HandSpaceOptions):
                 or not (math.isfinite(value) and value > 0)
             ):
                 raise ValueError(f"ArmHandOptions.{name} must be a finite number > 0, got {value!r}")
+        rho = self.ee_knot_correlation
+        if isinstance(rho, bool) or not isinstance(rho, int | float) or not 0.0 <= rho < 1.0:
+            raise ValueError(f"ArmHandOptions.ee_knot_correlation must be a number in [0, 1), got {rho!r}")
         weld = self.twin_weld_timeconst_s
         if isinstance(weld, bool) or not isinstance(weld, int | float) or not (math.isfinite(weld) and weld >= 0):
             raise ValueError(f"ArmHandOptions.twin_weld_timeconst_s must be a finite number >= 0, got {weld!r}")
@@ -438,6 +445,7 @@ def make_arm_hand(
         nominal_quat_wxyz=np.array(key.mquat[0:4]),
         pos_floors_m=(options.ee_pos_explore_m, options.ee_pos_refine_m),
         rot_floors_rad=(options.ee_rot_explore_rad, options.ee_rot_refine_rad),
+        pose_knot_correlation=options.ee_knot_correlation,
     )
     return task, space
 

@@ -38,7 +38,9 @@ class ArmHandSpace(ActionSpace):
     box ``pos_low_m``..``pos_high_m``; ``r_EE`` the rotation vector of the desired
     orientation relative to ``nominal_quat_wxyz`` (see the module docstring). Floors:
     ``pos_floors_m`` and ``rot_floors_rad`` (explore, refine) -- our choice, the paper
-    does not list them.
+    does not list them. ``pose_knot_correlation`` in [0, 1): how much the pose's sampling
+    noise carries from one knot to the next (0, the paper's: independent knots; the hand
+    dimensions keep their own space's).
     """
 
     hand: ActionSpace
@@ -47,12 +49,14 @@ class ArmHandSpace(ActionSpace):
     nominal_quat_wxyz: np.ndarray = dataclasses.field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))
     pos_floors_m: tuple[float, float] = (0.05, 0.005)
     rot_floors_rad: tuple[float, float] = (0.3, 0.03)
+    pose_knot_correlation: float = 0.0
     ctrl_low: np.ndarray = dataclasses.field(init=False)
     ctrl_high: np.ndarray = dataclasses.field(init=False)
     latent_low: np.ndarray = dataclasses.field(init=False)
     latent_high: np.ndarray = dataclasses.field(init=False)
     _explore: np.ndarray = dataclasses.field(init=False, repr=False)
     _refine: np.ndarray = dataclasses.field(init=False, repr=False)
+    _correlation: np.ndarray = dataclasses.field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         owner = "ArmHandSpace"
@@ -68,6 +72,9 @@ class ArmHandSpace(ActionSpace):
         pos_explore, pos_refine = checked_floors(f"{owner} position", *self.pos_floors_m, 3)
         rot_explore, rot_refine = checked_floors(f"{owner} rotation", *self.rot_floors_rad, 3)
         hand_explore, hand_refine = self.hand.floors()
+        rho = self.pose_knot_correlation
+        if isinstance(rho, bool) or not isinstance(rho, int | float) or not 0.0 <= rho < 1.0:
+            raise ValueError(f"{owner}.pose_knot_correlation must be a number in [0, 1), got {rho!r}")
         fields = {
             "pos_low_m": pos_low,
             "pos_high_m": pos_high,
@@ -78,6 +85,7 @@ class ArmHandSpace(ActionSpace):
             "latent_high": np.concatenate((self.hand.latent_high, pos_high, np.full(3, np.pi))),
             "_explore": np.concatenate((hand_explore, pos_explore, rot_explore)),
             "_refine": np.concatenate((hand_refine, pos_refine, rot_refine)),
+            "_correlation": np.concatenate((self.hand.knot_correlation(), np.full(6, float(rho)))),
         }
         set_frozen_arrays(self, **fields)
 
@@ -104,6 +112,9 @@ class ArmHandSpace(ActionSpace):
 
     def floors(self) -> tuple[np.ndarray, np.ndarray]:
         return self._explore, self._refine
+
+    def knot_correlation(self) -> np.ndarray:
+        return self._correlation
 
     def project(self, latent: np.ndarray) -> np.ndarray:
         eta = self._check_latent("latent", latent)
@@ -220,6 +231,9 @@ class ActuatorSubsetSpace(ActionSpace):
 
     def floors(self) -> tuple[np.ndarray, np.ndarray]:
         return self.inner.floors()
+
+    def knot_correlation(self) -> np.ndarray:
+        return self.inner.knot_correlation()
 
     def project(self, latent: np.ndarray) -> np.ndarray:
         return self.inner.project(latent)

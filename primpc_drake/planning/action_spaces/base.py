@@ -62,6 +62,12 @@ class ActionSpace(abc.ABC):
     def floors(self) -> tuple[np.ndarray, np.ndarray]:
         """(explore (dim,), refine (dim,)) CEM std floors, explore > refine."""
 
+    def knot_correlation(self) -> np.ndarray:
+        """(dim,) correlation in [0, 1) of each dimension's sampling noise from one knot to
+        the next (:func:`~primpc_drake.planning.optimizers.base.two_floor_samples`). 0 (the
+        default, the paper's): each knot is perturbed on its own."""
+        return np.zeros(self.dim)
+
     @abc.abstractmethod
     def latent_from_control(self, control: np.ndarray) -> np.ndarray:
         """(dim,) latent that decodes to ``control`` (ncontrol,) -- or, when the space

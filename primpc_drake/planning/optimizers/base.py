@@ -57,15 +57,30 @@ def two_floor_samples(
     explore_fraction: float,
     floors_explore: np.ndarray,
     floors_refine: np.ndarray,
+    knot_correlation: np.ndarray | None = None,
 ) -> np.ndarray:
     """(N, K, dim) candidates: row 0 = mean, then ``mean + max(std, floor) * noise`` with the
     explore floor for ``explore_fraction`` of the other rows and the refine floor for the
-    rest. Floors are (dim,) per latent dimension (the action space's ``floors()``)."""
+    rest. Floors are (dim,) per latent dimension (the action space's ``floors()``).
+
+    ``knot_correlation`` rho (dim,) in [0, 1) makes each dimension's unit noise an AR(1)
+    sequence over the knots, ``n_k = rho n_(k-1) + sqrt(1 - rho^2) e_k``: the same
+    per-knot std, but a candidate's knots move together (smooth candidates, as iCEM's
+    coloured noise), so the elites' mean is smooth where the cost cannot tell knots apart.
+    All zeros (the default) draws exactly the independent noise."""
     num_knots, dim = state.mean.shape
     explore = as_float_array("floors_explore", floors_explore, (dim,))
     refine = as_float_array("floors_refine", floors_refine, (dim,))
     explore_rows, refine_rows = sample_groups(num_samples, explore_fraction)
     noise = state.rng.standard_normal((num_samples - 1, num_knots, dim))
+    if knot_correlation is not None:
+        rho = as_float_array("knot_correlation", knot_correlation, (dim,))
+        if not np.all((rho >= 0.0) & (rho < 1.0)):
+            raise ValueError(f"knot_correlation must lie in [0, 1), got {rho}")
+        if np.any(rho > 0.0):
+            innovation = np.sqrt(1.0 - rho**2)
+            for k in range(1, num_knots):
+                noise[:, k] = rho * noise[:, k - 1] + innovation * noise[:, k]
     std = np.empty_like(noise)
     std[explore_rows.start - 1 : explore_rows.stop - 1] = np.maximum(state.std, explore)
     std[refine_rows.start - 1 :] = np.maximum(state.std, refine)
@@ -106,10 +121,19 @@ class Optimizer(abc.ABC):
         self.config = config
         self.num_samples = int(num_samples)
 
-    def sample(self, state: SamplingState, floors_explore: np.ndarray, floors_refine: np.ndarray) -> np.ndarray:
+    def sample(
+        self,
+        state: SamplingState,
+        floors_explore: np.ndarray,
+        floors_refine: np.ndarray,
+        knot_correlation: np.ndarray | None = None,
+    ) -> np.ndarray:
         """(N, K, dim) candidates; row 0 must be ``state.mean``. Default: the two-floor
-        sampler with the config's ``explore_fraction`` (all three shipped optimisers)."""
-        return two_floor_samples(state, self.num_samples, self.config.explore_fraction, floors_explore, floors_refine)
+        sampler with the config's ``explore_fraction`` and the action space's knot
+        correlation (all three shipped optimisers)."""
+        return two_floor_samples(
+            state, self.num_samples, self.config.explore_fraction, floors_explore, floors_refine, knot_correlation
+        )
 
     @abc.abstractmethod
     def update(
