@@ -2,8 +2,9 @@
 # campaigns/robustness.yaml, and does a twin that believes the object slipperier than
 # nominal keep it? A twin that knows the truth (x0.5) bounds what any twin choice can do;
 # a conservative twin (x0.7) is the candidate default, and its cost is read in the
-# nominal world. Short runs (10 s: both robustness drops came before 4 s), 40 mm,
-# realistic sensing as campaigns/robustness.yaml, seeds 4000+ (no default tuned on them).
+# nominal world; the 4-twin ensemble against both. Short runs (10 s: both robustness
+# drops came before 4 s), 40 mm, realistic sensing as campaigns/robustness.yaml, seeds
+# 4000+ (no default tuned on them).
 #
 #   primpc campaign run campaigns/twin_friction.yaml --out results/twin_friction --workers 1
 #   primpc campaign report results/twin_friction
@@ -40,15 +41,19 @@ conditions:
      twin_friction_scale: 0.7}
   - {name: nominal_twin_0.7, label: "nominal plant, twin x0.7", twin_friction_scale: 0.7}
   - {name: nominal_twin_nominal, label: "nominal plant, twin x1.0"}
+  # -- robust rollouts as campaigns/robustness.yaml runs them (4 twins, mean risk) --------
+  - {name: slippery_ensemble, label: "plant friction x0.5, 4 twins (mean)", plant_friction_scale: 0.5,
+     twin_ensemble: {num_twins: 4, risk: mean}}
+  - {name: nominal_ensemble, label: "nominal plant, 4 twins (mean)", twin_ensemble: {num_twins: 4, risk: mean}}
 
 experiments:
   - name: twin_friction
     kind: model_mismatch
     title: "Slippery plant: which friction should the twin believe? (10 s, realistic sensing)"
     reference: slippery_twin_nominal
-    conditions: [slippery_twin_nominal, slippery_twin_true, slippery_twin_0.7]
+    conditions: [slippery_twin_nominal, slippery_twin_true, slippery_twin_0.7, slippery_ensemble]
   - name: conservative_twin_cost
     kind: model_mismatch
     title: "What a conservative twin costs in the nominal world (10 s)"
     reference: nominal_twin_nominal
-    conditions: [nominal_twin_nominal, nominal_twin_0.7]
+    conditions: [nominal_twin_nominal, nominal_twin_0.7, nominal_ensemble]
