@@ -2,7 +2,8 @@
 # campaigns/robustness.yaml, and does a twin that believes the object slipperier than
 # nominal keep it? A twin that knows the truth (x0.5) bounds what any twin choice can do;
 # a conservative twin (x0.7) is the candidate default, and its cost is read in the
-# nominal world; the 4-twin ensemble against both. Short runs (10 s: both robustness
+# nominal world, as is planning at the range's lowest friction (x0.5) in the nominal and
+# a grippier (x1.5) world; the 4-twin ensemble against both. Short runs (10 s: both robustness
 # drops came before 4 s), 40 mm, realistic sensing as campaigns/robustness.yaml, seeds
 # 4000+ (no default tuned on them).
 #
@@ -41,6 +42,11 @@ conditions:
      twin_friction_scale: 0.7}
   - {name: nominal_twin_0.7, label: "nominal plant, twin x0.7", twin_friction_scale: 0.7}
   - {name: nominal_twin_nominal, label: "nominal plant, twin x1.0"}
+  # -- planning with the range's lowest friction: what it costs where the world grips more -
+  - {name: nominal_twin_0.5, label: "nominal plant, twin x0.5", twin_friction_scale: 0.5}
+  - {name: grippy_twin_0.5, label: "plant friction x1.5, twin x0.5", plant_friction_scale: 1.5,
+     twin_friction_scale: 0.5}
+  - {name: grippy_twin_nominal, label: "plant friction x1.5, twin x1.0", plant_friction_scale: 1.5}
   # -- robust rollouts as campaigns/robustness.yaml runs them (4 twins, mean risk) --------
   - {name: slippery_ensemble, label: "plant friction x0.5, 4 twins (mean)", plant_friction_scale: 0.5,
      twin_ensemble: {num_twins: 4, risk: mean}}
@@ -56,4 +62,9 @@ experiments:
     kind: model_mismatch
     title: "What a conservative twin costs in the nominal world (10 s)"
     reference: nominal_twin_nominal
-    conditions: [nominal_twin_nominal, nominal_twin_0.7, nominal_ensemble]
+    conditions: [nominal_twin_nominal, nominal_twin_0.7, nominal_twin_0.5, nominal_ensemble]
+  - name: grippy_world
+    kind: model_mismatch
+    title: "A grippier plant (friction x1.5) against the nominal and the lowest-friction twin (10 s)"
+    reference: grippy_twin_nominal
+    conditions: [grippy_twin_nominal, grippy_twin_0.5]
