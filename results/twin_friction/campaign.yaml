@@ -156,24 +156,125 @@ conditions:
   twin_friction_scale: 1.0
   twin_mass_scale: 1.0
   vary_placement: true
+- duration_s: null
+  group: ''
+  label: nominal plant, twin x0.5
+  name: nominal_twin_0.5
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 1.0
+  plant_mass_scale: 1.0
+  task: rotation
+  task_options: {}
+  trials: null
+  twin_ensemble: null
+  twin_friction_scale: 0.5
+  twin_mass_scale: 1.0
+  vary_placement: true
+- duration_s: null
+  group: ''
+  label: plant friction x1.5, twin x0.5
+  name: grippy_twin_0.5
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 1.5
+  plant_mass_scale: 1.0
+  task: rotation
+  task_options: {}
+  trials: null
+  twin_ensemble: null
+  twin_friction_scale: 0.5
+  twin_mass_scale: 1.0
+  vary_placement: true
+- duration_s: null
+  group: ''
+  label: plant friction x1.5, twin x1.0
+  name: grippy_twin_nominal
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 1.5
+  plant_mass_scale: 1.0
+  task: rotation
+  task_options: {}
+  trials: null
+  twin_ensemble: null
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: true
+- duration_s: null
+  group: ''
+  label: plant friction x0.5, 4 twins (mean)
+  name: slippery_ensemble
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 0.5
+  plant_mass_scale: 1.0
+  task: rotation
+  task_options: {}
+  trials: null
+  twin_ensemble:
+    cvar_fraction: 0.25
+    friction_scale_range: [0.5, 1.5]
+    mass_scale_range: [0.5, 1.5]
+    num_twins: 4
+    object_af_spread_m: 0.0
+    risk: mean
+    seed: 0
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: true
+- duration_s: null
+  group: ''
+  label: nominal plant, 4 twins (mean)
+  name: nominal_ensemble
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 1.0
+  plant_mass_scale: 1.0
+  task: rotation
+  task_options: {}
+  trials: null
+  twin_ensemble:
+    cvar_fraction: 0.25
+    friction_scale_range: [0.5, 1.5]
+    mass_scale_range: [0.5, 1.5]
+    num_twins: 4
+    object_af_spread_m: 0.0
+    risk: mean
+    seed: 0
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: true
 description: Plant object friction x0.5 against a twin at x1.0 (nominal), x0.7 (conservative)
   and x0.5 (the truth), and the nominal plant against the conservative twin; 10 s,
   realistic sensing.
 duration_s: 10.0
 experiments:
-- conditions: [slippery_twin_nominal, slippery_twin_true, slippery_twin_0.7]
+- conditions: [slippery_twin_nominal, slippery_twin_true, slippery_twin_0.7, slippery_ensemble]
   kind: model_mismatch
   name: twin_friction
   pooled: []
   reference: slippery_twin_nominal
   title: 'Slippery plant: which friction should the twin believe? (10 s, realistic
     sensing)'
-- conditions: [nominal_twin_nominal, nominal_twin_0.7]
+- conditions: [nominal_twin_nominal, nominal_twin_0.7, nominal_twin_0.5, nominal_ensemble]
   kind: model_mismatch
   name: conservative_twin_cost
   pooled: []
   reference: nominal_twin_nominal
   title: What a conservative twin costs in the nominal world (10 s)
+- conditions: [grippy_twin_nominal, grippy_twin_0.5]
+  kind: model_mismatch
+  name: grippy_world
+  pooled: []
+  reference: grippy_twin_nominal
+  title: A grippier plant (friction x1.5) against the nominal and the lowest-friction
+    twin (10 s)
 name: twin_friction
 placement_radius_m: 0.0125
 seed: 4000
