@@ -2,7 +2,7 @@
 # N = 500, the paper's success (the prism within 3 cm of its target, before any floor
 # contact), on a plant Panda with joint-level dynamics under the Franka's Cartesian
 # impedance law (PlantConfig.arm: impedance, the default) while the twin keeps the welded
-# palm. Seeds 100-109: none of them was used to choose a setting (docs/arm_hand.md lists
+# palm (its target shaped by the law's speed and acceleration limits). Seeds 100-109: none of them was used to choose a setting (docs/arm_hand.md lists
 # the seeds that were). Run and report:
 #
 #   scripts/run_campaign_committing.sh campaigns/arm_hand.yaml results/arm_hand --workers 1
@@ -16,8 +16,9 @@ name: arm_hand
 description: >-
   Arm-hand reach-grasp-transport at N = 500 on seeds 100-109, with the Franka's
   Cartesian impedance law in the plant and realistic sensing; the fingertip term
-  (w_tips 30) and a 2 cm end-effector refine floor -- 10 trials -- against the paper's
-  two-term cost with the same floors (3 trials).
+  (w_tips 30), a 2 cm end-effector refine floor, the law-shaped twin palm, hand floors
+  0.3 / 0.03 rad and palm noise correlated over the knots -- 10 trials -- against the
+  paper's two-term cost with the same settings (3 trials).
 seed: 100
 trials: 10
 duration_s: 8.0
@@ -41,15 +42,23 @@ base:
   logging: {plots: false, replay: false}
 
 conditions:
-  - {name: arm_hand_tips, label: "Ours (w_tips 30, EE refine 2 cm)", group: Ours, task: arm-hand,
-     num_samples: 500, vary_placement: false,
-     task_options: {w_tips: 30.0, ee_pos_refine_m: 0.02}, paper: "8/10 (9/10 grasped)"}
+  # Ours: the fingertip term, a 2 cm end-effector refine floor, the twin's palm shaped as
+  # the plant's law shapes its target, the grasp task's hand floors (0.3 / 0.03 rad) and
+  # palm noise correlated over the knots (rho 0.8) -- each with its measurement in
+  # docs/arm_hand.md. The paper-cost arm differs only in w_tips.
+  - {name: arm_hand_ours, label: "Ours (w_tips 30, shaped twin, correlated palm noise)", group: Ours,
+     task: arm-hand, num_samples: 500, vary_placement: false,
+     task_options: {w_tips: 30.0, ee_pos_refine_m: 0.02, twin_follows_law: true, residual_explore_rad: 0.3,
+                    residual_refine_rad: 0.03, ee_knot_correlation: 0.8},
+     paper: "8/10 (9/10 grasped)"}
   - {name: arm_hand_paper_cost, label: "Paper cost (w_tips 0)", group: Ours, task: arm-hand, num_samples: 500,
      trials: 3, vary_placement: false,
-     task_options: {w_tips: 0.0, ee_pos_refine_m: 0.02}, paper: "8/10 (9/10 grasped)"}
+     task_options: {w_tips: 0.0, ee_pos_refine_m: 0.02, twin_follows_law: true, residual_explore_rad: 0.3,
+                    residual_refine_rad: 0.03, ee_knot_correlation: 0.8},
+     paper: "8/10 (9/10 grasped)"}
 
 experiments:
   - name: arm_hand
     kind: arm_hand
     title: "Arm-hand reach-grasp-transport (joint-level Panda, Cartesian impedance, realistic sensing)"
-    conditions: [arm_hand_tips, arm_hand_paper_cost]
+    conditions: [arm_hand_ours, arm_hand_paper_cost]
