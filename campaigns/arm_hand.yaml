@@ -8,10 +8,11 @@
 #   scripts/run_campaign_committing.sh campaigns/arm_hand.yaml results/arm_hand --workers 1
 #   primpc campaign report results/arm_hand
 #
-# Budget: measured 55-85 s wall per simulated s at N = 500 on 2 threads (a shared 2-core
-# AMD EPYC, docs/arm_hand.md), so an 8 s trial is 7-11 min and the campaign (13 trials)
-# 1.5-2.5 h on such a machine; `--dry-run` prints less because its rate comes from the
-# N = 350 hand tasks. Successes so far came at 4.5-5.9 s.
+# Budget: measured 77-96 s wall per simulated s at N = 500 on 1 thread (a shared 2-core
+# AMD EPYC, docs/arm_hand.md), so an 8 s trial is 10-13 min and the campaign (13 trials)
+# 2.3-2.8 h on one worker, half that with --workers 2 on two cores; `--dry-run` prints
+# less because its rate comes from the N = 350 hand tasks. Successes so far came at
+# 4.0-6.2 s.
 name: arm_hand
 description: >-
   Arm-hand reach-grasp-transport at N = 500 on seeds 100-109, with the Franka's
@@ -23,7 +24,7 @@ seed: 100
 trials: 10
 duration_s: 8.0
 placement_radius_m: 0.0125
-threads_per_trial: 2
+threads_per_trial: 1
 base:
   controller:
     planner: {num_samples: 500}
