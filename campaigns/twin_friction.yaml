@@ -3,7 +3,8 @@
 # nominal keep it? A twin that knows the truth (x0.5) bounds what any twin choice can do;
 # a conservative twin (x0.7) is the candidate default, and its cost is read in the
 # nominal world, as is planning at the range's lowest friction (x0.5) in the nominal and
-# a grippier (x1.5) world; the 4-twin ensemble against both. Short runs (10 s: both robustness
+# a grippier (x1.5) world and against a lighter / heavier prism; the 4-twin ensemble
+# against the slippery and the nominal plant. Short runs (10 s: both robustness
 # drops came before 4 s), 40 mm, realistic sensing as campaigns/robustness.yaml, seeds
 # 4000+ (no default tuned on them).
 #
@@ -12,7 +13,8 @@
 name: twin_friction
 description: >-
   Plant object friction x0.5 against a twin at x1.0 (nominal), x0.7 (conservative) and x0.5
-  (the truth), and the nominal plant against the conservative twin; 10 s, realistic sensing.
+  (the truth); the nominal, a grippier (x1.5) and a lighter / heavier plant against the
+  nominal and the lowest-friction (x0.5) twin; the 4-twin ensemble; 10 s, realistic sensing.
 seed: 4000
 trials: 3
 duration_s: 10.0
@@ -47,6 +49,13 @@ conditions:
   - {name: grippy_twin_0.5, label: "plant friction x1.5, twin x0.5", plant_friction_scale: 1.5,
      twin_friction_scale: 0.5}
   - {name: grippy_twin_nominal, label: "plant friction x1.5, twin x1.0", plant_friction_scale: 1.5}
+  # -- the lowest-friction twin against a plant whose prism is lighter / heavier ----------
+  - {name: light_twin_nominal, label: "plant mass x0.5, twin x1.0", plant_mass_scale: 0.5}
+  - {name: light_twin_0.5, label: "plant mass x0.5, twin friction x0.5", plant_mass_scale: 0.5,
+     twin_friction_scale: 0.5}
+  - {name: heavy_twin_nominal, label: "plant mass x1.5, twin x1.0", plant_mass_scale: 1.5}
+  - {name: heavy_twin_0.5, label: "plant mass x1.5, twin friction x0.5", plant_mass_scale: 1.5,
+     twin_friction_scale: 0.5}
   # -- robust rollouts as campaigns/robustness.yaml runs them (4 twins, mean risk) --------
   - {name: slippery_ensemble, label: "plant friction x0.5, 4 twins (mean)", plant_friction_scale: 0.5,
      twin_ensemble: {num_twins: 4, risk: mean}}
@@ -68,3 +77,8 @@ experiments:
     title: "A grippier plant (friction x1.5) against the nominal and the lowest-friction twin (10 s)"
     reference: grippy_twin_nominal
     conditions: [grippy_twin_nominal, grippy_twin_0.5]
+  - name: mass_mismatch
+    kind: model_mismatch
+    title: "A lighter / heavier plant prism against the nominal and the lowest-friction twin (10 s)"
+    reference: light_twin_nominal
+    conditions: [light_twin_nominal, light_twin_0.5, heavy_twin_nominal, heavy_twin_0.5]
