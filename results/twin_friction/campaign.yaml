@@ -206,6 +206,70 @@ conditions:
   vary_placement: true
 - duration_s: null
   group: ''
+  label: plant mass x0.5, twin x1.0
+  name: light_twin_nominal
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 1.0
+  plant_mass_scale: 0.5
+  task: rotation
+  task_options: {}
+  trials: null
+  twin_ensemble: null
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: true
+- duration_s: null
+  group: ''
+  label: plant mass x0.5, twin friction x0.5
+  name: light_twin_0.5
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 1.0
+  plant_mass_scale: 0.5
+  task: rotation
+  task_options: {}
+  trials: null
+  twin_ensemble: null
+  twin_friction_scale: 0.5
+  twin_mass_scale: 1.0
+  vary_placement: true
+- duration_s: null
+  group: ''
+  label: plant mass x1.5, twin x1.0
+  name: heavy_twin_nominal
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 1.0
+  plant_mass_scale: 1.5
+  task: rotation
+  task_options: {}
+  trials: null
+  twin_ensemble: null
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: true
+- duration_s: null
+  group: ''
+  label: plant mass x1.5, twin friction x0.5
+  name: heavy_twin_0.5
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 1.0
+  plant_mass_scale: 1.5
+  task: rotation
+  task_options: {}
+  trials: null
+  twin_ensemble: null
+  twin_friction_scale: 0.5
+  twin_mass_scale: 1.0
+  vary_placement: true
+- duration_s: null
+  group: ''
   label: plant friction x0.5, 4 twins (mean)
   name: slippery_ensemble
   num_samples: null
@@ -251,8 +315,9 @@ conditions:
   twin_mass_scale: 1.0
   vary_placement: true
 description: Plant object friction x0.5 against a twin at x1.0 (nominal), x0.7 (conservative)
-  and x0.5 (the truth), and the nominal plant against the conservative twin; 10 s,
-  realistic sensing.
+  and x0.5 (the truth); the nominal, a grippier (x1.5) and a lighter / heavier plant
+  against the nominal and the lowest-friction (x0.5) twin; the 4-twin ensemble; 10
+  s, realistic sensing.
 duration_s: 10.0
 experiments:
 - conditions: [slippery_twin_nominal, slippery_twin_true, slippery_twin_0.7, slippery_ensemble]
@@ -274,6 +339,13 @@ experiments:
   pooled: []
   reference: grippy_twin_nominal
   title: A grippier plant (friction x1.5) against the nominal and the lowest-friction
+    twin (10 s)
+- conditions: [light_twin_nominal, light_twin_0.5, heavy_twin_nominal, heavy_twin_0.5]
+  kind: model_mismatch
+  name: mass_mismatch
+  pooled: []
+  reference: light_twin_nominal
+  title: A lighter / heavier plant prism against the nominal and the lowest-friction
     twin (10 s)
 name: twin_friction
 placement_radius_m: 0.0125
