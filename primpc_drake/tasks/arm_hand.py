@@ -35,8 +35,9 @@ centimetre cost as much as ~2.6 deg. Constraint (``floor_constraint``): the obje
 touching the floor (it fell off the table) rejects the rollout. Action space:
 ``ArmHandSpace`` -- the hand latent (grasp primitive + residual, as in the grasp task)
 plus a desired palm position (m) and orientation (rotation vector about the home palm
-orientation, rad); the twin moves the palm through the mocap weld, the 7 Panda ctrl
-entries are held at home by ``ActuatorSubsetSpace``. The paper uses N = 500 here
+orientation, rad), whose sampling noise ``ee_knot_correlation`` may carry from knot to
+knot (smooth palm paths; off by default); the twin moves the palm through the mocap
+weld, the 7 Panda ctrl entries are held at home by ``ActuatorSubsetSpace``. The paper uses N = 500 here
 (``NUM_SAMPLES``).
 
 Metrics (paper Sec. III-E), over the samples before the object reaches the floor:
