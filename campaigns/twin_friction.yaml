@@ -1,20 +1,20 @@
 # Why does the slippery plant (object friction x0.5) drop the prism in the first 4 s of
 # campaigns/robustness.yaml, and does a twin that believes the object slipperier than
-# nominal keep it? A twin that knows the truth (x0.5) bounds what any twin choice can do;
-# a conservative twin (x0.7) is the candidate default, and its cost is read in the
-# nominal world, as is planning at the range's lowest friction (x0.5) in the nominal and
-# a grippier (x1.5) world and against a lighter / heavier prism; the 4-twin ensemble
-# against the slippery and the nominal plant. Short runs (10 s: both robustness
-# drops came before 4 s), 40 mm, realistic sensing as campaigns/robustness.yaml, seeds
-# 4000+ (no default tuned on them).
+# nominal keep it? A twin that knows the truth (x0.5) bounds what any twin choice can do.
+# What planning at a lower friction costs is read in the nominal world (twin x0.7 and
+# x0.5), in a grippier (x1.5) world, against a lighter / heavier prism and in grasp and
+# lift; the 4-twin ensemble runs against the slippery and the nominal plant. Short runs
+# (10 s: both robustness drops came before 4 s; grasp 4 s), 40 mm, realistic sensing as
+# campaigns/robustness.yaml, seeds 4000+ (no default was tuned on them).
 #
-#   primpc campaign run campaigns/twin_friction.yaml --out results/twin_friction --workers 1
-#   primpc campaign report results/twin_friction
+#   scripts/run_campaign_committing.sh campaigns/twin_friction.yaml results/twin_friction --workers 2
+#   primpc campaign report results/twin_friction --campaign campaigns/twin_friction.yaml
 name: twin_friction
 description: >-
   Plant object friction x0.5 against a twin at x1.0 (nominal), x0.7 (conservative) and x0.5
   (the truth); the nominal, a grippier (x1.5) and a lighter / heavier plant against the
-  nominal and the lowest-friction (x0.5) twin; the 4-twin ensemble; 10 s, realistic sensing.
+  nominal and the lowest-friction (x0.5) twin, as is grasp and lift (4 s); the 4-twin
+  ensemble; 10 s, realistic sensing.
 seed: 4000
 trials: 3
 duration_s: 10.0
@@ -56,6 +56,11 @@ conditions:
   - {name: heavy_twin_nominal, label: "plant mass x1.5, twin x1.0", plant_mass_scale: 1.5}
   - {name: heavy_twin_0.5, label: "plant mass x1.5, twin friction x0.5", plant_mass_scale: 1.5,
      twin_friction_scale: 0.5}
+  # -- the lowest-friction twin on another task: grasp and lift at its defaults, 4 s ------
+  - {name: grasp_twin_nominal, label: "grasp and lift, twin x1.0", group: Ours, task: grasp, duration_s: 4.0,
+     vary_placement: false}
+  - {name: grasp_twin_0.5, label: "grasp and lift, twin friction x0.5", group: Ours, task: grasp, duration_s: 4.0,
+     vary_placement: false, twin_friction_scale: 0.5}
   # -- robust rollouts as campaigns/robustness.yaml runs them (4 twins, mean risk) --------
   - {name: slippery_ensemble, label: "plant friction x0.5, 4 twins (mean)", plant_friction_scale: 0.5,
      twin_ensemble: {num_twins: 4, risk: mean}}
@@ -82,3 +87,8 @@ experiments:
     title: "A lighter / heavier plant prism against the nominal and the lowest-friction twin (10 s)"
     reference: light_twin_nominal
     conditions: [light_twin_nominal, light_twin_0.5, heavy_twin_nominal, heavy_twin_0.5]
+  - name: grasp
+    kind: grasp
+    title: "Grasp and lift at the defaults against the nominal and the lowest-friction twin (4 s)"
+    reference: grasp_twin_nominal
+    conditions: [grasp_twin_nominal, grasp_twin_0.5]
