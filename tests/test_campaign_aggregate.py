@@ -133,3 +133,24 @@ def test_grasp_and_arm_hand_objects_start_on_the_table_so_that_contact_is_no_dro
         {**on_table, "task_metrics": {"success": True, "lifted": True, "dropped_after_lift": False}},
     )
     assert held.drops == 0
+
+
+def test_an_arm_hand_trial_is_completed_only_if_its_metrics_say_it_held_the_prism_to_the_end():
+    record = {"condition": "a", "index": 0, "status": "completed", "task": "arm-hand", "seed": 0, "wall_s": 1.0}
+    metrics = {"simulated_s": 8.0, "object": {"dropped": True, "drop_time_s": 0.0}}
+    reached_then_dropped = {"success": True, "lifted": True, "dropped_after_lift": False, "completed": False}
+    rows = [
+        trial_row(record, {**metrics, "task_metrics": {**reached_then_dropped, "completed": done}})
+        for done in (True, False)
+    ]
+    assert [(r.success, r.completed, r.drops) for r in rows] == [(True, True, 0), (True, False, 0)]
+    # A trial recorded before the metric existed: unknown, not "no drop, so completed".
+    old = trial_row(record, {**metrics, "task_metrics": {"success": True, "lifted": True, "dropped_after_lift": False}})
+    assert old.completed is None
+    held = compare(
+        "arm_hand",
+        [TrialRow("a", k, "completed", success=True, completed=k < 8) for k in range(10)],
+        [TrialRow("a", k, "completed", success=k < 2, completed=False) for k in range(10)],
+    )
+    assert held["success"].p_value == pytest.approx(fisher_test(10, 10, 2, 10).p_value)
+    assert held["completed"].p_value == pytest.approx(fisher_test(8, 10, 0, 10).p_value)

@@ -300,6 +300,11 @@ def test_metrics_on_synthetic_logs():
     )
     assert m.lifted and m.lift_time_s == pytest.approx(4.0) and not m.dropped_after_lift
     assert m.min_distance_m == pytest.approx(0.0) and m.final_distance_m == pytest.approx(0.0)
+    assert m.completed  # reached and held to the end
+    # Reached, then dropped back onto the table at 9 s: a success, but not completed.
+    fell = np.where(t < 9.0, pos[:, 2], start[2])
+    let_go = arm_hand_metrics(t, np.column_stack([pos[:, :2], fell]), target, fell - start[2], np.zeros(t.size, bool))
+    assert let_go.success and not let_go.completed and not let_go.dropped_after_lift
     # Lifted, carried halfway, dropped back onto the table.
     half = np.where(t < 5.5, pos[:, 2], start[2])
     dropped = arm_hand_metrics(t, np.column_stack([pos[:, :2], half]), target, half - start[2], np.zeros(t.size, bool))
@@ -308,6 +313,7 @@ def test_metrics_on_synthetic_logs():
     floor = t >= 2.0
     pushed = arm_hand_metrics(t, np.where(floor[:, None], target, start), target, np.zeros(t.size), floor)
     assert not pushed.success and pushed.floor_time_s == pytest.approx(2.0) and not pushed.lifted
+    assert not dropped.completed and not pushed.completed
     with pytest.raises(ValueError, match="target_pos"):
         arm_hand_metrics(t, pos, target[:2], clearance, floor)
 

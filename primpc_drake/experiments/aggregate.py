@@ -124,7 +124,7 @@ TESTS_BY_KIND = {
     "object_size": ROTATION_TESTS,
     "model_mismatch": ROTATION_TESTS,
     "grasp": (("success", "success", "fisher"),),
-    "arm_hand": (("success", "success", "fisher"),),
+    "arm_hand": (("success", "success", "fisher"), ("completed", "held to the end", "fisher")),
     "reorientation": (
         ("completed", "completed", "fisher"),
         ("duration", "active duration", "rank_sum"),

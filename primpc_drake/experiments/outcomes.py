@@ -8,7 +8,8 @@ A row comes from ``trial.json`` (how the trial ended) and the run's ``metrics.js
   ``accumulated_rotation_deg``.
 * ``grasp`` (``tasks/grasp.py``) / ``arm-hand`` (``tasks/arm_hand.py``):
   ``success`` (bool: lifted >= 5 cm / within 3 cm of the target); arm-hand also
-  ``lifted`` (grasped and lifted; ``grasped`` is read too). For grasp, ``grasped`` is
+  ``lifted`` (grasped and lifted; ``grasped`` is read too) and ``completed`` (at the
+  target and held there, never back on the table, to the end). For grasp, ``grasped`` is
   a *held* lift: ``longest_lift_s`` >= :data:`GRASP_HELD_S` -- the paper's criterion
   also counts a prism flicked 5 cm up that falls back (0.2-0.3 s of flight).
 * ``reorientation`` (``tasks/reorientation.py``): ``completed`` (bool: the whole
@@ -156,7 +157,7 @@ def trial_row(record: dict, metrics: dict | None) -> TrialRow:
     if base["task"] == "grasp" and "longest_lift_s" in task:
         longest = _number(task.get("longest_lift_s"))
         grasped = None if longest is None else longest >= GRASP_HELD_S - 1e-9
-    if completed is None and drops is not None:
+    if completed is None and drops is not None and base["task"] not in STARTS_ON_TABLE:
         completed = drops == 0
     return TrialRow(
         **base,

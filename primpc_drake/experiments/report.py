@@ -168,6 +168,17 @@ def _experiment_table(kind: str, campaign: CampaignConfig, entries, p_values) ->
             "median hold error [deg]",
             "drops",
         ) + p_headers
+    elif kind == "arm_hand":
+        headers = (
+            "condition",
+            "N",
+            "trials",
+            "success",
+            "held to the end",
+            "grasped",
+            "drops",
+            "mean update [ms]",
+        ) + p_headers
     else:
         held = f"held >= {GRASP_HELD_S:g} s" if kind == "grasp" else "grasped"
         headers = ("condition", "N", "trials", "success", held, "drops", "mean update [ms]") + p_headers
@@ -197,6 +208,17 @@ def _experiment_table(kind: str, campaign: CampaignConfig, entries, p_values) ->
                 number_text(s.median_heading_rmse_deg, 2),
                 number_text(s.median_hold_error_deg, 2),
                 _drops_text(s),
+            )
+        elif kind == "arm_hand":
+            cells = (
+                label,
+                n,
+                _trials_text(s),
+                _count_text(s.success_count),
+                _count_text(s.completed_count),
+                _count_text(s.grasped_count),
+                _drops_text(s),
+                _update_text(s),
             )
         else:
             cells = (

@@ -43,7 +43,9 @@ weld, the 7 Panda ctrl entries are held at home by ``ActuatorSubsetSpace``. The 
 Metrics (paper Sec. III-E), over the samples before the object reaches the floor:
 *success* (the object centre within ``success_radius_m`` of the target), *lifted* (its
 lowest point ``lift_m`` above the table top), *dropped after lift* (lifted, never
-successful, and later back on the table or on the floor).
+successful, and later back on the table or on the floor), *completed* (successful and
+never back on the table or the floor from then to the end of the run: at the target,
+held, not dropped).
 """
 
 from __future__ import annotations
@@ -461,6 +463,7 @@ class ArmHandMetrics:
     lift_time_s: float | None
     dropped_after_lift: bool
     floor_time_s: float | None
+    completed: bool
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -517,6 +520,9 @@ def arm_hand_metrics(
         # Back on the table (or on the floor) after the first lift.
         after = np.arange(end) > lifted[0]
         dropped = bool(np.any(after & (clearance[:end] <= contact_m))) or bool(floor.any())
+    # Held from the first success to the end: never resting on the table again, never on
+    # the floor (the log after a floor contact is not cut here: the prism fell).
+    completed = success and not floor.any() and not bool(np.any(clearance[reached[0] :] <= contact_m))
     return ArmHandMetrics(
         success=success,
         success_time_s=float(t[reached[0]]) if success else None,
@@ -526,6 +532,7 @@ def arm_hand_metrics(
         lift_time_s=float(t[lifted[0]]) if lifted.size else None,
         dropped_after_lift=dropped,
         floor_time_s=float(t[int(np.argmax(floor))]) if floor.any() else None,
+        completed=bool(completed),
     )
 
 
