@@ -44,6 +44,17 @@ def test_tied_outcomes_match_the_brute_force_enumeration():
     assert rank_sum_test(drops_a, drops_b).p_value == pytest.approx(brute_force_rank_sum(drops_a, drops_b), rel=1e-12)
 
 
+def test_a_single_trial_against_tied_others_is_tested_exactly_not_refused():
+    # scipy's permutation test refuses a group of one; a campaign condition where one
+    # trial turned a full revolution has exactly that sample of median speeds.
+    # x = {3} vs y = {1, 1}: mid-ranks 3, 1.5, 1.5; the single group holds rank 3 in one
+    # split of three: two-sided p = 2 / 3.
+    assert rank_sum_test([3.0], [1.0, 1.0]).p_value == pytest.approx(2 / 3)
+    assert rank_sum_test([1.0, 1.0], [3.0]).p_value == pytest.approx(2 / 3)
+    for x, y in (([1.0], [1.0, 3.0]), ([2.0, 2.0, 1.0, 5.0], [2.0]), ([0, 0, 1], [1])):
+        assert rank_sum_test(x, y).p_value == pytest.approx(brute_force_rank_sum(x, y), rel=1e-12)
+
+
 def test_without_ties_the_fast_path_equals_the_enumeration_and_mannwhitneyu():
     rng = np.random.default_rng(3)
     x, y = rng.normal(size=6), rng.normal(0.8, 1.0, size=7)

@@ -12,6 +12,8 @@
   sizes the null is symmetric, so this is P(|U - E U| >= |u - E U|)). Without ties the
   enumeration is replaced by ``mannwhitneyu(method='exact')``, the same exact null in
   closed form (tests check the two agree), because enumerating 10 vs 10 takes ~1 s.
+  scipy's permutation test refuses a group of one trial; there the n splits are
+  enumerated here, with the same two-sided rule.
 * Binary outcomes (grasp success, sequence completed): two-sided Fisher exact test,
   ``scipy.stats.fisher_exact``.
 
@@ -82,6 +84,13 @@ def rank_sum_test(x: Sequence[float], y: Sequence[float], seed: int = 0) -> Test
         # computes in closed form (same p as the enumeration, milliseconds not seconds).
         result = scipy.stats.mannwhitneyu(a, b, alternative="two-sided", method="exact")
         return TestResult("rank_sum", float(result.pvalue), observed, int(a.size), int(b.size), True)
+    if min(a.size, b.size) == 1:  # ties, and a single trial in one group
+        # The n splits put one pooled rank in the single group; U of ``a`` for each.
+        null = ranks - offset if a.size == 1 else np.sum(ranks) - ranks - offset
+        tolerance = 1e-9 * max(1.0, abs(observed))
+        less, greater = np.mean(null <= observed + tolerance), np.mean(null >= observed - tolerance)
+        p_value = float(min(1.0, 2.0 * min(less, greater)))
+        return TestResult("rank_sum", p_value, observed, int(a.size), int(b.size), True)
     result = scipy.stats.permutation_test(
         (ra, rb),
         u_statistic,
