@@ -268,6 +268,38 @@ conditions:
   twin_friction_scale: 0.5
   twin_mass_scale: 1.0
   vary_placement: true
+- duration_s: 4.0
+  group: Ours
+  label: grasp and lift, twin x1.0
+  name: grasp_twin_nominal
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 1.0
+  plant_mass_scale: 1.0
+  task: grasp
+  task_options: {}
+  trials: null
+  twin_ensemble: null
+  twin_friction_scale: 1.0
+  twin_mass_scale: 1.0
+  vary_placement: false
+- duration_s: 4.0
+  group: Ours
+  label: grasp and lift, twin friction x0.5
+  name: grasp_twin_0.5
+  num_samples: null
+  object_af_m: null
+  paper: ''
+  plant_friction_scale: 1.0
+  plant_mass_scale: 1.0
+  task: grasp
+  task_options: {}
+  trials: null
+  twin_ensemble: null
+  twin_friction_scale: 0.5
+  twin_mass_scale: 1.0
+  vary_placement: false
 - duration_s: null
   group: ''
   label: plant friction x0.5, 4 twins (mean)
@@ -316,8 +348,8 @@ conditions:
   vary_placement: true
 description: Plant object friction x0.5 against a twin at x1.0 (nominal), x0.7 (conservative)
   and x0.5 (the truth); the nominal, a grippier (x1.5) and a lighter / heavier plant
-  against the nominal and the lowest-friction (x0.5) twin; the 4-twin ensemble; 10
-  s, realistic sensing.
+  against the nominal and the lowest-friction (x0.5) twin, as is grasp and lift (4
+  s); the 4-twin ensemble; 10 s, realistic sensing.
 duration_s: 10.0
 experiments:
 - conditions: [slippery_twin_nominal, slippery_twin_true, slippery_twin_0.7, slippery_ensemble]
@@ -347,6 +379,13 @@ experiments:
   reference: light_twin_nominal
   title: A lighter / heavier plant prism against the nominal and the lowest-friction
     twin (10 s)
+- conditions: [grasp_twin_nominal, grasp_twin_0.5]
+  kind: grasp
+  name: grasp
+  pooled: []
+  reference: grasp_twin_nominal
+  title: Grasp and lift at the defaults against the nominal and the lowest-friction
+    twin (4 s)
 name: twin_friction
 placement_radius_m: 0.0125
 seed: 4000
