@@ -168,20 +168,9 @@ def _experiment_table(kind: str, campaign: CampaignConfig, entries, p_values) ->
             "median hold error [deg]",
             "drops",
         ) + p_headers
-    elif kind == "arm_hand":
-        headers = (
-            "condition",
-            "N",
-            "trials",
-            "success",
-            "held to the end",
-            "grasped",
-            "drops",
-            "mean update [ms]",
-        ) + p_headers
     else:
-        held = f"held >= {GRASP_HELD_S:g} s" if kind == "grasp" else "grasped"
-        headers = ("condition", "N", "trials", "success", held, "drops", "mean update [ms]") + p_headers
+        held = (f"held >= {GRASP_HELD_S:g} s",) if kind == "grasp" else ("held to the end", "grasped")
+        headers = ("condition", "N", "trials", "success", *held, "drops", "mean update [ms]") + p_headers
     rows = []
     for condition, s in entries:
         n = str(_n_of(campaign, condition)) if condition is not None else "-"
@@ -209,23 +198,14 @@ def _experiment_table(kind: str, campaign: CampaignConfig, entries, p_values) ->
                 number_text(s.median_hold_error_deg, 2),
                 _drops_text(s),
             )
-        elif kind == "arm_hand":
-            cells = (
-                label,
-                n,
-                _trials_text(s),
-                _count_text(s.success_count),
-                _count_text(s.completed_count),
-                _count_text(s.grasped_count),
-                _drops_text(s),
-                _update_text(s),
-            )
         else:
+            held = (_count_text(s.completed_count),) if kind == "arm_hand" else ()  # held to the end
             cells = (
                 label,
                 n,
                 _trials_text(s),
                 _count_text(s.success_count),
+                *held,
                 _count_text(s.grasped_count),
                 _drops_text(s),
                 _update_text(s),
