@@ -23,6 +23,7 @@ threads_per_trial: 1
 base:
   controller:
     planner: {num_samples: 350}
+  twin: {friction_scale: 1.0}   # the factors below are against the true friction, as run
   plant:
     sensors:
       encoder_period_s: 0.003

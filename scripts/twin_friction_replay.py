@@ -16,6 +16,7 @@ import numpy as np
 
 from primpc_drake.diagrams.config import load_simulation_config
 from primpc_drake.sim.twin_gap import twin_replay_gap
+from primpc_drake.tasks.registry import get_task
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -27,14 +28,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--every-s", type=float, default=0.1)
     parser.add_argument("--frictions", default="1.0,0.7,0.5", help="twin friction factors (times the run's twin)")
     args = parser.parse_args(argv)
-    twin = load_simulation_config(f"{args.run_dir}/config.yaml").twin
+    config = load_simulation_config(f"{args.run_dir}/config.yaml")
+    twin, believed = config.twin, get_task(config.task).twin_friction(config.twin.friction_scale)
     windows = int(np.floor((args.until_s - args.window_s - args.start_s) / args.every_s + 1e-9)) + 1
     if windows < 1:
         raise SystemExit(f"--until-s {args.until_s} leaves no {args.window_s} s window after --start-s {args.start_s}")
     for factor in (float(f) for f in args.frictions.split(",")):
         gap = twin_replay_gap(
             args.run_dir,
-            dataclasses.replace(twin, friction_scale=twin.friction_scale * factor),
+            dataclasses.replace(twin, friction_scale=believed * factor),
             window_s=args.window_s,
             every_s=args.every_s,
             start_s=args.start_s,

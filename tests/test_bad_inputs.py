@@ -461,6 +461,24 @@ def test_a_rejected_sim_leaves_no_run_folder_even_when_the_task_factory_rejects(
     assert not (bad_files / "run").exists()
 
 
+@pytest.mark.parametrize("scale", [0.0, -1.0, float("nan"), True, "0.5"])
+def test_a_task_entry_refuses_a_twin_friction_that_is_not_a_positive_number(scale):
+    from primpc_drake.tasks import registry
+
+    with pytest.raises(ValueError, match="'hold': twin_friction_scale must be a finite number > 0"):
+        dataclasses.replace(registry.get_task("hold"), twin_friction_scale=scale)
+
+
+@pytest.mark.parametrize(
+    "text", ["twin: {friction_scale: 0}", "twin: {friction_scale: -0.5}", "twin: {friction_scale: .nan}"]
+)
+def test_a_twin_friction_that_is_not_positive_is_refused_naming_the_field(text):
+    from primpc_drake.diagrams.config import config_from_yaml
+
+    with pytest.raises(ValueError, match="TwinConfig.friction_scale"):
+        config_from_yaml(data=text)
+
+
 # -- spaces of values -----------------------------------------------------------------------
 
 FLOAT_OPTION, BOOL_OPTION, INT_OPTION = "w_pos", "drop_constraint", "direction"

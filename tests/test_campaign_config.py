@@ -106,7 +106,11 @@ def test_trial_configs_apply_the_condition_over_the_base():
     planner = config.controller.planner
     assert planner.num_samples == 4 and planner.nthread == campaign.threads_per_trial
     assert min(planner.optimizer.num_elites, planner.num_samples) == 4  # CEM uses at most N elites
-    assert config.twin.friction_scale == 0.5 and config.twin.mass_scale == 1.0 and config.plant.friction_scale == 1.0
+    # The condition's twin friction multiplies the rotation twin's own belief (x0.5), stated.
+    assert config.twin.friction_scale == 0.25 and config.twin.mass_scale == 1.0 and config.plant.friction_scale == 1.0
+    stated = campaign_from_mapping(small(base={"twin": {"friction_scale": 1.0}}))
+    assert trial_config(stated, stated.condition("mismatch"), 2).twin.friction_scale == 0.5
+    assert trial_config(stated, stated.condition("ours"), 2).twin.friction_scale == 1.0
     assert config.scene.object_af_m == 0.035
     # Every rotation option is recorded, the condition's over the defaults: a changed
     # default changes the trial's config (and hash), and config.yaml says what ran.
@@ -131,7 +135,7 @@ def test_a_plant_mismatch_condition_changes_the_simulated_world_and_not_the_twin
     )
     config = trial_config(campaign, campaign.condition("slippery_heavy"), 0)
     assert (config.plant.friction_scale, config.plant.mass_scale) == (0.5, 1.5)
-    assert (config.twin.friction_scale, config.twin.mass_scale) == (1.0, 1.0)
+    assert (config.twin.friction_scale, config.twin.mass_scale) == (0.5, 1.0)  # the rotation twin's own
     with pytest.raises(ValueError, match="plant_mass_scale must be a number > 0"):
         campaign_from_mapping(small(conditions=[{"name": "a", "plant_mass_scale": 0}]))
 

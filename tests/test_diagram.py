@@ -17,8 +17,9 @@ from primpc_drake.diagrams.config import (
     load_simulation_config,
 )
 from primpc_drake.diagrams.graphviz import write_diagram_graphviz
-from primpc_drake.diagrams.simulation import build_simulation_diagram
+from primpc_drake.diagrams.simulation import build_simulation_diagram, scene_model, with_stated_twin
 from primpc_drake.planning.optimizers import CemConfig
+from primpc_drake.tasks.registry import get_task
 
 SMALL = SimulationConfig(
     controller=ControllerConfig(planner=PlannerSettings(num_samples=16, optimizer=CemConfig(num_elites=3), nthread=1))
@@ -56,17 +57,24 @@ def test_the_simulation_diagram_builds_and_every_port_is_connected(sim):
     assert sim.log_columns()["command"][0].startswith("hand/")
 
 
-def test_model_mismatch_perturbs_the_plant_only():
-    config = dataclasses.replace(SMALL, plant=dataclasses.replace(SMALL.plant, friction_scale=0.5, mass_scale=1.5))
+def test_model_mismatch_perturbs_the_plant_only_and_the_twin_believes_its_tasks_friction():
+    plant = dataclasses.replace(SMALL.plant, friction_scale=0.5, mass_scale=1.5)
+    config = dataclasses.replace(SMALL, task="rotation", plant=plant)
+    entry = get_task(config.task)
+    scene = entry.build_scene(config.scene, config.plant.timestep_s)
+    geom, body = scene.geom("object").id, scene.body("object").id
+    assert entry.twin_friction_scale == 0.5 and get_task("hold").twin_friction_scale == 1.0
     built = build_simulation_diagram(config)
     try:
         plant, twin = built.plant_model, built.twin_model
-        geom = plant.geom("object").id
-        assert plant.geom_friction[geom, 0] == pytest.approx(0.5 * twin.geom_friction[geom, 0])
-        body = plant.body("object").id
+        assert plant.geom_friction[geom, 0] == pytest.approx(0.5 * scene.geom_friction[geom, 0])
+        assert twin.geom_friction[geom, 0] == pytest.approx(0.5 * scene.geom_friction[geom, 0])  # the task's belief
         assert plant.body_mass[body] == pytest.approx(1.5 * twin.body_mass[body])
     finally:
         built.close()
+    stated = dataclasses.replace(config, twin=dataclasses.replace(config.twin, friction_scale=1.0))
+    assert with_stated_twin(config).twin.friction_scale == 0.5 and with_stated_twin(stated) is stated
+    assert scene_model(entry, stated, stated.twin).geom_friction[geom, 0] == scene.geom_friction[geom, 0]
 
 
 def test_graphviz_svg_or_dot_fallback(sim, tmp_path, monkeypatch):

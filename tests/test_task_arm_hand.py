@@ -276,6 +276,8 @@ def test_actuator_subset_space_places_the_hand_and_holds_the_rest():
         ({"twin_weld_timeconst_s": -0.01}, "twin_weld_timeconst_s"),
         ({"ee_knot_correlation": 1.0}, "ee_knot_correlation"),
         ({"ee_knot_correlation": True}, "ee_knot_correlation"),
+        ({"drop_constraint": 1}, "drop_constraint"),
+        ({"drop_armed_above_m": 0.0}, "drop_armed_above_m"),
     ],
 )
 def test_bad_options_name_the_field(kwargs, field):
@@ -406,5 +408,36 @@ def test_a_rollout_may_not_tip_the_standing_prism_past_the_limit_unless_it_lies_
     lying = x0.copy()
     lying[1 + 3 : 1 + 7] = quat_from_rotvec(np.array([math.radians(80.0), 0.0, 0.0]))
     task.update_reference(0.1, lying)  # knocked over already: only the floor still counts
-    assert task.reference_state() is True
+    assert task.reference_state() == (True, False)
     assert task.constraint(None, sensordata)[:, 0].tolist() == [True, False, False, False]
+
+
+def test_a_carried_prism_may_not_be_set_down_until_it_rests_on_the_table_again(twin):
+    task, _ = make_arm_hand(twin, ArmHandOptions(drop_constraint=True))
+    table, floor = sensor_slice(twin, "object_table_contact"), sensor_slice(twin, "object_floor_contact")
+    sensordata = np.zeros((3, 1, twin.nsensordata))
+    sensordata[1, 0, table] = 1.0  # back on the table
+    sensordata[2, 0, floor] = 1.0  # on the floor
+    _, x0 = _x0(twin)
+
+    def measured(dz_m):  # the start pose raised by dz_m (the prism stands on the table at 0)
+        x = x0.copy()
+        x[1 + 2] += dz_m
+        return x
+
+    task.update_reference(0.0, x0)
+    assert task.has_constraint and task.reference_state() == (False, False)
+    assert task.constraint(None, sensordata)[:, 0].tolist() == [False, False, True]  # standing: the floor only
+    task.update_reference(0.1, measured(0.05))  # carried 5 cm up: armed
+    assert task.reference_state() == (False, True)
+    assert task.constraint(None, sensordata)[:, 0].tolist() == [False, True, True]
+    task.update_reference(0.2, measured(0.01))  # sinking in the hand, 1 cm up: still carried
+    assert task.constraint(None, sensordata)[:, 0].tolist() == [False, True, True]
+    task.update_reference(0.3, measured(0.001))  # resting on the table: it must be grasped again
+    assert task.reference_state() == (False, False)
+    assert task.constraint(None, sensordata)[:, 0].tolist() == [False, False, True]
+    task.set_reference_state((False, True))
+    assert task.constraint(None, sensordata)[:, 0].tolist() == [False, True, True]
+    plain, _ = make_arm_hand(twin, ArmHandOptions())
+    plain.update_reference(0.1, measured(0.05))
+    assert plain.constraint(None, sensordata)[:, 0].tolist() == [False, False, True]  # off by default

@@ -100,10 +100,11 @@ class TwinConfig(checks.Config):
     scene's), and its own physics settings (``models.perturb.with_twin_settings``: which
     geom pairs collide, friction cone, impratio, line-search and CCD iterations, solver
     tolerance, 0: the scene's; the integrator), chosen by ``primpc bench twin``
-    (docs/twin_performance.md). ``models.perturb.BASELINE_TWIN_SETTINGS``: the scene's own."""
+    (docs/twin_performance.md). ``models.perturb.BASELINE_TWIN_SETTINGS``: the scene's own.
+    ``friction_scale`` null: the task's own belief (``TaskEntry.twin_friction_scale``)."""
 
     timestep_s: float = 0.01
-    friction_scale: float = 1.0
+    friction_scale: float | None = None
     mass_scale: float = 1.0
     solver_iterations: int = 0
     collisions: str = "all"
@@ -116,7 +117,9 @@ class TwinConfig(checks.Config):
     ensemble: TwinEnsembleConfig = dataclasses.field(default_factory=TwinEnsembleConfig)
 
     def check(self) -> None:
-        checks.positive(self, "timestep_s", "friction_scale", "mass_scale", "impratio")
+        checks.positive(self, "timestep_s", "mass_scale", "impratio")
+        if self.friction_scale is not None:
+            checks.positive(self, "friction_scale")
         checks.integer(self, "solver_iterations", 0)
         checks.one_of(self, "collisions", COLLISION_FILTERS)
         checks.one_of(self, "cone", tuple(CONES))

@@ -144,8 +144,9 @@ def log_columns(
 
 def scene_model(entry: TaskEntry, config: SimulationConfig, part: PlantConfig | TwinConfig) -> mujoco.MjModel:
     model = entry.build_scene(config.scene, part.timestep_s)
-    if part.friction_scale != 1.0 or part.mass_scale != 1.0:
-        model = perturb_object(model, friction_scale=part.friction_scale, mass_scale=part.mass_scale)
+    friction = entry.twin_friction(part.friction_scale) if isinstance(part, TwinConfig) else part.friction_scale
+    if friction != 1.0 or part.mass_scale != 1.0:
+        model = perturb_object(model, friction_scale=friction, mass_scale=part.mass_scale)
     if isinstance(part, TwinConfig):  # the plant keeps the scene's (reference) settings
         return with_twin_settings(
             model,
@@ -163,6 +164,15 @@ def scene_model(entry: TaskEntry, config: SimulationConfig, part: PlantConfig | 
     return model
 
 
+def with_stated_twin(config: SimulationConfig) -> SimulationConfig:
+    """``config`` with the twin's friction factor stated (the task's own belief where it
+    is null), as a run folder records it: the run repeats after a task's default changes."""
+    if config.twin.friction_scale is not None:
+        return config
+    friction = get_task(config.task).twin_friction_scale
+    return dataclasses.replace(config, twin=dataclasses.replace(config.twin, friction_scale=friction))
+
+
 def twin_ensemble(entry: TaskEntry, config: SimulationConfig) -> TwinEnsemble | None:
     """The further twins of ``config.twin.ensemble`` (None when it is off): the scene at a
     drawn prism size, the twin's settings, the object's friction and mass drawn factors
@@ -178,7 +188,9 @@ def twin_ensemble(entry: TaskEntry, config: SimulationConfig) -> TwinEnsemble | 
         spread = float(rng.uniform(-spec.object_af_spread_m, spec.object_af_spread_m))
         scene = dataclasses.replace(config.scene, object_af_m=config.scene.object_af_m + spread)
         twin = dataclasses.replace(
-            config.twin, friction_scale=config.twin.friction_scale * friction, mass_scale=config.twin.mass_scale * mass
+            config.twin,
+            friction_scale=entry.twin_friction(config.twin.friction_scale) * friction,
+            mass_scale=config.twin.mass_scale * mass,
         )
         models.append(scene_model(entry, dataclasses.replace(config, scene=scene), twin))
     return TwinEnsemble(tuple(models), spec.risk, spec.cvar_fraction)

@@ -82,7 +82,8 @@ class ConditionConfig(Config):
       num_samples: rollouts per planner update N.
       object_af_m: prism across-flats size, m (the primitive stays the 40 mm one).
       twin_friction_scale / twin_mass_scale: model mismatch, multiplies the planner
-        twin's object friction / mass (the plant is unchanged).
+        twin's object friction / mass (the plant is unchanged); the friction multiplies
+        the twin's own (the base's, or the task's belief, ``TaskEntry.twin_friction_scale``).
       plant_friction_scale / plant_mass_scale: model mismatch the other way round,
         multiplies the simulated robot's object friction / mass (the twin is unchanged):
         the world is not what the planner believes.

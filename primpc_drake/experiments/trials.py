@@ -76,6 +76,17 @@ def placement_offset(campaign: CampaignConfig, index: int) -> tuple[float, float
     return tuple(float(round(v, 6)) for v in offset)
 
 
+def _twin_friction(task: str, friction_scale: float | None) -> float:
+    """The twin's friction factor for ``task`` (``TaskEntry.twin_friction``), stated in the
+    trial's config so a changed task default changes its hash; 1 for a task not
+    registered here (the runner reports it as not run)."""
+    from primpc_drake.tasks.registry import get_task, task_names
+
+    if task not in task_names():
+        return 1.0 if friction_scale is None else float(friction_scale)
+    return get_task(task).twin_friction(friction_scale)
+
+
 def _resolved_options(task: str, options: dict) -> dict:
     """All of the task's options (``registry.resolved_task_options``); a task not
     registered here keeps the options as given (the runner reports it as not run)."""
@@ -106,7 +117,7 @@ def trial_config(campaign: CampaignConfig, condition: ConditionConfig, index: in
     )
     twin = dataclasses.replace(
         base.twin,
-        friction_scale=base.twin.friction_scale * condition.twin_friction_scale,
+        friction_scale=_twin_friction(condition.task, base.twin.friction_scale) * condition.twin_friction_scale,
         mass_scale=base.twin.mass_scale * condition.twin_mass_scale,
         ensemble=base.twin.ensemble if condition.twin_ensemble is None else condition.twin_ensemble,
     )

@@ -25,7 +25,8 @@ Running cost per simulated step:
 * Twin and constraint options (ours, off by default, docs/arm_hand.md):
   ``twin_follows_law`` shapes each rollout's palm targets as the plant's impedance law
   shapes its desired pose (``Task.rollout_controls``), ``tip_limit_deg`` rejects rollouts
-  that tip the standing prism past it.
+  that tip the standing prism past it, ``drop_constraint`` rejects rollouts that put a
+  carried prism back on the table (the hand tasks' drop constraint, armed once it is lifted).
 * Orientation errors are rotation angles (rad); with ``symmetric_orientation`` each is
   the smallest over the prism's 12 symmetries, since a hexagonal prism turned by 60 deg
   *is* the same pose.
@@ -58,7 +59,7 @@ import mujoco
 import numpy as np
 
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
-from primpc_drake.core.mujoco_sensors import read, sensor_slice
+from primpc_drake.core.mujoco_sensors import any_contact, read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, rotate
 from primpc_drake.models.arm_hand_task_scene import designed_grasp_in_palm
 from primpc_drake.models.cartesian_impedance import CartesianImpedanceConfig, follow_targets
@@ -69,9 +70,12 @@ from primpc_drake.planning.rollout import state_slices
 from primpc_drake.planning.task import Task
 from primpc_drake.tasks.action_space_options import HandSpaceOptions
 from primpc_drake.tasks.grasp import GraspOptions, grasp_hand_space
-from primpc_drake.tasks.prism_geometry import object_vertices_body, table_top_z
+from primpc_drake.tasks.prism_geometry import object_vertices_body, prism_clearance, table_top_z
 from primpc_drake.tasks.scenes import arm_hand_scene
 from primpc_drake.tasks.task_entry import TaskEntry, options_into
+
+# A prism whose lowest point is this close to the table top (m) rests on it.
+RESTING_CLEARANCE_M = 0.002
 
 NUM_SAMPLES = 500  # paper Sec. III-E: more candidates for the larger latent
 
@@ -117,6 +121,8 @@ class ArmHandConfig:
     floor_constraint: bool = True
     twin_follows_law: bool = False
     tip_limit_deg: float = 0.0
+    drop_constraint: bool = False
+    drop_armed_above_m: float = 0.02  # the measured prism's lowest point this high arms it
 
     def __post_init__(self) -> None:
         for name in ("w_world_pos", "w_world_rot", "w_ee_pos", "w_ee_rot", "w_tips", "tips_gate_m", "tip_limit_deg"):
@@ -131,9 +137,12 @@ class ArmHandConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
                 raise ValueError(f"ArmHandConfig.{name} must be a finite number, got {value!r}")
-        for name in ("symmetric_orientation", "floor_constraint", "twin_follows_law"):
+        for name in ("symmetric_orientation", "floor_constraint", "twin_follows_law", "drop_constraint"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"ArmHandConfig.{name} must be true or false, got {getattr(self, name)!r}")
+        armed = self.drop_armed_above_m
+        if isinstance(armed, bool) or not isinstance(armed, int | float) or not (math.isfinite(armed) and armed > 0):
+            raise ValueError(f"ArmHandConfig.drop_armed_above_m must be a finite number > 0, got {armed!r}")
 
     @property
     def target_offset_m(self) -> np.ndarray:
@@ -161,6 +170,9 @@ class ArmHandTask(Task):
         self._palm_pos = sensor_slice(model, "wrist_pos")
         self._palm_quat = sensor_slice(model, "wrist_quat")
         self.violating_contacts = (sensor_slice(model, "object_floor_contact"),) if config.floor_constraint else ()
+        self._table_contact = sensor_slice(model, "object_table_contact")
+        self._vertices = object_vertices_body(model)
+        self._table_z = table_top_z(model)
         start = np.asarray(start_qpos, dtype=float)
         self.p0 = start[0:3].copy()
         self.q0 = start[3:7] / np.linalg.norm(start[3:7])
@@ -187,6 +199,7 @@ class ArmHandTask(Task):
         # horizon, at a sixth of the cost): built once, not on every rollout batch.
         self._law = dataclasses.replace(CartesianImpedanceConfig(), period_s=model.opt.timestep)
         self._tipped = False  # the measured prism already past tip_limit_deg (then not held to it)
+        self._lifted = False  # the measured prism carried (then a rollout may not set it down)
 
     def canonicalise_grasp(self, palm_quat: np.ndarray) -> None:
         """Pick, among the symmetric copies of the desired grasp orientation, the one nearest
@@ -237,30 +250,50 @@ class ArmHandTask(Task):
 
     @property
     def has_constraint(self) -> bool:
-        return bool(self.violating_contacts) or self.config.tip_limit_deg > 0
+        c = self.config
+        return bool(self.violating_contacts) or c.tip_limit_deg > 0 or c.drop_constraint
 
     def constraint(self, state: np.ndarray, sensordata: np.ndarray) -> np.ndarray | None:
-        """The floor contact, and with ``tip_limit_deg``: a rollout may not tip the prism
-        past it (knocking it over on the way in); a prism measured past it already is not
-        held to it, or every rollout would fail."""
+        """The floor contact; with ``tip_limit_deg``: a rollout may not tip the prism past
+        it (knocking it over on the way in), unless it is measured past it already (or
+        every rollout would fail); with ``drop_constraint``: once the measured prism is
+        carried, a rollout in which it touches the table is a drop (setting it down to
+        grasp it again included)."""
         violated = super().constraint(state, sensordata)
         limit = self.config.tip_limit_deg
-        if limit <= 0 or self._tipped:
-            return violated
-        tipped = self.tilt_rad(read(sensordata, self._quat)) > math.radians(limit)
-        return tipped if violated is None else violated | tipped
+        if limit > 0 and not self._tipped:
+            tipped = self.tilt_rad(read(sensordata, self._quat)) > math.radians(limit)
+            violated = tipped if violated is None else violated | tipped
+        if self._lifted:
+            dropped = any_contact(sensordata, [self._table_contact])
+            violated = dropped if violated is None else violated | dropped
+        return violated
 
     def update_reference(self, time_s: float, state: np.ndarray) -> None:
-        if self.config.tip_limit_deg <= 0:
+        """Arm / disarm the constraints from the measured prism: tipped past the limit; carried
+        (lowest point ``drop_armed_above_m`` above the table) until measured resting on it
+        again (within 2 mm: a real drop, after which it must be grasped again)."""
+        c = self.config
+        if c.tip_limit_deg <= 0 and not c.drop_constraint:
             return
-        quat = np.asarray(state)[self._qpos][3:7]
-        self._tipped = bool(self.tilt_rad(quat / np.linalg.norm(quat)) > math.radians(self.config.tip_limit_deg))
+        qpos = np.asarray(state)[self._qpos]
+        quat = qpos[3:7] / np.linalg.norm(qpos[3:7])
+        if c.tip_limit_deg > 0:
+            self._tipped = bool(self.tilt_rad(quat) > math.radians(c.tip_limit_deg))
+        if c.drop_constraint:
+            clearance = float(prism_clearance(qpos[None, 0:3], quat[None], self._vertices, self._table_z)[0])
+            if clearance >= c.drop_armed_above_m:
+                self._lifted = True
+            elif clearance <= RESTING_CLEARANCE_M:
+                self._lifted = False
 
-    def reference_state(self) -> bool:
-        return self._tipped
+    def reference_state(self) -> tuple[bool, bool]:
+        """(tipped, carried): what the constraints were armed with at the last update."""
+        return self._tipped, self._lifted
 
-    def set_reference_state(self, state: bool) -> None:
-        self._tipped = bool(state)
+    def set_reference_state(self, state: tuple[bool, bool]) -> None:
+        tipped, lifted = state
+        self._tipped, self._lifted = bool(tipped), bool(lifted)
 
     def rollout_controls(self, controls: np.ndarray, state: np.ndarray) -> np.ndarray:
         """With ``twin_follows_law``: the palm targets (the controls' last 7 entries) as the
@@ -316,6 +349,11 @@ class ArmHandOptions(HandSpaceOptions):
     # A rollout may not tip the standing prism past this (deg; 0: off): knocking it over
     # on the way in ended two of three runs (docs/arm_hand.md).
     tip_limit_deg: float = ArmHandConfig.tip_limit_deg
+    # Once the measured prism is carried, a rollout that puts it back on the table is a
+    # drop: without it the planner set the prism down to grasp it again, tilted in the
+    # hand, in 3 of 9 campaign trials (docs/arm_hand.md).
+    drop_constraint: bool = ArmHandConfig.drop_constraint
+    drop_armed_above_m: float = ArmHandConfig.drop_armed_above_m
     success_radius_m: float = 0.03  # metrics: paper's 3 cm
     lift_m: float = 0.02  # metrics: clearance that counts as grasped and lifted
     # HandSpaceOptions: action_space, primitive_file, floors; absorb_clamp off as the grasp's.
@@ -392,6 +430,8 @@ class ArmHandOptions(HandSpaceOptions):
             floor_constraint=self.floor_constraint,
             twin_follows_law=self.twin_follows_law,
             tip_limit_deg=self.tip_limit_deg,
+            drop_constraint=self.drop_constraint,
+            drop_armed_above_m=self.drop_armed_above_m,
         )
 
     def check_files(self) -> None:
@@ -477,7 +517,7 @@ def arm_hand_metrics(
     on_floor: np.ndarray,
     success_radius_m: float = 0.03,
     lift_m: float = 0.02,
-    contact_m: float = 0.002,
+    contact_m: float = RESTING_CLEARANCE_M,
 ) -> ArmHandMetrics:
     """Metrics of one trial from samples of time (s), object position (T, 3), the target
     (3,), clearance above the table (T,) and floor-contact flags (T,).
@@ -542,11 +582,6 @@ def arm_hand_run_metrics(
     """Registry adapter: metrics of a run from the plant's logged qpos (object at qpos[0:7])."""
     from primpc_drake.core.mujoco_sensors import contact_flags
     from primpc_drake.core.time_series import unique_times
-    from primpc_drake.tasks.prism_geometry import (
-        object_vertices_body,
-        prism_clearance,
-        table_top_z,
-    )
 
     opts = options_into(ArmHandOptions, options, "task 'arm-hand'")
     time_s, qpos = unique_times(time_s, qpos)

@@ -366,4 +366,8 @@ TASK = TaskEntry(
     "turn the prism about its axis, palm down (primitive + residual CEM, drop constraint)",
     metrics=rotation_run_metrics,
     options=RotationOptions,
+    # A twin at the lowest friction the rotation must survive (x0.5): the nominal one did
+    # not see a slippery prism's slip coming and dropped it 3 of 3 times; at x0.5 no drop
+    # in 15 trials over five worlds, no measurable loss of speed (docs/robustness.md).
+    twin_friction_scale=0.5,
 )

@@ -50,6 +50,9 @@ class TaskEntry:
         with a joint-level Panda (torque motors, no weld) for ``PlantConfig.arm ==
         "impedance"``; the plant then runs ``models.arm_hand_task_scene.panda_impedance``
         on it. None: plant and twin share ``build_scene``.
+      twin_friction_scale: the object friction factor the planner's twin believes when
+        ``TwinConfig.friction_scale`` is null (the default): a twin at the lowest friction
+        a task must survive predicts the slips a nominal one misses (docs/robustness.md).
     """
 
     name: str
@@ -61,6 +64,17 @@ class TaskEntry:
     initial_command: InitialCommand | None = None
     options: type | None = None
     build_arm_plant: SceneBuilder | None = None
+    twin_friction_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        scale = self.twin_friction_scale
+        if isinstance(scale, bool) or not isinstance(scale, int | float) or not (math.isfinite(scale) and scale > 0):
+            raise ValueError(f"TaskEntry {self.name!r}: twin_friction_scale must be a finite number > 0, got {scale!r}")
+
+    def twin_friction(self, friction_scale: float | None) -> float:
+        """The friction factor this task's twin believes for ``TwinConfig.friction_scale``
+        (null: the task's own, :attr:`twin_friction_scale`)."""
+        return self.twin_friction_scale if friction_scale is None else float(friction_scale)
 
     def typed_options(self, options: Mapping[str, object]) -> object:
         """``options`` (a ``task_options`` mapping) as the options class, checked
