@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import pytest
 
-from primpc_drake.diagrams.config import ControllerConfig, LoggingConfig, PlannerSettings, SimulationConfig
+from primpc_drake.diagrams.config import (
+    ControllerConfig,
+    LoggingConfig,
+    PlannerSettings,
+    SimulationConfig,
+    load_simulation_config,
+)
 from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.sim.run import run_simulation
 
@@ -24,11 +30,13 @@ def test_shipped_primitive_closed_loop_turns_the_prism_and_keeps_it_off_the_tabl
     )
     result = run_simulation(config, tmp_path / "run", progress=False)
     assert result.status == "completed"
+    # The run folder states the friction the twin believed (the rotation task's, x0.5).
+    assert load_simulation_config(tmp_path / "run" / "config.yaml").twin.friction_scale == 0.5
     metrics = result.metrics
     assert metrics["object"]["dropped"] is False
     assert metrics["task_metrics"]["drops"] == 0
     assert metrics["task_metrics"]["palm_contact_fraction"] == 0.0
     assert metrics["commands"]["all_finite"] and metrics["commands"]["within_limits"]
     assert metrics["planner"]["plan_updates"] >= 78  # one per 38 ms over 3 s
-    # Measured 94 deg (seeds 1 / 2: 162 / 56; the plain [z, dq] knot: 24 / 140 / 53).
+    # Measured 134 deg (seeds 1 / 2: 139 / 147; with a nominal twin 94 / 162 / 56).
     assert metrics["task_metrics"]["max_rotation_deg"] > 45.0
