@@ -1,10 +1,14 @@
 # In-hand rotation where the paper says it works: three prism sizes, and a plant whose
 # object is slipperier / grippier / lighter / heavier than the planner's twin believes,
-# all with realistic sensing. The rotation defaults, N = 350, seeds 1000-1004 (no default
+# all with realistic sensing. The rotation defaults (its twin believes the prism's
+# friction x0.5, TaskEntry.twin_friction_scale), N = 350, seeds 1000-1004 (no default
 # was tuned on them). Run, resume and report:
 #
-#   primpc campaign run campaigns/robustness.yaml --out results/robustness --workers 1
+#   scripts/run_campaign_committing.sh campaigns/robustness.yaml results/robustness --workers 1
 #   primpc campaign report results/robustness
+#
+# The same conditions against a nominal twin, and robust rollouts (4 twins), ran before
+# that default (21 of 50 trials): results/robustness_nominal_twin (its own report).
 #
 # Rerunning the first command continues where it stopped (finished trials are kept by
 # their config hash); each finished trial's trial.json / metrics.json are small and
@@ -22,9 +26,9 @@
 name: robustness
 description: >-
   In-hand rotation at 35 / 40 / 45 mm (60 s) and with the plant's object friction or
-  mass x0.5 / x1.5 against a nominal twin (30 s), realistic sensing, 5 trials each on
-  seeds the defaults were not tuned on; and robust rollouts (4 twins) in the nominal
-  world and against the two hardest mismatches.
+  mass x0.5 / x1.5, and both the slippery and the heavy one at once, against the twin
+  the defaults plan with (30 s), realistic sensing, 5 trials each on seeds the defaults
+  were not tuned on.
 seed: 1000
 trials: 5
 duration_s: 60.0
@@ -60,15 +64,9 @@ conditions:
      paper: "80.9-100% across mismatch rows"}
   - {name: plant_mass_x1.5, label: "plant mass x1.5", plant_mass_scale: 1.5, duration_s: 30.0,
      paper: "80.9-100% across mismatch rows"}
-
-  # -- robust rollouts (planning.ensemble): N spread over 4 randomised twins, mean risk --
-  # Whether they become the default: the nominal world's cost and the two mismatches
-  # most likely to drop the prism (results/robust_rollouts: one twin dropped it).
-  - {name: ensemble_40mm, label: "40 mm, 4 twins", duration_s: 30.0, twin_ensemble: {num_twins: 4, risk: mean}}
-  - {name: plant_friction_x0.5_ensemble, label: "plant friction x0.5, 4 twins", plant_friction_scale: 0.5,
-     duration_s: 30.0, twin_ensemble: {num_twins: 4, risk: mean}}
-  - {name: plant_mass_x1.5_ensemble, label: "plant mass x1.5, 4 twins", plant_mass_scale: 1.5,
-     duration_s: 30.0, twin_ensemble: {num_twins: 4, risk: mean}}
+  # -- both at once: the slippery, heavy prism that halved the speed before (issue 18) ----
+  - {name: plant_friction_x0.5_mass_x1.5, label: "plant friction x0.5, mass x1.5", plant_friction_scale: 0.5,
+     plant_mass_scale: 1.5, duration_s: 30.0, paper: "-"}
 
 experiments:
   - name: object_size
@@ -78,11 +76,7 @@ experiments:
     conditions: [size_35mm, size_40mm, size_45mm]
   - name: model_mismatch
     kind: model_mismatch
-    title: "Rotation with the plant's object off by +-50 % (realistic sensing)"
+    title: "Rotation with the plant's object off by +-50 % against the default twin (realistic sensing)"
     reference: size_40mm
-    conditions: [size_40mm, plant_friction_x0.5, plant_friction_x1.5, plant_mass_x0.5, plant_mass_x1.5]
-  - name: robust_rollouts
-    kind: model_mismatch
-    title: "One twin vs 4 randomised twins (realistic sensing, 30 s)"
-    reference: ensemble_40mm
-    conditions: [ensemble_40mm, plant_friction_x0.5, plant_friction_x0.5_ensemble, plant_mass_x1.5, plant_mass_x1.5_ensemble]
+    conditions: [size_40mm, plant_friction_x0.5, plant_friction_x1.5, plant_mass_x0.5, plant_mass_x1.5,
+                 plant_friction_x0.5_mass_x1.5]
