@@ -51,22 +51,25 @@ base:
   logging: {plots: false, replay: false}
 
 conditions:
-  # -- sizes: each prism gets a gait cycle made for it (rotation option cycle_for_size) ----
-  - {name: size_35mm, label: 35 mm, object_af_m: 0.035, paper: "97.9% (93/95), 2 drops"}
-  - {name: size_40mm, label: 40 mm, object_af_m: 0.040, paper: "100% (86/86), 18.78 deg/s, 0 drops"}
-  - {name: size_45mm, label: 45 mm, object_af_m: 0.045, paper: "98.4% (61/62), 13.17 deg/s, 1 drop"}
-  # -- the world differs from the twin, one factor at a time (40 mm, 30 s) ----------------
+  # Listed hardest first: trials run index-major (trial k of every condition before
+  # trial k+1), so a stopped campaign has measured the slippery worlds and 40 mm first.
+  # -- the world differs from the twin (40 mm, 30 s): the slippery prism, and the slippery
+  #    heavy one that halved the speed before (issue 18) --------------------------------
   - {name: plant_friction_x0.5, label: "plant friction x0.5", plant_friction_scale: 0.5, duration_s: 30.0,
      paper: "80.9-100% across mismatch rows (twin off by +-50%)"}
+  - {name: plant_friction_x0.5_mass_x1.5, label: "plant friction x0.5, mass x1.5", plant_friction_scale: 0.5,
+     plant_mass_scale: 1.5, duration_s: 30.0, paper: "-"}
+  # -- sizes: each prism gets a gait cycle made for it (rotation option cycle_for_size) ----
+  - {name: size_40mm, label: 40 mm, object_af_m: 0.040, paper: "100% (86/86), 18.78 deg/s, 0 drops"}
+  # -- one factor at a time --------------------------------------------------------------
   - {name: plant_friction_x1.5, label: "plant friction x1.5", plant_friction_scale: 1.5, duration_s: 30.0,
      paper: "80.9-100% across mismatch rows"}
   - {name: plant_mass_x0.5, label: "plant mass x0.5", plant_mass_scale: 0.5, duration_s: 30.0,
      paper: "80.9-100% across mismatch rows"}
   - {name: plant_mass_x1.5, label: "plant mass x1.5", plant_mass_scale: 1.5, duration_s: 30.0,
      paper: "80.9-100% across mismatch rows"}
-  # -- both at once: the slippery, heavy prism that halved the speed before (issue 18) ----
-  - {name: plant_friction_x0.5_mass_x1.5, label: "plant friction x0.5, mass x1.5", plant_friction_scale: 0.5,
-     plant_mass_scale: 1.5, duration_s: 30.0, paper: "-"}
+  - {name: size_35mm, label: 35 mm, object_af_m: 0.035, paper: "97.9% (93/95), 2 drops"}
+  - {name: size_45mm, label: 45 mm, object_af_m: 0.045, paper: "98.4% (61/62), 13.17 deg/s, 1 drop"}
 
 experiments:
   - name: object_size
