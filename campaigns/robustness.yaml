@@ -33,7 +33,7 @@ seed: 1000
 trials: 5
 duration_s: 60.0
 placement_radius_m: 0.0125
-threads_per_trial: 2
+threads_per_trial: 1
 base:
   controller:
     planner: {num_samples: 350}
