@@ -1,26 +1,28 @@
 # Issue 19: arm-hand reach-grasp-transport at the paper's protocol (Sec. III-E): 10 trials,
-# N = 500, the paper's success (the prism within 3 cm of its target, before any floor
-# contact), on a plant Panda with joint-level dynamics under the Franka's Cartesian
+# N = 500, on a plant Panda with joint-level dynamics under the Franka's Cartesian
 # impedance law (PlantConfig.arm: impedance, the default) while the twin keeps the welded
-# palm (its target shaped by the law's speed and acceleration limits). Seeds 100-109: none of them was used to choose a setting (docs/arm_hand.md lists
-# the seeds that were). Run and report:
+# palm (its target shaped by the law's speed and acceleration limits), realistic sensing.
+# Success as the paper counts it (the prism within 3 cm of its target) and as the issue
+# does (then held to the end: never back on the table or on the floor). Seeds 110-119:
+# none of them was used to choose a setting (docs/arm_hand.md lists the seeds that were;
+# 100-109 ran the variant before the drop constraint, results/arm_hand_without_drop_constraint).
+# Run and report:
 #
-#   scripts/run_campaign_committing.sh campaigns/arm_hand.yaml results/arm_hand --workers 1
+#   scripts/run_campaign_committing.sh campaigns/arm_hand.yaml results/arm_hand --workers 2
 #   primpc campaign report results/arm_hand
 #
 # Budget: measured 77-96 s wall per simulated s at N = 500 on 1 thread (a shared 2-core
-# AMD EPYC, docs/arm_hand.md), so an 8 s trial is 10-13 min and the campaign (13 trials)
-# 2.3-2.8 h on one worker, half that with --workers 2 on two cores; `--dry-run` prints
-# less because its rate comes from the N = 350 hand tasks. Successes so far came at
-# 4.0-6.2 s.
+# AMD EPYC, docs/arm_hand.md), so an 8 s trial is 10-13 min and the campaign 2-2.2 h on
+# one worker, half that with --workers 2 on two cores; `--dry-run` prints less because
+# its rate comes from the N = 350 hand tasks.
 name: arm_hand
 description: >-
-  Arm-hand reach-grasp-transport at N = 500 on seeds 100-109, with the Franka's
+  Arm-hand reach-grasp-transport at N = 500 on seeds 110-119, with the Franka's
   Cartesian impedance law in the plant and realistic sensing; the fingertip term
   (w_tips 30), a 2 cm end-effector refine floor, the law-shaped twin palm, hand floors
-  0.3 / 0.03 rad and palm noise correlated over the knots -- 10 trials -- against the
-  paper's two-term cost with the same settings (3 trials).
-seed: 100
+  0.3 / 0.03 rad, palm noise correlated over the knots and the drop constraint (a
+  carried prism may not be set back on the table).
+seed: 110
 trials: 10
 duration_s: 8.0
 placement_radius_m: 0.0125
@@ -43,23 +45,19 @@ base:
   logging: {plots: false, replay: false}
 
 conditions:
-  # Ours: the fingertip term, a 2 cm end-effector refine floor, the twin's palm shaped as
-  # the plant's law shapes its target, the grasp task's hand floors (0.3 / 0.03 rad) and
-  # palm noise correlated over the knots (rho 0.8) -- each with its measurement in
-  # docs/arm_hand.md. The paper-cost arm differs only in w_tips.
-  - {name: arm_hand_ours, label: "Ours (w_tips 30, shaped twin, correlated palm noise)", group: Ours,
-     task: arm-hand, num_samples: 500, vary_placement: false,
+  # Each setting with its measurement in docs/arm_hand.md: the fingertip term, a 2 cm
+  # end-effector refine floor, the twin's palm shaped as the plant's law shapes its
+  # desired pose, the grasp task's hand floors, palm noise correlated over the knots
+  # (rho 0.8), and the drop constraint (without it the planner set the carried prism
+  # down to grasp it again in 4 of 13 trials on seeds 100-109).
+  - {name: arm_hand_ours, label: "Ours (w_tips 30, shaped twin, correlated palm noise, drop constraint)",
+     group: Ours, task: arm-hand, num_samples: 500, vary_placement: false,
      task_options: {w_tips: 30.0, ee_pos_refine_m: 0.02, twin_follows_law: true, residual_explore_rad: 0.3,
-                    residual_refine_rad: 0.03, ee_knot_correlation: 0.8},
-     paper: "8/10 (9/10 grasped)"}
-  - {name: arm_hand_paper_cost, label: "Paper cost (w_tips 0)", group: Ours, task: arm-hand, num_samples: 500,
-     trials: 3, vary_placement: false,
-     task_options: {w_tips: 0.0, ee_pos_refine_m: 0.02, twin_follows_law: true, residual_explore_rad: 0.3,
-                    residual_refine_rad: 0.03, ee_knot_correlation: 0.8},
+                    residual_refine_rad: 0.03, ee_knot_correlation: 0.8, drop_constraint: true},
      paper: "8/10 (9/10 grasped)"}
 
 experiments:
   - name: arm_hand
     kind: arm_hand
     title: "Arm-hand reach-grasp-transport (joint-level Panda, Cartesian impedance, realistic sensing)"
-    conditions: [arm_hand_ours, arm_hand_paper_cost]
+    conditions: [arm_hand_ours]
