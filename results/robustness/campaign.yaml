@@ -226,5 +226,5 @@ experiments:
 name: robustness
 placement_radius_m: 0.0125
 seed: 1000
-threads_per_trial: 2
+threads_per_trial: 1
 trials: 5
