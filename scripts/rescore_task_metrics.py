@@ -1,7 +1,7 @@
-"""Recompute a run folder's ``task_metrics`` from its logged ``signals.npz`` with the
-current task code (e.g. after a task gains a metric), leaving every other entry of its
-``metrics.json`` as it was; prints what changed. For campaign trials finished before the
-metric existed:
+"""Recompute a run folder's ``task_metrics`` (and the ``arm`` block of an arm run) from
+its logged ``signals.npz`` with the current code (e.g. after a task gains a metric),
+leaving every other entry of its ``metrics.json`` as it was; prints what changed. For
+campaign trials finished before the metric existed:
 
     python scripts/rescore_task_metrics.py RUN_DIR [RUN_DIR ...]
 """
@@ -14,6 +14,7 @@ import pathlib
 
 from primpc_drake.diagrams.config import load_simulation_config
 from primpc_drake.diagrams.simulation import plant_scene_model
+from primpc_drake.sim.run import run_arm_metrics
 from primpc_drake.sim.run_folder import read_signals, write_metrics
 from primpc_drake.tasks.registry import get_task
 
@@ -26,11 +27,17 @@ def rescore(run_dir: pathlib.Path) -> dict:
         raise SystemExit(f"{run_dir}: task {config.task!r} has no task metrics")
     metrics = json.loads((run_dir / "metrics.json").read_text())
     plant, _ = plant_scene_model(entry, config)
-    t, state = read_signals(run_dir)["true_state"]
+    signals = read_signals(run_dir)
+    t, state = signals["true_state"]
     new = entry.metrics(t, state[:, 1 : 1 + plant.nq], plant, config.task_options)
     old = metrics.get("task_metrics") or {}
     changes = {key: (old.get(key), value) for key, value in new.items() if old.get(key) != value}
     metrics["task_metrics"] = new
+    arm = run_arm_metrics(config, plant, signals)
+    if arm is not None:
+        old_arm = metrics.get("arm") or {}
+        changes.update({f"arm.{k}": (old_arm.get(k), v) for k, v in arm.items() if old_arm.get(k) != v})
+        metrics["arm"] = arm
     write_metrics(run_dir, metrics)
     return changes
 

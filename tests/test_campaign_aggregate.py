@@ -154,3 +154,21 @@ def test_an_arm_hand_trial_is_completed_only_if_its_metrics_say_it_held_the_pris
     )
     assert held["success"].p_value == pytest.approx(fisher_test(10, 10, 2, 10).p_value)
     assert held["completed"].p_value == pytest.approx(fisher_test(8, 10, 0, 10).p_value)
+
+
+def test_an_arm_over_the_frankas_speed_limit_ends_the_trial_there_as_a_real_one_would():
+    record = {"condition": "a", "index": 0, "status": "completed", "task": "arm-hand", "seed": 0, "wall_s": 1.0}
+    held = {"success": True, "success_time_s": 4.0, "lifted": True, "dropped_after_lift": False, "completed": True}
+
+    def row(stopped_s):
+        arm = {"max_joint_speed_fraction_of_limit": 1.2 if stopped_s else 0.8, "speed_limit_exceeded_s": stopped_s}
+        return trial_row(record, {"simulated_s": 8.0, "task_metrics": held, "arm": arm})
+
+    within, after, before = row(None), row(6.0), row(3.0)
+    assert (within.success, within.completed, within.arm_stopped_s) == (True, True, None)
+    assert (after.success, after.completed, after.arm_stopped_s) == (True, False, 6.0)  # reached, then stopped
+    assert (before.success, before.completed) == (False, False)  # stopped before it got there
+    unlogged = trial_row(record, {"simulated_s": 8.0, "task_metrics": held})  # before the arm block existed
+    assert (unlogged.completed, unlogged.arm_speed_checked) == (True, False)
+    summary = summarize("a", "a", [within, after, before, unlogged])
+    assert summary.arm_stopped_count == (2, 3) and summary.completed_count == (2, 4)

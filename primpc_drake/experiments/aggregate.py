@@ -63,6 +63,7 @@ class ConditionSummary:
     success_count: tuple[int, int]  # (successes, trials with a known value): grasp, arm-hand
     grasped_count: tuple[int, int]
     completed_count: tuple[int, int]  # reorientation: full sequence
+    arm_stopped_count: tuple[int, int]  # arm-hand: a joint past the Franka's speed limit
     active_durations_s: tuple[float, ...]
     median_heading_rmse_deg: float | None
     median_hold_error_deg: float | None
@@ -105,6 +106,7 @@ def summarize(name: str, label: str, rows: Sequence[TrialRow]) -> ConditionSumma
         success_count=_count([r.success for r in ok]),
         grasped_count=_count([r.grasped for r in ok]),
         completed_count=_count([r.completed for r in ok]),
+        arm_stopped_count=_count([r.arm_stopped_s is not None if r.arm_speed_checked else None for r in ok]),
         active_durations_s=tuple(r.active_duration_s for r in ok if r.active_duration_s is not None),
         median_heading_rmse_deg=_median(rmse),
         median_hold_error_deg=_median(hold),

@@ -68,6 +68,8 @@ class TrialRow:
     active_duration_s: float | None = None
     heading_rmse_deg: float | None = None
     hold_error_deg: float | None = None
+    arm_stopped_s: float | None = None  # a joint past the Franka's speed limit: a real one stops there
+    arm_speed_checked: bool = False  # the trial logged its arm's joint speeds
 
     @property
     def ok(self) -> bool:
@@ -159,6 +161,15 @@ def trial_row(record: dict, metrics: dict | None) -> TrialRow:
         grasped = None if longest is None else longest >= GRASP_HELD_S - 1e-9
     if completed is None and drops is not None and base["task"] not in STARTS_ON_TABLE:
         completed = drops == 0
+    success = _flag(task.get("success"))
+    arm = metrics.get("arm") if isinstance(metrics.get("arm"), dict) else None
+    stopped = _number(arm.get("speed_limit_exceeded_s")) if arm else None
+    if stopped is not None:
+        # A real Franka's reflex ends the run there: what came before it counts, and a
+        # run that did not reach its end is not "held to the end".
+        reached = _number(task.get("success_time_s"))
+        success = bool(success) and reached is not None and reached < stopped if success is not None else None
+        completed = False if completed is not None else None
     return TrialRow(
         **base,
         simulated_s=simulated,
@@ -170,12 +181,14 @@ def trial_row(record: dict, metrics: dict | None) -> TrialRow:
         turn_speeds_deg_s=_numbers(task.get("turn_speeds_deg_s")),
         max_rotation_per_attempt_deg=_numbers(task.get("max_rotation_per_attempt_deg")),
         accumulated_rotation_deg=_number(task.get("accumulated_rotation_deg")),
-        success=_flag(task.get("success")),
+        success=success,
         grasped=grasped,
         completed=completed,
         active_duration_s=active,
         heading_rmse_deg=rmse,
         hold_error_deg=hold,
+        arm_stopped_s=stopped,
+        arm_speed_checked=arm is not None,
     )
 
 

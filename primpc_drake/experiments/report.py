@@ -170,7 +170,8 @@ def _experiment_table(kind: str, campaign: CampaignConfig, entries, p_values) ->
         ) + p_headers
     else:
         held = (f"held >= {GRASP_HELD_S:g} s",) if kind == "grasp" else ("held to the end", "grasped")
-        headers = ("condition", "N", "trials", "success", *held, "drops", "mean update [ms]") + p_headers
+        arm = ("arm over its speed limit",) if kind == "arm_hand" else ()
+        headers = ("condition", "N", "trials", "success", *held, "drops", *arm, "mean update [ms]") + p_headers
     rows = []
     for condition, s in entries:
         n = str(_n_of(campaign, condition)) if condition is not None else "-"
@@ -200,6 +201,7 @@ def _experiment_table(kind: str, campaign: CampaignConfig, entries, p_values) ->
             )
         else:
             held = (_count_text(s.completed_count),) if kind == "arm_hand" else ()  # held to the end
+            arm = (_count_text(s.arm_stopped_count),) if kind == "arm_hand" else ()
             cells = (
                 label,
                 n,
@@ -208,6 +210,7 @@ def _experiment_table(kind: str, campaign: CampaignConfig, entries, p_values) ->
                 *held,
                 _count_text(s.grasped_count),
                 _drops_text(s),
+                *arm,
                 _update_text(s),
             )
         results = p_values.get(s.name, {})

@@ -141,6 +141,29 @@ def compute_metrics(
     return out
 
 
+def arm_speed_metrics(
+    plant_model: mujoco.MjModel, time_s: np.ndarray, state: np.ndarray, limits_rad_s, joints: list[str]
+) -> dict | None:
+    """The arm's joint speeds against its limits (rad/s) from the logged true state
+    (``[time, qpos, qvel]`` rows), or None for a plant without those joints. A real
+    Franka stops (a reflex) the moment a joint passes its speed limit, so
+    ``speed_limit_exceeded_s`` is where its run would have ended."""
+    names = {plant_model.joint(i).name for i in range(plant_model.njnt)}
+    if not joints or not all(name in names for name in joints) or not len(time_s):
+        return None
+    dofs = [int(plant_model.joint(name).dofadr[0]) for name in joints]
+    speed = np.abs(state[:, 1 + plant_model.nq :][:, dofs])
+    fraction = speed / np.asarray(limits_rad_s, dtype=float)
+    over = fraction.max(axis=1) > 1.0
+    first = int(np.argmax(over))
+    return {
+        "max_joint_speed_fraction_of_limit": float(fraction.max()),
+        "speed_limit_exceeded_s": float(time_s[first]) if over.any() else None,
+        "speed_limit_joint": joints[int(np.argmax(fraction[first]))] if over.any() else None,
+        "samples_over_speed_limit": int(over.sum()),
+    }
+
+
 def json_safe(value):
     """Replace non-finite floats by None and numpy scalars by Python ones, recursively."""
     if isinstance(value, dict):

@@ -24,7 +24,7 @@ from primpc_drake.core.paths import check_output_dir
 from primpc_drake.diagrams.config import SimulationConfig, config_as_dict, config_to_yaml
 from primpc_drake.diagrams.simulation import SimulationDiagram, build_simulation_diagram, with_stated_twin
 from primpc_drake.sim.live_meshcat import record_live_tuning, stopped_by_view
-from primpc_drake.sim.metrics import Signals, compute_metrics
+from primpc_drake.sim.metrics import Signals, arm_speed_metrics, compute_metrics
 from primpc_drake.sim.progress import SimProgress
 from primpc_drake.sim.run_folder import write_metrics, write_signals
 
@@ -60,6 +60,16 @@ def _log_periods(config: SimulationConfig) -> dict[str, float]:
         "estimate": controller.estimator.period_s,
         "mocap": config.plant.sensors.mocap_period_s,
     }
+
+
+def run_arm_metrics(config: SimulationConfig, plant_model, signals) -> dict | None:
+    """``metrics.json``'s ``arm`` block: the impedance-controlled Panda's joint speeds
+    against the Franka's limits (``sim.metrics.arm_speed_metrics``); None without one."""
+    if config.plant.arm != "impedance" or "true_state" not in signals:
+        return None
+    t, state = signals["true_state"]
+    limits = config.plant.arm_impedance.joint_velocity_limits_rad_s
+    return arm_speed_metrics(plant_model, t, state, limits, [f"arm/joint{i}" for i in range(1, 8)])
 
 
 def run_simulation(
@@ -142,6 +152,9 @@ def run_simulation(
         low, high = sim.action_space.ctrl_low, sim.action_space.ctrl_high
         try:
             metrics.update(compute_metrics(signals, sim.plant_model, low, high))
+            arm = run_arm_metrics(config, sim.plant_model, signals)
+            if arm is not None:
+                metrics["arm"] = arm
             if sim.entry.metrics is not None and "true_state" in signals and signals["true_state"][0].size:
                 t, state = signals["true_state"]
                 metrics["task_metrics"] = sim.entry.metrics(
