@@ -264,7 +264,7 @@ class ArmHandTask(Task):
         if limit > 0 and not self._tipped:
             tipped = self.tilt_rad(read(sensordata, self._quat)) > math.radians(limit)
             violated = tipped if violated is None else violated | tipped
-        if self._lifted:
+        if self.config.drop_constraint and self._lifted:
             dropped = any_contact(sensordata, [self._table_contact])
             violated = dropped if violated is None else violated | dropped
         return violated
