@@ -36,7 +36,7 @@ def rotation_run(tmp_path_factory):
 
 
 def test_the_plants_own_settings_replay_the_run_and_the_default_twin_does_not(rotation_run):
-    plant_like = TwinConfig(timestep_s=0.002, **BASELINE_TWIN_SETTINGS)  # the plant's timestep and settings
+    plant_like = TwinConfig(timestep_s=0.002, friction_scale=1.0, **BASELINE_TWIN_SETTINGS)  # the plant's own
     exact = twin_replay_gap(rotation_run, plant_like, window_s=0.5, every_s=0.25)
     assert exact.windows == 3  # windows starting at 0, 0.25, 0.5 s fit in 1.2 s
     assert exact.twist_error_deg.max() < 1e-2 and exact.position_error_m.max() < 1e-5  # warmstart only
@@ -53,7 +53,7 @@ def test_bad_windows_are_refused(rotation_run):
 
 def test_compare_twins_gives_each_twins_gap_and_a_positive_cost_per_stage(rotation_run):
     twins = {
-        "plant-like": TwinConfig(timestep_s=0.002, **BASELINE_TWIN_SETTINGS),
+        "plant-like": TwinConfig(timestep_s=0.002, friction_scale=1.0, **BASELINE_TWIN_SETTINGS),
         "default": TwinConfig(),
     }
     results = compare_twins(rotation_run, twins, repeats=2)
