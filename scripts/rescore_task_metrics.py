@@ -14,7 +14,7 @@ import pathlib
 
 from primpc_drake.diagrams.config import load_simulation_config
 from primpc_drake.diagrams.simulation import plant_scene_model
-from primpc_drake.sim.run import run_arm_metrics
+from primpc_drake.sim.metrics import arm_speed_metrics
 from primpc_drake.sim.run_folder import read_signals, write_metrics
 from primpc_drake.tasks.registry import get_task
 
@@ -26,15 +26,15 @@ def rescore(run_dir: pathlib.Path) -> dict:
     if entry.metrics is None:
         raise SystemExit(f"{run_dir}: task {config.task!r} has no task metrics")
     metrics = json.loads((run_dir / "metrics.json").read_text())
-    plant, _ = plant_scene_model(entry, config)
+    plant, law = plant_scene_model(entry, config)
     signals = read_signals(run_dir)
     t, state = signals["true_state"]
     new = entry.metrics(t, state[:, 1 : 1 + plant.nq], plant, config.task_options)
     old = metrics.get("task_metrics") or {}
     changes = {key: (old.get(key), value) for key, value in new.items() if old.get(key) != value}
     metrics["task_metrics"] = new
-    arm = run_arm_metrics(config, plant, signals)
-    if arm is not None:
+    if law is not None:
+        arm = arm_speed_metrics(plant, t, state, law)
         old_arm = metrics.get("arm") or {}
         changes.update({f"arm.{k}": (old_arm.get(k), v) for k, v in arm.items() if old_arm.get(k) != v})
         metrics["arm"] = arm

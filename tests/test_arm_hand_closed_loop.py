@@ -21,13 +21,13 @@ from pydrake.systems.primitives import ConstantVectorSource
 from primpc_drake.core.quaternions import quat_from_rotvec, quat_mul
 from primpc_drake.diagrams.config import ControllerConfig, PlannerSettings, SimulationConfig
 from primpc_drake.diagrams.controller import build_controller_diagram, initial_command
-from primpc_drake.diagrams.simulation import build_simulation_diagram
+from primpc_drake.diagrams.simulation import build_simulation_diagram, plant_scene_model
 from primpc_drake.models import arm_hand_task_scene
 from primpc_drake.models.cartesian_impedance import PANDA_JOINT_VELOCITY_LIMITS_RAD_S
 from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.planning.plan import Plan
-from primpc_drake.sim.run import run_arm_metrics
+from primpc_drake.sim.metrics import arm_speed_metrics
 from primpc_drake.systems.mujoco_plant import CTRL, MujocoPlant, MujocoPlantConfig, command_layout
 from primpc_drake.systems.plan_message import PlanMessage
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
@@ -348,14 +348,14 @@ def test_arm_hand_closed_loop_is_deterministic(closed_loop):
 def test_the_arm_block_reports_the_first_joint_past_the_frankas_speed_limit(closed_loop):
     sim, logs, _, _ = closed_loop
     model = sim.plant_model
-    arm = run_arm_metrics(CLOSED_LOOP, model, logs)
-    assert 0.0 < arm["max_joint_speed_fraction_of_limit"] < 1.0 and arm["speed_limit_exceeded_s"] is None
     t, state = logs["true_state"]
+    arm = arm_speed_metrics(model, t, state, sim.arm)
+    assert 0.0 < arm["max_joint_speed_fraction_of_limit"] < 1.0 and arm["speed_limit_exceeded_s"] is None
     fast = state.copy()
     wrist = 1 + model.nq + model.joint("arm/joint6").dofadr[0]
     fast[10:13, wrist] = -1.5 * PANDA_JOINT_VELOCITY_LIMITS_RAD_S[5]  # 1.5x the wrist's 2.61 rad/s
-    over = run_arm_metrics(CLOSED_LOOP, model, {"true_state": (t, fast)})
+    over = arm_speed_metrics(model, t, fast, sim.arm)
     assert over["speed_limit_exceeded_s"] == t[10] and over["speed_limit_joint"] == "arm/joint6"
     assert over["samples_over_speed_limit"] == 3 and over["max_joint_speed_fraction_of_limit"] == pytest.approx(1.5)
     welded = dataclasses.replace(CLOSED_LOOP, plant=dataclasses.replace(CLOSED_LOOP.plant, arm="mocap_weld"))
-    assert run_arm_metrics(welded, model, logs) is None  # no law, no Franka limits to hold it to
+    assert plant_scene_model(get_task("arm-hand"), welded)[1] is None  # no law, no Franka limits, no arm block

@@ -63,6 +63,7 @@ class SimulationDiagram:
     entry: TaskEntry
     config: SimulationConfig
     live_view: LiveView | None = None  # with ``meshcat``: the live view's handles
+    arm: CartesianImpedance | None = None  # the plant's joint-level arm law, if it has one
 
     def close(self) -> None:
         """Stop planner threads (call when done with the diagram)."""
@@ -279,4 +280,6 @@ def build_simulation_diagram(
         )
     diagram = builder.Build()
     diagram.set_name("primpc_simulation")
-    return SimulationDiagram(diagram, plant, parts, loggers, plant_model, twin_model, task, space, entry, config, live)
+    return SimulationDiagram(
+        diagram, plant, parts, loggers, plant_model, twin_model, task, space, entry, config, live, arm
+    )

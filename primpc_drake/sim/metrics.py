@@ -8,11 +8,15 @@ so metrics can be recomputed from a run folder's ``signals.npz``.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from primpc_drake.core.quaternions import quat_conj, quat_mul, twist_swing_z
+
+if TYPE_CHECKING:
+    from primpc_drake.models.cartesian_impedance import CartesianImpedance
 
 # signal name -> (time_s (T,), data (T, n))
 Signals = dict[str, tuple[np.ndarray, np.ndarray]]
@@ -142,24 +146,22 @@ def compute_metrics(
 
 
 def arm_speed_metrics(
-    plant_model: mujoco.MjModel, time_s: np.ndarray, state: np.ndarray, limits_rad_s, joints: list[str]
-) -> dict | None:
-    """The arm's joint speeds against its limits (rad/s) from the logged true state
-    (``[time, qpos, qvel]`` rows), or None for a plant without those joints. A real
-    Franka stops (a reflex) the moment a joint passes its speed limit, so
-    ``speed_limit_exceeded_s`` is where its run would have ended."""
-    names = {plant_model.joint(i).name for i in range(plant_model.njnt)}
-    if not joints or not all(name in names for name in joints) or not len(time_s):
-        return None
-    dofs = [int(plant_model.joint(name).dofadr[0]) for name in joints]
-    speed = np.abs(state[:, 1 + plant_model.nq :][:, dofs])
-    fraction = speed / np.asarray(limits_rad_s, dtype=float)
+    plant_model: mujoco.MjModel, time_s: np.ndarray, state: np.ndarray, arm: CartesianImpedance
+) -> dict:
+    """The joint speeds of the plant's impedance-controlled arm (``arm``: its
+    ``models.cartesian_impedance.CartesianImpedance``) against the law's joint speed
+    limits, from the logged true state (``[time, qpos, qvel]`` rows). A real Franka
+    stops (a reflex) the moment a joint passes its limit, so ``speed_limit_exceeded_s``
+    is where its run would have ended."""
+    speed = np.abs(state[:, 1 + plant_model.nq :][:, arm.dofs])
+    fraction = speed / np.asarray(arm.config.joint_velocity_limits_rad_s, dtype=float)
     over = fraction.max(axis=1) > 1.0
     first = int(np.argmax(over))
+    joint = plant_model.joint(int(plant_model.dof_jntid[arm.dofs[int(np.argmax(fraction[first]))]])).name
     return {
         "max_joint_speed_fraction_of_limit": float(fraction.max()),
         "speed_limit_exceeded_s": float(time_s[first]) if over.any() else None,
-        "speed_limit_joint": joints[int(np.argmax(fraction[first]))] if over.any() else None,
+        "speed_limit_joint": joint if over.any() else None,
         "samples_over_speed_limit": int(over.sum()),
     }
 

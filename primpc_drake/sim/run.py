@@ -62,16 +62,6 @@ def _log_periods(config: SimulationConfig) -> dict[str, float]:
     }
 
 
-def run_arm_metrics(config: SimulationConfig, plant_model, signals) -> dict | None:
-    """``metrics.json``'s ``arm`` block: the impedance-controlled Panda's joint speeds
-    against the Franka's limits (``sim.metrics.arm_speed_metrics``); None without one."""
-    if config.plant.arm != "impedance" or "true_state" not in signals:
-        return None
-    t, state = signals["true_state"]
-    limits = config.plant.arm_impedance.joint_velocity_limits_rad_s
-    return arm_speed_metrics(plant_model, t, state, limits, [f"arm/joint{i}" for i in range(1, 8)])
-
-
 def run_simulation(
     config: SimulationConfig,
     out_dir: str | pathlib.Path,
@@ -152,9 +142,8 @@ def run_simulation(
         low, high = sim.action_space.ctrl_low, sim.action_space.ctrl_high
         try:
             metrics.update(compute_metrics(signals, sim.plant_model, low, high))
-            arm = run_arm_metrics(config, sim.plant_model, signals)
-            if arm is not None:
-                metrics["arm"] = arm
+            if sim.arm is not None and "true_state" in signals:
+                metrics["arm"] = arm_speed_metrics(sim.plant_model, *signals["true_state"], sim.arm)
             if sim.entry.metrics is not None and "true_state" in signals and signals["true_state"][0].size:
                 t, state = signals["true_state"]
                 metrics["task_metrics"] = sim.entry.metrics(

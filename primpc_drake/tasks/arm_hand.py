@@ -259,14 +259,13 @@ class ArmHandTask(Task):
         every rollout would fail); with ``drop_constraint``: once the measured prism is
         carried, a rollout in which it touches the table is a drop (setting it down to
         grasp it again included)."""
-        violated = super().constraint(state, sensordata)
+        carried = self.config.drop_constraint and self._lifted
+        contacts = [*self.violating_contacts, self._table_contact] if carried else list(self.violating_contacts)
+        violated = any_contact(sensordata, contacts) if contacts else None
         limit = self.config.tip_limit_deg
         if limit > 0 and not self._tipped:
             tipped = self.tilt_rad(read(sensordata, self._quat)) > math.radians(limit)
             violated = tipped if violated is None else violated | tipped
-        if self.config.drop_constraint and self._lifted:
-            dropped = any_contact(sensordata, [self._table_contact])
-            violated = dropped if violated is None else violated | dropped
         return violated
 
     def update_reference(self, time_s: float, state: np.ndarray) -> None:
