@@ -10,7 +10,12 @@ import pytest
 
 from primpc_drake.core.mujoco_sensors import sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_from_rotvec, quat_mul, rotate, rotvec_from_quat
-from primpc_drake.models.arm_hand_task_scene import designed_grasp_in_palm, initial_command
+from primpc_drake.models.arm_hand_task_scene import (
+    designed_contacts_in_object,
+    designed_grasp_in_palm,
+    initial_command,
+)
+from primpc_drake.models.grasp import TIP_RADIUS_M
 from primpc_drake.models.grasp_scene import OPEN_POSTURE
 from primpc_drake.models.hex_prism import hex_prism_vertices
 from primpc_drake.planning.action_spaces import ArmHandSpace, JointSpace
@@ -179,7 +184,7 @@ def test_cost_terms_match_hand_computation(twin):
     np.testing.assert_allclose(strict[:3], [0.0, w.w_world_pos * 1e-4, w.w_ee_pos * 4e-4], atol=1e-12)
     np.testing.assert_allclose(strict[3], (w.w_world_rot + w.w_ee_rot) * (math.pi / 3) ** 2, rtol=1e-9)
     terms = task.error_terms(sd)
-    assert set(terms) == {"world_pos", "world_rot", "ee_pos", "ee_rot", "tips"}
+    assert set(terms) == {"world_pos", "world_height", "world_rot", "ee_pos", "ee_rot", "tips"}
     np.testing.assert_allclose(task.running_cost(None, sd, None), [task.stage_costs(sd).sum()])
 
 
@@ -208,6 +213,63 @@ def test_fingertip_term_is_the_squared_gap_to_the_prism_surface(twin):
     np.testing.assert_allclose(
         task.stage_costs(sd) - no_tips.stage_costs(sd), 30.0 * task.error_terms(sd)["tips"], atol=1e-12
     )
+
+
+def test_height_weight_adds_to_the_vertical_part_of_the_world_error_only(twin):
+    """w_world_height h: a prism 1 cm below its target costs (w_world_pos + h) x 1e-4 per
+    step, one 1 cm beside it w_world_pos x 1e-4, as without the weight."""
+    start = twin.key("home").qpos
+    rel_pos, rel_quat = designed_grasp_in_palm()
+    q_obj = start[3:7]
+    palm_quat = quat_mul(q_obj, quat_conj(rel_quat))
+    target = start[0:3] + [0.0, -0.20, 0.10]
+    objects = np.array([target, target - [0, 0, 0.01], target + [0.01, 0, 0]])
+    sd = _sensordata(
+        twin, objects, np.tile(q_obj, (3, 1)), objects - rotate(palm_quat, rel_pos), np.tile(palm_quat, (3, 1))
+    )
+    config = ArmHandConfig(w_world_height=90.0)
+    costs = ArmHandTask(twin, config, start, (rel_pos, rel_quat)).stage_costs(sd)[0]
+    np.testing.assert_allclose(costs, [0.0, 100.0 * 1e-4, 10.0 * 1e-4], atol=1e-12)
+    with pytest.raises(ValueError, match="w_world_height"):
+        ArmHandConfig(w_world_height=-1.0)
+
+
+def test_designed_contacts_face_the_flats_at_mid_height_thumb_opposite_the_middle_finger():
+    contacts = designed_contacts_in_object(0.040)
+    assert contacts.shape == (4, 3)
+    np.testing.assert_allclose(np.linalg.norm(contacts[:, :2], axis=1), 0.020 + TIP_RADIUS_M)  # touching a flat
+    np.testing.assert_allclose(contacts[:, 2], 0.0)
+    np.testing.assert_allclose(contacts[3], -contacts[1], atol=1e-15)  # th opposite mf
+    angles = np.degrees(np.arctan2(contacts[:, 1], contacts[:, 0]))
+    np.testing.assert_allclose(np.diff(angles[:3]) % 360, [300.0, 300.0])  # ff, mf, rf on neighbouring flats
+
+
+def test_fingertips_to_contacts_cost_tips_on_the_top_face_which_the_surface_gap_does_not(twin):
+    """With tips_to_contacts each tip is pulled to its designed contact (the nearest copy
+    under the prism's 12 symmetries): 0 at the layout and at the layout turned by 60 deg
+    (the same grasp); four tips resting on the top face's centre touch the prism (each
+    tip's own radius off the surface) but are 6.1 cm from their contacts."""
+    start = twin.key("home").qpos
+    p_obj, q_obj = start[0:3], start[3:7]
+    contacts = designed_contacts_in_object(0.040)
+    turn60 = quat_from_rotvec(np.array([0.0, 0.0, math.pi / 3]))
+    on_top = np.tile([0.0, 0.0, 0.040 + TIP_RADIUS_M], (4, 1))
+    layouts = [contacts, rotate(turn60, contacts), on_top]  # object frame
+    n = len(layouts)
+    sd = _sensordata(twin, *(np.tile(v, (n, 1)) for v in (p_obj, q_obj, p_obj + [0, 0, 0.1], q_obj)))
+    for k, name in enumerate(("ff", "mf", "rf", "th")):
+        sd[0, :, sensor_slice(twin, f"{name}_tip_pos")] = [p_obj + rotate(q_obj, tips[k]) for tips in layouts]
+    rel_grasp = designed_grasp_in_palm()
+    to_contacts = ArmHandTask(twin, ArmHandConfig(w_tips=30.0, tips_to_contacts=True), start, rel_grasp, contacts)
+    surface = ArmHandTask(twin, ArmHandConfig(w_tips=30.0), start, rel_grasp)
+    gaps = to_contacts.error_terms(sd)["tips"][0]
+    np.testing.assert_allclose(gaps[:2], 0.0, atol=1e-12)
+    assert gaps[2] == pytest.approx(4 * (0.032**2 + 0.052**2), rel=1e-9)
+    assert surface.error_terms(sd)["tips"][0][2] == pytest.approx(4 * TIP_RADIUS_M**2, rel=1e-5)
+    with pytest.raises(ValueError, match="contacts_in_object"):
+        ArmHandTask(twin, ArmHandConfig(tips_to_contacts=True), start, rel_grasp)
+    made_task, _ = make_arm_hand(twin, ArmHandOptions(w_tips=30.0, tips_to_contacts=True))
+    np.testing.assert_allclose(made_task.error_terms(sd)["tips"][0], gaps, atol=1e-9)
 
 
 def test_gated_fingertip_term_fades_with_the_palm_s_distance_from_its_grasp_pose(twin):
@@ -278,6 +340,8 @@ def test_actuator_subset_space_places_the_hand_and_holds_the_rest():
         ({"ee_knot_correlation": True}, "ee_knot_correlation"),
         ({"drop_constraint": 1}, "drop_constraint"),
         ({"drop_armed_above_m": 0.0}, "drop_armed_above_m"),
+        ({"tips_to_contacts": 1}, "tips_to_contacts"),
+        ({"w_world_height": float("nan")}, "w_world_height"),
     ],
 )
 def test_bad_options_name_the_field(kwargs, field):

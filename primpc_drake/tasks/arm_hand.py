@@ -22,6 +22,14 @@ Running cost per simulated step:
   exp(-||p_rel - p_rel_des||^2 / gate^2), so that it counts only as the palm nears its
   grasp pose: ungated, curling the fingers in the air above or beside the prism pays
   (a hand that made a fist 5.5 cm beside it, docs/arm_hand.md).
+  ``tips_to_contacts`` measures each tip's distance to its contact of the designed grasp
+  (``arm_hand_task_scene.designed_contacts_in_object``: side flats, mid-height, thumb
+  opposite; the nearest copy under the prism's symmetries) instead: a tip resting on
+  the prism's top touches the surface but holds nothing.
+* Height term (ours, ``w_world_height``, default 0): an extra weight on the vertical part
+  of the world position error. Lifting in a grasp that is not the designed one tilts the
+  prism, and at the paper's weights the tilt terms outweigh the lift (as in the grasp
+  task, which lifts only at w_height 100), so the planner keeps it on the table.
 * Twin and constraint options (ours, off by default, docs/arm_hand.md):
   ``twin_follows_law`` shapes each rollout's palm targets as the plant's impedance law
   shapes its desired pose (``Task.rollout_controls``), ``tip_limit_deg`` rejects rollouts
@@ -61,7 +69,7 @@ import numpy as np
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import any_contact, read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, rotate
-from primpc_drake.models.arm_hand_task_scene import designed_grasp_in_palm
+from primpc_drake.models.arm_hand_task_scene import designed_contacts_in_object, designed_grasp_in_palm
 from primpc_drake.models.cartesian_impedance import CartesianImpedanceConfig, follow_targets
 from primpc_drake.models.grasp_scene import OPEN_POSTURE
 from primpc_drake.models.hand_scene import FINGERS, HAND_PREFIX
@@ -109,11 +117,13 @@ class ArmHandConfig:
     """Per-step weights (1/m^2, 1/rad^2), the target offset (m) and switches."""
 
     w_world_pos: float = 10.0
+    w_world_height: float = 0.0
     w_world_rot: float = 0.5
     w_ee_pos: float = 10.0
     w_ee_rot: float = 0.5
     w_tips: float = 0.0
     tips_gate_m: float = 0.0
+    tips_to_contacts: bool = False
     target_dx_m: float = 0.0
     target_dy_m: float = -0.20
     target_dz_m: float = 0.10
@@ -125,7 +135,16 @@ class ArmHandConfig:
     drop_armed_above_m: float = 0.02  # the measured prism's lowest point this high arms it
 
     def __post_init__(self) -> None:
-        for name in ("w_world_pos", "w_world_rot", "w_ee_pos", "w_ee_rot", "w_tips", "tips_gate_m", "tip_limit_deg"):
+        for name in (
+            "w_world_pos",
+            "w_world_height",
+            "w_world_rot",
+            "w_ee_pos",
+            "w_ee_rot",
+            "w_tips",
+            "tips_gate_m",
+            "tip_limit_deg",
+        ):
             value = getattr(self, name)
             if (
                 isinstance(value, bool)
@@ -137,7 +156,13 @@ class ArmHandConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
                 raise ValueError(f"ArmHandConfig.{name} must be a finite number, got {value!r}")
-        for name in ("symmetric_orientation", "floor_constraint", "twin_follows_law", "drop_constraint"):
+        for name in (
+            "symmetric_orientation",
+            "floor_constraint",
+            "twin_follows_law",
+            "drop_constraint",
+            "tips_to_contacts",
+        ):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"ArmHandConfig.{name} must be true or false, got {getattr(self, name)!r}")
         armed = self.drop_armed_above_m
@@ -162,6 +187,7 @@ class ArmHandTask(Task):
         config: ArmHandConfig,
         start_qpos: np.ndarray,
         grasp_in_palm: tuple[np.ndarray, np.ndarray],
+        contacts_in_object: np.ndarray | None = None,
     ) -> None:
         self.config = config
         self._pos = sensor_slice(model, "object_pos")
@@ -189,6 +215,14 @@ class ArmHandTask(Task):
         self._tips = [sensor_slice(model, f"{finger}_tip_pos") for finger in FINGERS]
         af, length = prism_size_from_model(model)
         self.prism_radius_m, self.prism_half_length_m = af / 2, length / 2
+        if config.tips_to_contacts:
+            contacts = np.asarray(contacts_in_object if contacts_in_object is not None else [], dtype=float)
+            if contacts.shape != (len(FINGERS), 3):
+                raise ValueError(
+                    f"tips_to_contacts needs contacts_in_object (4, 3) m (ff, mf, rf, th), got {contacts.shape}"
+                )
+            # Every copy of the layout under the prism's symmetries is the same grasp.
+            self._contacts = np.stack([rotate(s, contacts) for s in self.symmetries])  # (12, 4, 3)
         self._start_palm: tuple[np.ndarray, np.ndarray] | None = None
         # The twin's palm weld follows its mocap target at once; the plant's arm (its
         # impedance law, the Franka's controller) follows a rate-limited copy of it.
@@ -222,6 +256,7 @@ class ArmHandTask(Task):
             tips = tips * np.exp(-ee_pos / gate**2)
         return {
             "world_pos": np.sum((pos - self.target_pos) ** 2, axis=-1),
+            "world_height": (pos[..., 2] - self.target_pos[2]) ** 2,
             "world_rot": orientation_error(self.q0, quat, sym) ** 2,
             "ee_pos": ee_pos,
             "ee_rot": orientation_error(self.grasp_quat, rel_quat, sym) ** 2,
@@ -231,9 +266,15 @@ class ArmHandTask(Task):
     def tip_gaps(self, sensordata: np.ndarray, pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
         """Sum over the four fingertips of the squared gap (m^2) between the tip and the
         prism, taken as a cylinder of radius AF/2 and its length: 0 for a tip on (or in)
-        the surface."""
-        total = 0.0
+        the surface. With ``tips_to_contacts``: between each tip and its contact point of
+        the designed grasp (the nearest copy under the prism's symmetries), so that
+        fingers resting on the prism's top face, which touch it, still cost."""
         inverse = quat_conj(quat)
+        if self.config.tips_to_contacts:
+            rel = np.stack([rotate(inverse, read(sensordata, tip) - pos) for tip in self._tips], axis=-2)
+            squared = np.sum((rel[..., None, :, :] - self._contacts) ** 2, axis=-1)  # (..., 12, 4)
+            return squared.sum(axis=-1).min(axis=-1)
+        total = 0.0
         for tip in self._tips:
             rel = rotate(inverse, read(sensordata, tip) - pos)
             radial = np.maximum(np.linalg.norm(rel[..., :2], axis=-1) - self.prism_radius_m, 0.0)
@@ -311,6 +352,7 @@ class ArmHandTask(Task):
         e = self.error_terms(sensordata)
         return (
             c.w_world_pos * e["world_pos"]
+            + c.w_world_height * e["world_height"]
             + c.w_world_rot * e["world_rot"]
             + c.w_ee_pos * e["ee_pos"]
             + c.w_ee_rot * e["ee_rot"]
@@ -332,11 +374,19 @@ class ArmHandOptions(HandSpaceOptions):
     """
 
     w_world_pos: float = ArmHandConfig.w_world_pos
+    # Extra weight on the height part of the world error (1/m^2; 0: the paper's single
+    # term): lifting a prism in an imperfect grasp tilts it, and at the paper's weights the
+    # tilt costs more than the lift gains, as in the grasp task (docs/arm_hand.md).
+    w_world_height: float = ArmHandConfig.w_world_height
     w_world_rot: float = ArmHandConfig.w_world_rot
     w_ee_pos: float = ArmHandConfig.w_ee_pos
     w_ee_rot: float = ArmHandConfig.w_ee_rot
     w_tips: float = ArmHandConfig.w_tips
     tips_gate_m: float = ArmHandConfig.tips_gate_m
+    # The fingertip term pulls each tip to its contact of the designed grasp (side faces,
+    # mid-height, thumb opposite) instead of onto any part of the surface: fingers on the
+    # prism's top touch it, cost nothing, and cannot lift it (docs/arm_hand.md).
+    tips_to_contacts: bool = ArmHandConfig.tips_to_contacts
     target_dx_m: float = ArmHandConfig.target_dx_m
     target_dy_m: float = ArmHandConfig.target_dy_m
     target_dz_m: float = ArmHandConfig.target_dz_m
@@ -417,11 +467,13 @@ class ArmHandOptions(HandSpaceOptions):
     def task_config(self) -> ArmHandConfig:
         return ArmHandConfig(
             w_world_pos=self.w_world_pos,
+            w_world_height=self.w_world_height,
             w_world_rot=self.w_world_rot,
             w_ee_pos=self.w_ee_pos,
             w_ee_rot=self.w_ee_rot,
             w_tips=self.w_tips,
             tips_gate_m=self.tips_gate_m,
+            tips_to_contacts=self.tips_to_contacts,
             target_dx_m=self.target_dx_m,
             target_dy_m=self.target_dy_m,
             target_dz_m=self.target_dz_m,
@@ -466,8 +518,13 @@ def make_arm_hand(
         raise ValueError(f"the arm-hand twin needs exactly one mocap body (ee_target), the model has {model.nmocap}")
     if options.twin_weld_timeconst_s > 0:
         model.eq_solref[model.equality("ee_weld").id] = [options.twin_weld_timeconst_s, 1.0]
+    af, length = prism_size_from_model(model)
     task = ArmHandTask(
-        model, options.task_config(), key.qpos.copy(), designed_grasp_in_palm(*prism_size_from_model(model))
+        model,
+        options.task_config(),
+        key.qpos.copy(),
+        designed_grasp_in_palm(af, length),
+        designed_contacts_in_object(af),
     )
     task.canonicalise_grasp(key.mquat[0:4])
     low, high = actuator_ctrl_range(model)
