@@ -3,9 +3,11 @@
 # impedance law (PlantConfig.arm: impedance, the default) while the twin keeps the welded
 # palm (its target shaped by the law's speed and acceleration limits), realistic sensing.
 # Success as the paper counts it (the prism within 3 cm of its target) and as the issue
-# does (then held to the end: never back on the table or on the floor). Seeds 110-119:
+# does (then held to the end: never back on the table or on the floor). Seeds 120-129:
 # none of them was used to choose a setting (docs/arm_hand.md lists the seeds that were;
-# 100-109 ran the variant before the drop constraint, results/arm_hand_without_drop_constraint).
+# 100-109 ran the variant before the drop constraint, results/arm_hand_without_drop_constraint,
+# 110-119 the one before the height term and the contact fingertip term,
+# results/arm_hand_without_height_term).
 # Run and report:
 #
 #   scripts/run_campaign_committing.sh campaigns/arm_hand.yaml results/arm_hand --workers 2
@@ -17,12 +19,13 @@
 # its rate comes from the N = 350 hand tasks.
 name: arm_hand
 description: >-
-  Arm-hand reach-grasp-transport at N = 500 on seeds 110-119, with the Franka's
+  Arm-hand reach-grasp-transport at N = 500 on seeds 120-129, with the Franka's
   Cartesian impedance law in the plant and realistic sensing; the fingertip term
-  (w_tips 30), a 2 cm end-effector refine floor, the law-shaped twin palm, hand floors
-  0.3 / 0.03 rad, palm noise correlated over the knots and the drop constraint (a
+  (w_tips 30) pulling each tip to its contact of the designed grasp, a height weight
+  (w_world_height 90), a 2 cm end-effector refine floor, the law-shaped twin palm, hand
+  floors 0.3 / 0.03 rad, palm noise correlated over the knots and the drop constraint (a
   carried prism may not be set back on the table).
-seed: 110
+seed: 120
 trials: 10
 duration_s: 8.0
 placement_radius_m: 0.0125
@@ -48,12 +51,17 @@ conditions:
   # Each setting with its measurement in docs/arm_hand.md: the fingertip term, a 2 cm
   # end-effector refine floor, the twin's palm shaped as the plant's law shapes its
   # desired pose, the grasp task's hand floors, palm noise correlated over the knots
-  # (rho 0.8), and the drop constraint (without it the planner set the carried prism
-  # down to grasp it again in 4 of 13 trials on seeds 100-109).
-  - {name: arm_hand_ours, label: "Ours (w_tips 30, shaped twin, correlated palm noise, drop constraint)",
+  # (rho 0.8), the drop constraint (without it the planner set the carried prism
+  # down to grasp it again in 4 of 13 trials on seeds 100-109), and the height weight
+  # with the fingertips pulled to the designed contacts (without them 6 of 10 trials on
+  # seeds 110-119 never lifted the prism: a lift in an imperfect grasp tilts it, which
+  # the paper's weights price above the lift, and open fingers resting on the prism cost
+  # as little as a grasp).
+  - {name: arm_hand_ours, label: "Ours (w_tips 30 to contacts, w_world_height 90, shaped twin, drop constraint)",
      group: Ours, task: arm-hand, num_samples: 500, vary_placement: false,
-     task_options: {w_tips: 30.0, ee_pos_refine_m: 0.02, twin_follows_law: true, residual_explore_rad: 0.3,
-                    residual_refine_rad: 0.03, ee_knot_correlation: 0.8, drop_constraint: true},
+     task_options: {w_tips: 30.0, tips_to_contacts: true, w_world_height: 90.0, ee_pos_refine_m: 0.02,
+                    twin_follows_law: true, residual_explore_rad: 0.3, residual_refine_rad: 0.03,
+                    ee_knot_correlation: 0.8, drop_constraint: true},
      paper: "8/10 (9/10 grasped)"}
 
 experiments:
