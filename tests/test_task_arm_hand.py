@@ -184,7 +184,7 @@ def test_cost_terms_match_hand_computation(twin):
     np.testing.assert_allclose(strict[:3], [0.0, w.w_world_pos * 1e-4, w.w_ee_pos * 4e-4], atol=1e-12)
     np.testing.assert_allclose(strict[3], (w.w_world_rot + w.w_ee_rot) * (math.pi / 3) ** 2, rtol=1e-9)
     terms = task.error_terms(sd)
-    assert set(terms) == {"world_pos", "world_height", "world_rot", "ee_pos", "ee_rot", "tips"}
+    assert set(terms) == {"world_pos", "world_height", "world_rot", "ee_pos", "ee_rot", "tips", "set_down"}
     np.testing.assert_allclose(task.running_cost(None, sd, None), [task.stage_costs(sd).sum()])
 
 
@@ -505,3 +505,30 @@ def test_a_carried_prism_may_not_be_set_down_until_it_rests_on_the_table_again(t
     plain, _ = make_arm_hand(twin, ArmHandOptions())
     plain.update_reference(0.1, measured(0.05))
     assert plain.constraint(None, sensordata)[:, 0].tolist() == [False, False, True]  # off by default
+
+
+def test_the_drop_as_a_cost_charges_each_step_a_carried_prism_touches_the_table(twin):
+    """w_drop w: armed as the drop constraint (carried 2 cm up, disarmed resting again), each
+    rollout step with the prism on the table costs w more and nothing is rejected: when the
+    twin predicts a slip in every candidate, they are still ranked."""
+    task, _ = make_arm_hand(twin, ArmHandOptions(w_drop=50.0))
+    plain, _ = make_arm_hand(twin, ArmHandOptions())
+    table = sensor_slice(twin, "object_table_contact")
+    key = twin.key("home")
+    sensordata = _sensordata(twin, *(np.tile(v, (4, 1)) for v in (key.qpos[0:3], key.qpos[3:7], key.mpos, key.mquat)))
+    sensordata[0, 1:3, table] = 1.0  # on the table at steps 1 and 2
+    _, x0 = _x0(twin)
+    carried = x0.copy()
+    carried[1 + 2] += 0.05
+    assert task.constraint(None, sensordata)[0].tolist() == [False] * 4  # the floor only, as without it
+    task.update_reference(0.0, x0)  # standing on the table: nothing to drop
+    np.testing.assert_allclose(task.stage_costs(sensordata), plain.stage_costs(sensordata), atol=1e-12)
+    task.update_reference(0.1, carried)
+    np.testing.assert_allclose(
+        task.stage_costs(sensordata) - plain.stage_costs(sensordata), [[0.0, 50.0, 50.0, 0.0]], atol=1e-12
+    )
+    assert task.constraint(None, sensordata)[0].tolist() == [False] * 4
+    task.update_reference(0.2, x0)  # resting again: disarmed
+    np.testing.assert_allclose(task.stage_costs(sensordata), plain.stage_costs(sensordata), atol=1e-12)
+    with pytest.raises(ValueError, match="w_drop"):
+        ArmHandOptions(w_drop=-1.0)

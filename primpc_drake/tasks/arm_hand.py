@@ -34,7 +34,9 @@ Running cost per simulated step:
   ``twin_follows_law`` shapes each rollout's palm targets as the plant's impedance law
   shapes its desired pose (``Task.rollout_controls``), ``tip_limit_deg`` rejects rollouts
   that tip the standing prism past it, ``drop_constraint`` rejects rollouts that put a
-  carried prism back on the table (the hand tasks' drop constraint, armed once it is lifted).
+  carried prism back on the table (the hand tasks' drop constraint, armed once it is lifted),
+  ``w_drop`` charges each such rollout step instead (the same rule as a cost, so that a
+  slip the twin predicts for every candidate still leaves them ranked).
 * Orientation errors are rotation angles (rad); with ``symmetric_orientation`` each is
   the smallest over the prism's 12 symmetries, since a hexagonal prism turned by 60 deg
   *is* the same pose.
@@ -132,6 +134,7 @@ class ArmHandConfig:
     twin_follows_law: bool = False
     tip_limit_deg: float = 0.0
     drop_constraint: bool = False
+    w_drop: float = 0.0  # per rollout step in which the carried prism touches the table
     drop_armed_above_m: float = 0.02  # the measured prism's lowest point this high arms it
 
     def __post_init__(self) -> None:
@@ -144,6 +147,7 @@ class ArmHandConfig:
             "w_tips",
             "tips_gate_m",
             "tip_limit_deg",
+            "w_drop",
         ):
             value = getattr(self, name)
             if (
@@ -178,7 +182,8 @@ class ArmHandTask(Task):
     """Bring the object to ``p_0 + target offset`` by whatever reaching and grasping it takes.
 
     ``grasp_in_palm``: (position (3,) m, quaternion (4,)) of the desired object pose in
-    the palm frame.
+    the palm frame; ``contacts_in_object`` (4, 3) m: the fingertip centres of that grasp in
+    the object frame (needed with ``tips_to_contacts``).
     """
 
     def __init__(
@@ -261,6 +266,10 @@ class ArmHandTask(Task):
             "ee_pos": ee_pos,
             "ee_rot": orientation_error(self.grasp_quat, rel_quat, sym) ** 2,
             "tips": tips,
+            # 1 where the carried prism touches the table (the drop, as a cost: ``w_drop``)
+            "set_down": any_contact(sensordata, [self._table_contact]).astype(float)
+            if self._lifted
+            else np.zeros(np.shape(sensordata)[:-1]),
         }
 
     def tip_gaps(self, sensordata: np.ndarray, pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
@@ -268,7 +277,7 @@ class ArmHandTask(Task):
         prism, taken as a cylinder of radius AF/2 and its length: 0 for a tip on (or in)
         the surface. With ``tips_to_contacts``: between each tip and its contact point of
         the designed grasp (the nearest copy under the prism's symmetries), so that
-        fingers resting on the prism's top face, which touch it, still cost."""
+        fingers resting on the prism's top face cost more than fingers around it."""
         inverse = quat_conj(quat)
         if self.config.tips_to_contacts:
             rel = np.stack([rotate(inverse, read(sensordata, tip) - pos) for tip in self._tips], axis=-2)
@@ -314,13 +323,13 @@ class ArmHandTask(Task):
         (lowest point ``drop_armed_above_m`` above the table) until measured resting on it
         again (within 2 mm: a real drop, after which it must be grasped again)."""
         c = self.config
-        if c.tip_limit_deg <= 0 and not c.drop_constraint:
+        if c.tip_limit_deg <= 0 and not (c.drop_constraint or c.w_drop > 0):
             return
         qpos = np.asarray(state)[self._qpos]
         quat = qpos[3:7] / np.linalg.norm(qpos[3:7])
         if c.tip_limit_deg > 0:
             self._tipped = bool(self.tilt_rad(quat) > math.radians(c.tip_limit_deg))
-        if c.drop_constraint:
+        if c.drop_constraint or c.w_drop > 0:
             clearance = float(prism_clearance(qpos[None, 0:3], quat[None], self._vertices, self._table_z)[0])
             if clearance >= c.drop_armed_above_m:
                 self._lifted = True
@@ -357,6 +366,7 @@ class ArmHandTask(Task):
             + c.w_ee_pos * e["ee_pos"]
             + c.w_ee_rot * e["ee_rot"]
             + (c.w_tips * e["tips"] if c.w_tips else 0.0)
+            + c.w_drop * e["set_down"]
         )
 
     def running_cost(self, state: np.ndarray, sensordata: np.ndarray, control: np.ndarray) -> np.ndarray:
@@ -384,8 +394,8 @@ class ArmHandOptions(HandSpaceOptions):
     w_tips: float = ArmHandConfig.w_tips
     tips_gate_m: float = ArmHandConfig.tips_gate_m
     # The fingertip term pulls each tip to its contact of the designed grasp (side faces,
-    # mid-height, thumb opposite) instead of onto any part of the surface: fingers on the
-    # prism's top touch it, cost nothing, and cannot lift it (docs/arm_hand.md).
+    # mid-height, thumb opposite) instead of onto any part of the surface: fingers resting
+    # on the prism's top cost what a grasp costs, and cannot lift it (docs/arm_hand.md).
     tips_to_contacts: bool = ArmHandConfig.tips_to_contacts
     target_dx_m: float = ArmHandConfig.target_dx_m
     target_dy_m: float = ArmHandConfig.target_dy_m
@@ -402,6 +412,10 @@ class ArmHandOptions(HandSpaceOptions):
     # drop: without it the planner set the prism down to grasp it again, tilted in the
     # hand, in 3 of 9 campaign trials (docs/arm_hand.md).
     drop_constraint: bool = ArmHandConfig.drop_constraint
+    # The same rule as a cost per rollout step (0: off): when the twin predicts that every
+    # candidate lets the carried prism slip onto the table, the hard constraint leaves the
+    # planner nothing to rank, and the widened search lunged the palm (docs/arm_hand.md).
+    w_drop: float = ArmHandConfig.w_drop
     drop_armed_above_m: float = ArmHandConfig.drop_armed_above_m
     success_radius_m: float = 0.03  # metrics: paper's 3 cm
     lift_m: float = 0.02  # metrics: clearance that counts as grasped and lifted
@@ -482,6 +496,7 @@ class ArmHandOptions(HandSpaceOptions):
             twin_follows_law=self.twin_follows_law,
             tip_limit_deg=self.tip_limit_deg,
             drop_constraint=self.drop_constraint,
+            w_drop=self.w_drop,
             drop_armed_above_m=self.drop_armed_above_m,
         )
 
