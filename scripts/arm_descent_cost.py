@@ -5,9 +5,10 @@ joint targets, ``open`` for the grasp scene's open posture; ``--close`` adds coe
 along the grasp primitive's first component, its closing direction), and print each term
 of the task's cost summed over the horizon, the floor constraint and where the prism ends
 up (docs/arm_hand.md). Negative drops raise the palm: can this grasp lift the prism?
+``--over-prism`` first moves the palm target to where the designed grasp puts it.
 
     python scripts/arm_descent_cost.py RUN [--times-s 2,3,4] [--drops-m 0,0.03,0.05,0.07]
-        [--hand-rad open|Q1,..,Q16] [--close 0,0.5,1] [--option w_world_height=90 ...]
+        [--hand-rad open|Q1,..,Q16] [--close 0,0.5,1] [--option w_world_height=90 ...] [--over-prism]
 """
 
 import argparse
@@ -17,6 +18,7 @@ import numpy as np
 import yaml
 from mujoco import rollout
 
+from primpc_drake.core.quaternions import rotate
 from primpc_drake.models.grasp_scene import OPEN_POSTURE
 from primpc_drake.sim.run_folder import load_run_twin
 from primpc_drake.tasks.grasp import load_grasp_primitive
@@ -29,6 +31,7 @@ def descent_costs(
     hand_rad=None,
     closes: tuple[float, ...] = (0.0,),
     options: dict | None = None,
+    over_prism: bool = False,
     horizon_steps: int = 50,
 ) -> list[str]:
     config, _, twin, task, space, signals = load_run_twin(run)
@@ -64,6 +67,8 @@ def descent_costs(
             u[hand] = np.clip(np.asarray(hand_rad, dtype=float), low, high)
         mujoco.mj_resetData(twin, data)
         data.qpos[:], data.qvel[:] = row[1 : 1 + twin.nq], row[1 + twin.nq : 1 + twin.nq + twin.nv]
+        if over_prism:  # the palm where the designed grasp puts it, at the commanded orientation
+            u[-7:-4] = data.qpos[0:3] - rotate(u[-4:], task.grasp_pos)
         data.mocap_pos[0], data.mocap_quat[0] = u[-7:-4], u[-4:]
         mujoco.mj_forward(twin, data)
         x0 = np.empty(mujoco.mj_stateSize(twin, spec))
@@ -97,6 +102,9 @@ if __name__ == "__main__":
     parser.add_argument("--hand-rad", default=None, help="hand joint targets instead of the logged: open or 16 values")
     parser.add_argument("--close", default="0", help="coefficients added along the primitive's closing direction")
     parser.add_argument(
+        "--over-prism", action="store_true", help="palm target at the designed grasp pose, then dropped"
+    )
+    parser.add_argument(
         "--option", action="append", default=[], metavar="KEY=VALUE", help="task option replacing the run's"
     )
     args = parser.parse_args()
@@ -112,4 +120,4 @@ if __name__ == "__main__":
     for item in args.option:
         key, _, value = item.partition("=")
         options[key] = yaml.safe_load(value)
-    print("\n".join(descent_costs(args.run, times, drops, hand, closes, options)))
+    print("\n".join(descent_costs(args.run, times, drops, hand, closes, options, args.over_prism)))
