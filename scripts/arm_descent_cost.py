@@ -34,9 +34,9 @@ def descent_costs(
     over_prism: bool = False,
     horizon_steps: int = 50,
 ) -> list[str]:
-    config, _, twin, task, space, signals = load_run_twin(run)
+    config, entry, twin, task, space, signals = load_run_twin(run)
     if options:  # the run's task with some options replaced: how would another cost rank these?
-        _, _, twin, task, space, _ = load_run_twin(run, {**config.task_options, **options})
+        task, space = entry.make(twin, {**config.task_options, **options})
     (state_t, state), (command_t, command) = signals["true_state"], signals["command"]
     hand = [i for i in range(twin.nu) if twin.actuator(i).name.startswith("hand/")]
     names = tuple(twin.actuator(i).name for i in hand)

@@ -38,7 +38,7 @@ import warnings
 import mujoco
 import numpy as np
 
-from primpc_drake.models.grasp import CONTACT_FACES_DEG
+from primpc_drake.models.grasp import TIP_RADIUS_M, contact_normal
 from primpc_drake.models.grasp_scene import GraspSceneConfig, build_grasp_scene
 from primpc_drake.models.hand_scene import FINGERS
 from primpc_drake.models.ik import site_position_ik
@@ -57,7 +57,6 @@ PRE_SHAPE_M, PRESS_M = 0.010, 0.005
 PHASES_S = (("pre", 0.6), ("close", 0.4), ("hold", 0.4), ("open", 0.6))
 RATE_HZ = 100.0
 MAX_IK_ERROR_M = 0.005
-_TIP_RADIUS_M = 0.012
 DEFAULT_OUT = pathlib.Path(__file__).resolve().parents[1] / "primpc_drake" / "data" / "grasp_primitive_sim.npz"
 
 
@@ -73,9 +72,8 @@ def contact_targets(
     centre = np.array([centre[0], centre[1], height_m])
     targets = []
     for finger in FINGERS:
-        angle = np.deg2rad(CONTACT_FACES_DEG[finger] + yaw_deg)
-        normal = rot @ np.array([np.cos(angle), np.sin(angle), 0.0])
-        targets.append(centre + (size_m / 2 + _TIP_RADIUS_M + standoff_m) * normal)
+        normal = rot @ contact_normal(finger, yaw_deg)
+        targets.append(centre + (size_m / 2 + TIP_RADIUS_M + standoff_m) * normal)
     return np.array(targets)
 
 

@@ -50,7 +50,7 @@ from primpc_drake.models.cartesian_impedance import (
     CartesianImpedance,
     CartesianImpedanceConfig,
 )
-from primpc_drake.models.grasp import CONTACT_FACES_DEG, TIP_RADIUS_M
+from primpc_drake.models.grasp import TIP_RADIUS_M, contact_normal
 from primpc_drake.models.grasp_scene import OPEN_POSTURE
 from primpc_drake.models.hand_scene import FINGERS, HAND_PREFIX, HandSceneConfig, build_hand_model
 
@@ -182,10 +182,9 @@ def designed_grasp_in_palm(object_af_m: float = 0.040, object_length_m: float = 
 def designed_contacts_in_object(object_af_m: float = 0.040) -> np.ndarray:
     """(4, 3) fingertip centres (m, ff / mf / rf / th) of the designed grasp in the object
     frame of :func:`designed_grasp_in_palm` (its z axis up): each tip touching its face
-    (``models.grasp.CONTACT_FACES_DEG``) at the prism's mid-height, as the grasp
+    (``models.grasp.contact_normal``) at the prism's mid-height, as the grasp
     procedure places them, thumb opposite the middle finger."""
-    reach = object_af_m / 2 + TIP_RADIUS_M
-    angles = np.deg2rad([CONTACT_FACES_DEG[f] for f in FINGERS])
+    contacts = (object_af_m / 2 + TIP_RADIUS_M) * np.stack([contact_normal(f) for f in FINGERS])
     # The hand scene's object frame, then turned 180 deg about x (y and z change sign)
     # as designed_grasp_in_palm turns it.
-    return np.stack((reach * np.cos(angles), -reach * np.sin(angles), np.zeros(len(FINGERS))), axis=1)
+    return contacts * [1.0, -1.0, -1.0]

@@ -37,6 +37,13 @@ CONTACT_FACES_DEG = {"ff": -60.0, "mf": 0.0, "rf": 60.0, "th": 180.0}
 TIP_RADIUS_M = 0.012  # menagerie fingertip capsule radius, m
 
 
+def contact_normal(finger: str, yaw_deg: float = 0.0) -> np.ndarray:
+    """Unit normal (3,) of the face ``finger`` presses on (``CONTACT_FACES_DEG``), in the
+    prism's frame at the hand mount, turned by ``yaw_deg`` about the prism's axis."""
+    angle = np.deg2rad(CONTACT_FACES_DEG[finger] + yaw_deg)
+    return np.array([np.cos(angle), np.sin(angle), 0.0])
+
+
 @dataclasses.dataclass(frozen=True)
 class GraspProcedure:
     """Settings of the closing procedure. Lengths in m, angles in rad, durations in s."""
@@ -142,8 +149,7 @@ def contact_posture(model: mujoco.MjModel, config: HandSceneConfig, standoff_m: 
     data.qpos[model.jnt_qposadr[hand_joints]] = 0.5 * (lo + hi)
     q = np.empty(model.nu)
     for i, finger in enumerate(FINGERS):
-        angle = np.deg2rad(CONTACT_FACES_DEG[finger])
-        normal = rot @ np.array([np.cos(angle), np.sin(angle), 0.0])
+        normal = rot @ contact_normal(finger)
         target = centre + (config.object_af_m / 2 + TIP_RADIUS_M + standoff_m) * normal
         joints = slice(4 * i, 4 * i + 4)
         q[joints] = site_position_ik(model, data, f"{finger}_tip", target, hand_joints[joints])

@@ -226,8 +226,12 @@ class ArmHandTask(Task):
                 raise ValueError(
                     f"tips_to_contacts needs contacts_in_object (4, 3) m (ff, mf, rf, th), got {contacts.shape}"
                 )
-            # Every copy of the layout under the prism's symmetries is the same grasp.
+            # Every copy of the layout under the prism's symmetries is the same grasp. Rotations
+            # keep lengths, so sum_f |r_f - c_kf|^2 = sum_f |r_f|^2 + sum_f |c_f|^2 - 2 sum_f r_f . c_kf
+            # and the nearest copy is the one with the largest dot product: (N, T, 12), not
+            # (N, T, 12, 4, 3), per planner update.
             self._contacts = np.stack([rotate(s, contacts) for s in self.symmetries])  # (12, 4, 3)
+            self._contacts_sq_m2 = float(np.sum(contacts**2))
         self._start_palm: tuple[np.ndarray, np.ndarray] | None = None
         # The twin's palm weld follows its mocap target at once; the plant's arm (its
         # impedance law, the Franka's controller) follows a rate-limited copy of it.
@@ -281,8 +285,8 @@ class ArmHandTask(Task):
         inverse = quat_conj(quat)
         if self.config.tips_to_contacts:
             rel = np.stack([rotate(inverse, read(sensordata, tip) - pos) for tip in self._tips], axis=-2)
-            squared = np.sum((rel[..., None, :, :] - self._contacts) ** 2, axis=-1)  # (..., 12, 4)
-            return squared.sum(axis=-1).min(axis=-1)
+            nearest = np.einsum("...fd,kfd->...k", rel, self._contacts).max(axis=-1)
+            return np.maximum(np.sum(rel**2, axis=(-2, -1)) + self._contacts_sq_m2 - 2.0 * nearest, 0.0)
         total = 0.0
         for tip in self._tips:
             rel = rotate(inverse, read(sensordata, tip) - pos)
@@ -323,13 +327,14 @@ class ArmHandTask(Task):
         (lowest point ``drop_armed_above_m`` above the table) until measured resting on it
         again (within 2 mm: a real drop, after which it must be grasped again)."""
         c = self.config
-        if c.tip_limit_deg <= 0 and not (c.drop_constraint or c.w_drop > 0):
+        carry = c.drop_constraint or c.w_drop > 0
+        if c.tip_limit_deg <= 0 and not carry:
             return
         qpos = np.asarray(state)[self._qpos]
         quat = qpos[3:7] / np.linalg.norm(qpos[3:7])
         if c.tip_limit_deg > 0:
             self._tipped = bool(self.tilt_rad(quat) > math.radians(c.tip_limit_deg))
-        if c.drop_constraint or c.w_drop > 0:
+        if carry:
             clearance = float(prism_clearance(qpos[None, 0:3], quat[None], self._vertices, self._table_z)[0])
             if clearance >= c.drop_armed_above_m:
                 self._lifted = True
