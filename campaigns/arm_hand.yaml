@@ -64,6 +64,9 @@ conditions:
   # seeds 110-119 never lifted the prism: a lift in an imperfect grasp tilts it, which
   # the paper's weights price above the lift, and open fingers resting on the prism cost
   # as little as a grasp).
+  # Held at the target in 10 of 10 here, these are now the task's defaults
+  # (ArmHandOptions; tests/test_task_arm_hand.py keeps the two equal), stated in full so
+  # the campaign reruns as it ran.
   - {name: arm_hand_ours, label: "Ours (w_tips 30 to contacts, w_world_height 90, shaped twin, drop cost)",
      group: Ours, task: arm-hand, num_samples: 500, vary_placement: false,
      task_options: {w_tips: 30.0, tips_to_contacts: true, w_world_height: 90.0, ee_pos_refine_m: 0.02,

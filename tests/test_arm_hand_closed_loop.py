@@ -322,7 +322,9 @@ def test_short_arm_hand_closed_loop_sends_safe_commands_and_the_plant_follows(cl
     # impedance law lets its desired pose follow at 0.5 m/s, 10 m/s^2 (the twin's weld
     # does not lag like that: docs/arm_hand.md); the tight checks are the law's own tests
     # (tests/test_cartesian_impedance.py). Here: bounded, and the palm goes where it is sent.
-    assert max(errors) < 0.12 and np.median(errors) < 0.06
+    # The default fingertip term pulls the hand towards the prism from the first plan, so
+    # the target runs further ahead of the palm: median 7.3 cm here, 5.1 cm with w_tips 0.
+    assert max(errors) < 0.12 and np.median(errors) < 0.09
     assert max(angles) < math.radians(15.0)
     home_pos = u0[nu : nu + 3]
     final_pos, _ = palm_pose(model, state[-1, 1 : 1 + nq])

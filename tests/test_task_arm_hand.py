@@ -435,8 +435,8 @@ def test_the_twin_follows_a_palm_step_as_the_arm_law_does_and_the_hand_as_comman
     from primpc_drake.models.cartesian_impedance import CartesianImpedanceConfig
 
     law = CartesianImpedanceConfig()
-    follows, _ = make_arm_hand(twin, ArmHandOptions(twin_follows_law=True))
-    plain, _ = make_arm_hand(twin, ArmHandOptions())
+    follows, _ = make_arm_hand(twin, ArmHandOptions())  # on by default
+    plain, _ = make_arm_hand(twin, ArmHandOptions(twin_follows_law=False))
     data, x0 = _x0(twin)
     palm = data.body("hand/palm")
     steps, dt = 80, twin.opt.timestep
@@ -512,7 +512,7 @@ def test_the_drop_as_a_cost_charges_each_step_a_carried_prism_touches_the_table(
     rollout step with the prism on the table costs w more and nothing is rejected: when the
     twin predicts a slip in every candidate, they are still ranked."""
     task, _ = make_arm_hand(twin, ArmHandOptions(w_drop=50.0))
-    plain, _ = make_arm_hand(twin, ArmHandOptions())
+    plain, _ = make_arm_hand(twin, ArmHandOptions(w_drop=0.0))
     table = sensor_slice(twin, "object_table_contact")
     key = twin.key("home")
     sensordata = _sensordata(twin, *(np.tile(v, (4, 1)) for v in (key.qpos[0:3], key.qpos[3:7], key.mpos, key.mquat)))
@@ -532,3 +532,34 @@ def test_the_drop_as_a_cost_charges_each_step_a_carried_prism_touches_the_table(
     np.testing.assert_allclose(task.stage_costs(sensordata), plain.stage_costs(sensordata), atol=1e-12)
     with pytest.raises(ValueError, match="w_drop"):
         ArmHandOptions(w_drop=-1.0)
+
+
+def test_the_defaults_are_the_settings_the_arm_hand_campaign_measured():
+    """``campaigns/arm_hand.yaml``'s arm-hand condition states its options in full; the
+    task's defaults are those (10/10 held, docs/arm_hand.md), and ArmHandConfig() alone is
+    the paper's two-term cost."""
+    import dataclasses
+    import pathlib
+
+    from primpc_drake.experiments.config import load_campaign
+    from primpc_drake.tasks.arm_hand import ArmHandConfig
+
+    campaign = load_campaign(pathlib.Path(__file__).parents[1] / "campaigns" / "arm_hand.yaml")
+    (ours,) = [c for c in campaign.conditions if c.task == "arm-hand"]
+    defaults = ArmHandOptions()
+    assert ours.task_options and {k: getattr(defaults, k) for k in ours.task_options} == dict(ours.task_options)
+    paper = ArmHandConfig()
+    assert (paper.w_world_pos, paper.w_world_rot, paper.w_ee_pos, paper.w_ee_rot) == (10.0, 0.5, 10.0, 0.5)
+    extras = ("w_world_height", "w_tips", "w_drop")
+    assert [getattr(paper, k) for k in extras] == [0.0, 0.0, 0.0] and not paper.tips_to_contacts
+    assert (
+        dataclasses.replace(
+            defaults.task_config(),
+            w_world_height=0.0,
+            w_tips=0.0,
+            w_drop=0.0,
+            tips_to_contacts=False,
+            twin_follows_law=False,
+        )
+        == paper
+    )

@@ -382,26 +382,31 @@ class ArmHandTask(Task):
 class ArmHandOptions(HandSpaceOptions):
     """Everything ``primpc sim arm-hand`` can be told (``task_options``); units in the names.
 
-    Hand floors as the grasp task's (paper); end-effector floors our choice (the paper
-    lists none): position 5 cm / 5 mm, rotation 0.3 / 0.03 rad. The palm position is
-    boxed to ``workspace_*`` (m, world) -- z from ``workspace_above_table_m`` above the
-    table top, so the palm cannot be sampled into the table.
+    The defaults are what held the prism at the target in 10 of 10 untuned trials
+    (``campaigns/arm_hand.yaml``, docs/arm_hand.md): the paper's two world / wrist terms
+    plus a height weight, a fingertip term to the designed contacts and the drop cost,
+    the twin's palm shaped by the arm's law, hand floors 0.3 / 0.03 rad (the grasp task's)
+    and palm noise correlated over the knots. ``ArmHandConfig()`` alone is the paper's
+    cost. End-effector floors are our choice (the paper lists none): position 5 cm / 2 cm,
+    rotation 0.3 / 0.03 rad. The palm position is boxed to ``workspace_*`` (m, world) --
+    z from ``workspace_above_table_m`` above the table top, so the palm cannot be sampled
+    into the table.
     """
 
     w_world_pos: float = ArmHandConfig.w_world_pos
     # Extra weight on the height part of the world error (1/m^2; 0: the paper's single
     # term): lifting a prism in an imperfect grasp tilts it, and at the paper's weights the
     # tilt costs more than the lift gains, as in the grasp task (docs/arm_hand.md).
-    w_world_height: float = ArmHandConfig.w_world_height
+    w_world_height: float = 90.0
     w_world_rot: float = ArmHandConfig.w_world_rot
     w_ee_pos: float = ArmHandConfig.w_ee_pos
     w_ee_rot: float = ArmHandConfig.w_ee_rot
-    w_tips: float = ArmHandConfig.w_tips
+    w_tips: float = 30.0
     tips_gate_m: float = ArmHandConfig.tips_gate_m
     # The fingertip term pulls each tip to its contact of the designed grasp (side faces,
     # mid-height, thumb opposite) instead of onto any part of the surface: fingers resting
     # on the prism's top cost what a grasp costs, and cannot lift it (docs/arm_hand.md).
-    tips_to_contacts: bool = ArmHandConfig.tips_to_contacts
+    tips_to_contacts: bool = True
     target_dx_m: float = ArmHandConfig.target_dx_m
     target_dy_m: float = ArmHandConfig.target_dy_m
     target_dz_m: float = ArmHandConfig.target_dz_m
@@ -409,7 +414,7 @@ class ArmHandOptions(HandSpaceOptions):
     floor_constraint: bool = True
     # The twin's palm follows its targets as the plant's arm law shapes them (its speed and
     # acceleration limits) rather than at once (docs/arm_hand.md: 2-4x less palm error).
-    twin_follows_law: bool = ArmHandConfig.twin_follows_law
+    twin_follows_law: bool = True
     # A rollout may not tip the standing prism past this (deg; 0: off): knocking it over
     # on the way in ended two of three runs (docs/arm_hand.md).
     tip_limit_deg: float = ArmHandConfig.tip_limit_deg
@@ -420,19 +425,22 @@ class ArmHandOptions(HandSpaceOptions):
     # The same rule as a cost per rollout step (0: off): when the twin predicts that every
     # candidate lets the carried prism slip onto the table, the hard constraint leaves the
     # planner nothing to rank, and the widened search lunged the palm (docs/arm_hand.md).
-    w_drop: float = ArmHandConfig.w_drop
+    w_drop: float = 10.0
     drop_armed_above_m: float = ArmHandConfig.drop_armed_above_m
     success_radius_m: float = 0.03  # metrics: paper's 3 cm
     lift_m: float = 0.02  # metrics: clearance that counts as grasped and lifted
-    # HandSpaceOptions: action_space, primitive_file, floors; absorb_clamp off as the grasp's.
+    # The grasp task's residual floors (the paper's 1.0 / 0.1 knock the standing prism over).
+    residual_explore_rad: float = 0.3
+    residual_refine_rad: float = 0.03
+    # HandSpaceOptions: action_space, primitive_file, coefficient floors; absorb_clamp off as the grasp's.
     ee_pos_explore_m: float = 0.05
-    ee_pos_refine_m: float = 0.005
+    ee_pos_refine_m: float = 0.02
     ee_rot_explore_rad: float = 0.3
     ee_rot_refine_rad: float = 0.03
     # How much the palm pose's sampling noise carries from knot to knot ([0, 1); 0: the
     # paper's independent knots). Correlated noise gives smooth candidates, so the elites'
     # mean stops jumping between knots where the cost barely separates palm positions.
-    ee_knot_correlation: float = 0.0
+    ee_knot_correlation: float = 0.8
     workspace_x_min_m: float = 0.25
     workspace_x_max_m: float = 0.85
     workspace_y_min_m: float = -0.40
