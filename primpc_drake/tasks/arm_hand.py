@@ -2,8 +2,13 @@
 
 Running cost per simulated step:
 
-    w_world_pos ||p - p_tgt||^2 + w_world_rot ||e_W||^2
+    w_world_pos ||p - p_tgt||^2 + w_world_height (p_z - p_tgt,z)^2 + w_world_rot ||e_W||^2
       + w_ee_pos ||p_rel - p_rel_des||^2 + w_ee_rot ||e_EE||^2 + w_tips sum_f gap_f^2
+      + w_drop [carried prism on the table]
+
+``ArmHandConfig()`` is the paper's two terms (the terms marked "ours" at 0, the switches
+off); ``ArmHandOptions()``, what ``primpc sim arm-hand`` runs, turns on the ones that
+held the prism at the target in 10 of 10 untuned trials (docs/arm_hand.md).
 
 * World term: p the object position, p_tgt = p_0 + (target_dx_m, target_dy_m,
   target_dz_m) (default: 20 cm sideways, 10 cm up); e_W the rotation error to the start
@@ -13,7 +18,7 @@ Running cost per simulated step:
   Far from the object it pulls the hand to it (reach); at the object it asks for that
   grasp; once held it is satisfied and the world term moves the hand (transport).
   Nothing in the cost or the action space sequences these stages.
-* Fingertip term (ours, ``w_tips``, default 0 = the paper's two terms): gap_f the
+* Fingertip term (ours, ``w_tips``): gap_f the
   distance from fingertip f to the prism's surface (a cylinder of radius AF/2 and its
   length; 0 on or inside it). With the paper's terms alone closing the fingers changes
   no cost until the prism moves with the palm, and on the joint-level plant the hand
@@ -26,11 +31,11 @@ Running cost per simulated step:
   (``arm_hand_task_scene.designed_contacts_in_object``: side flats, mid-height, thumb
   opposite; the nearest copy under the prism's symmetries) instead: a tip resting on
   the prism's top touches the surface but holds nothing.
-* Height term (ours, ``w_world_height``, default 0): an extra weight on the vertical part
+* Height term (ours, ``w_world_height``): an extra weight on the vertical part
   of the world position error. Lifting in a grasp that is not the designed one tilts the
   prism, and at the paper's weights the tilt terms outweigh the lift (as in the grasp
   task, which lifts only at w_height 100), so the planner keeps it on the table.
-* Twin and constraint options (ours, off by default, docs/arm_hand.md):
+* Twin and constraint options (ours, docs/arm_hand.md):
   ``twin_follows_law`` shapes each rollout's palm targets as the plant's impedance law
   shapes its desired pose (``Task.rollout_controls``), ``tip_limit_deg`` rejects rollouts
   that tip the standing prism past it, ``drop_constraint`` rejects rollouts that put a
@@ -47,7 +52,7 @@ touching the floor (it fell off the table) rejects the rollout. Action space:
 ``ArmHandSpace`` -- the hand latent (grasp primitive + residual, as in the grasp task)
 plus a desired palm position (m) and orientation (rotation vector about the home palm
 orientation, rad), whose sampling noise ``ee_knot_correlation`` may carry from knot to
-knot (smooth palm paths; off by default); the twin moves the palm through the mocap
+knot (smooth palm paths); the twin moves the palm through the mocap
 weld, the 7 Panda ctrl entries are held at home by ``ActuatorSubsetSpace``. The paper uses N = 500 here
 (``NUM_SAMPLES``).
 
