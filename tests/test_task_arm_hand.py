@@ -2,7 +2,9 @@
 layout and knot decoding, the cost on hand-made states (with the prism's symmetries and
 the fingertip term), and the metrics on synthetic logs."""
 
+import dataclasses
 import math
+import pathlib
 
 import mujoco
 import numpy as np
@@ -10,6 +12,7 @@ import pytest
 
 from primpc_drake.core.mujoco_sensors import sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_from_rotvec, quat_mul, rotate, rotvec_from_quat
+from primpc_drake.experiments.config import load_campaign
 from primpc_drake.models.arm_hand_task_scene import (
     designed_contacts_in_object,
     designed_grasp_in_palm,
@@ -538,12 +541,6 @@ def test_the_defaults_are_the_settings_the_arm_hand_campaign_measured():
     """``campaigns/arm_hand.yaml``'s arm-hand condition states its options in full; the
     task's defaults are those (10/10 held, docs/arm_hand.md), and ArmHandConfig() alone is
     the paper's two-term cost."""
-    import dataclasses
-    import pathlib
-
-    from primpc_drake.experiments.config import load_campaign
-    from primpc_drake.tasks.arm_hand import ArmHandConfig
-
     campaign = load_campaign(pathlib.Path(__file__).parents[1] / "campaigns" / "arm_hand.yaml")
     (ours,) = [c for c in campaign.conditions if c.task == "arm-hand"]
     defaults = ArmHandOptions()
