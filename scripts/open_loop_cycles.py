@@ -20,7 +20,7 @@ def main(seconds: float) -> None:
     times = np.arange(0.0, seconds, 0.01)
     for af_m in (0.035, 0.040, 0.045):
         model = hand_scene_with_grasp(HandSceneConfig(object_af_m=af_m))
-        for name, cycle in (("40 mm cycle", shipped), ("own cycle", cycle_for_prism(af_m))):
+        for name, cycle in (("40 mm cycle", shipped), ("own cycle", cycle_for_prism(af_m)[0])):
             start = cycle.nearest_phase(model.key("grasp").ctrl)
             replay = replay_targets(model, cycle.at(start + cycle.rate_rad_s * times), 100.0)
             print(

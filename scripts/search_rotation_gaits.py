@@ -20,6 +20,7 @@ import warnings
 
 from primpc_drake.models.hand_scene import HandSceneConfig
 from primpc_drake.primitives.gait_search import SearchConfig, gait_literal, search_gaits
+from primpc_drake.primitives.rotation_primitive import PRIMITIVE_OFFSET_M
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -31,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     warnings.filterwarnings("ignore", message="Attach conflict")
     config = SearchConfig(num_gaits=args.gaits, seed=args.seed, num_validated=args.validate)
-    ranked = search_gaits(HandSceneConfig(object_af_m=0.040), config)
+    ranked = search_gaits(HandSceneConfig(object_af_m=0.040, object_offset_m=PRIMITIVE_OFFSET_M), config)
     rows = []
     for rank, r in enumerate(ranked):
         rates = [round(v.rate_deg_s, 1) for v in r.validation]

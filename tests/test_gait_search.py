@@ -18,10 +18,12 @@ from primpc_drake.primitives.gait_search import (
     replay_targets,
     search_gaits,
 )
+from primpc_drake.primitives.rotation_primitive import PRIMITIVE_OFFSET_M
 
 pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
 
-SCENE = HandSceneConfig(object_af_m=0.040)
+# Where the search ran (and the shipped primitives were traced), not today's nominal placement.
+SCENE = HandSceneConfig(object_af_m=0.040, object_offset_m=PRIMITIVE_OFFSET_M)
 SCRIPT = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"
 # The search's best gait (scripts/search_rotation_gaits.py), 4 s instead of 12.
 FAST = dataclasses.replace(runpy.run_path(str(SCRIPT))["SEARCHED_GAITS"][0], duration_s=4.0)

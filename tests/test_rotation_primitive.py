@@ -94,7 +94,9 @@ def test_searched_gaits_primitive_keeps_a_gait_that_turns_the_prism_in_its_subsp
     assert script["main"](["--gaits", "searched", "--out", str(tmp_path / "s.npz")]) == 0
     p = load_primitive(tmp_path / "s.npz")
     assert p.basis.shape == (16, 7) and "gamma = 0.9" in p.metadata["how"] and "open-loop" in p.metadata["source"]
-    scene = HandSceneConfig(object_af_m=0.040)
+    from primpc_drake.primitives.rotation_primitive import PRIMITIVE_OFFSET_M
+
+    scene = HandSceneConfig(object_af_m=0.040, object_offset_m=PRIMITIVE_OFFSET_M)  # where the gaits were made
     model = hand_scene_with_grasp(scene)
     gait = dataclasses.replace(script["SEARCHED_GAITS"][1], duration_s=6.0)
     _, q, _ = gait_trajectory(model, gait, scene, model.key("grasp").qpos.copy())

@@ -60,8 +60,10 @@ class HandSceneConfig:
     object_length_m: float = 0.080
     object_mass_kg: float = 0.050
     object_friction: float = 1.0  # sliding coefficient; the object's geom has priority
-    # Object centre in the palm mount frame (x along fingers, z out of the palm face).
-    object_offset_m: tuple[float, float, float] = (0.010, -0.010, 0.070)
+    # Object centre in the palm mount frame (x along fingers, z out of the palm face): the
+    # middle of the y band where all four fingertips reach the rotation gait's faces at
+    # 35-45 mm; ~7 mm either side of it one finger falls short (docs/robustness.md).
+    object_offset_m: tuple[float, float, float] = (0.010, 0.000, 0.070)
     hand_pos_m: tuple[float, float, float] = (0.0, 0.0, 0.16)
     hand_quat_wxyz: tuple[float, float, float, float] = (0.0, 1.0, 0.0, 0.0)
     table_top_z_m: float = 0.0
@@ -141,6 +143,25 @@ def build_hand_spec(config: HandSceneConfig) -> mujoco.MjSpec:
 def build_hand_model(config: HandSceneConfig) -> mujoco.MjModel:
     """Compiled scene without the grasp keyframe (fast; no simulation)."""
     return build_hand_spec(config).compile()
+
+
+def object_offset_in_mount_m(model: mujoco.MjModel, config: HandSceneConfig | None = None) -> tuple[float, ...]:
+    """Where ``model``'s prism was placed: its centre in the palm mount frame (m, rounded
+    to 1 um), for a hand mounted at ``config``'s pose (default: ``HandSceneConfig()``'s).
+    ValueError if the model's palm is not where that mount puts it."""
+    config = config or HandSceneConfig()
+    palm = model.body(f"{HAND_PREFIX}palm")
+    mount = build_hand_model(dataclasses.replace(config, object_offset_m=(0.0, 0.0, 0.07)))
+    expected = mount.body(f"{HAND_PREFIX}palm")
+    if not (np.allclose(palm.pos, expected.pos, atol=1e-9) and np.allclose(palm.quat, expected.quat, atol=1e-9)):
+        raise ValueError(
+            f"the model's palm is at {palm.pos.tolist()} (quat {palm.quat.tolist()}), not where "
+            f"HandSceneConfig mounts it ({expected.pos.tolist()}, quat {expected.quat.tolist()})"
+        )
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, np.asarray(config.hand_quat_wxyz, float) / np.linalg.norm(config.hand_quat_wxyz))
+    offset = rot.reshape(3, 3).T @ (model.body("object").pos - np.asarray(config.hand_pos_m))
+    return tuple(round(float(v), 6) for v in offset)
 
 
 def _set_options(spec: mujoco.MjSpec, timestep_s: float, integrator: str) -> None:

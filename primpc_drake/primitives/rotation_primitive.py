@@ -11,9 +11,10 @@ tighter basis couples the fingers into the gait, ``docs/experiments.md``). Both 
 scripted kinematic gaits, not a learned policy, and say so in their metadata.
 Deterministic: rebuilding gives the same arrays (``tests/test_rotation_primitive.py``).
 
-A prism of another size gets its own cycle (:func:`cycle_for_prism`): the same gait,
-fingertip IK on that prism's faces, so the fingers press the faces they meet instead of
-the 40 mm ones (under 1 s; at 40 mm it is the shipped cycle to 1e-14 rad).
+A prism of another size or placement gets its own cycle (:func:`cycle_for_prism`): the
+same gait, fingertip IK on that prism's faces where it is, so the fingers press the faces
+they meet instead of the shipped prism's (a few s; for the shipped prism it is the
+shipped cycle to 1e-14 rad).
 """
 
 from __future__ import annotations
@@ -89,6 +90,10 @@ SEARCHED_GAITS = (
 # (14.8364 -> 14.844 deg) so that its finger cycle is exactly 40 deg and the joint targets
 # repeat every 120 deg of prism rotation (``finger_gait.cycle_period_deg``).
 CYCLE_GAIT = dataclasses.replace(SEARCHED_GAITS[1], window_deg=20.0 * (1.0 - SEARCHED_GAITS[1].swing_fraction))
+# Where the shipped primitives' prism sits: its centre in the palm mount frame (m). Pinned
+# here, not taken from HandSceneConfig, so the shipped files rebuild bit for bit whatever
+# the scene's default placement is.
+PRIMITIVE_OFFSET_M = (0.010, -0.010, 0.070)
 
 
 def build_rotation_primitive(
@@ -104,7 +109,7 @@ def build_rotation_primitive(
     if num_components is None:
         num_components = 0 if searched else 4
     warnings.filterwarnings("ignore", message="Attach conflict")
-    scene = HandSceneConfig(object_af_m=0.040)
+    scene = HandSceneConfig(object_af_m=0.040, object_offset_m=PRIMITIVE_OFFSET_M)
     model = hand_scene_with_grasp(scene)
     start = model.key("grasp").qpos
     trajectories, worst = [], 0.0
@@ -135,6 +140,7 @@ def build_rotation_primitive(
             ),
             "gaits": [repr(g) for g in chosen],
             "object_af_m": scene.object_af_m,
+            "object_offset_m": list(scene.object_offset_m),
             "ik_worst_error_m": round(worst, 5),
             "script": "scripts/make_rotation_primitive.py",
         },
@@ -156,14 +162,18 @@ def build_rotation_primitive(
     return primitive, worst
 
 
-@functools.lru_cache(maxsize=8)
-def cycle_for_prism(object_af_m: float) -> GaitCycle:
-    """``CYCLE_GAIT``'s gait cycle made for a prism ``object_af_m`` across flats (m), as
-    the shipped one is for 40 mm: fingertip IK on that prism's grasp, second period."""
+@functools.lru_cache(maxsize=16)
+def cycle_for_prism(
+    object_af_m: float, object_offset_m: tuple[float, float, float] = PRIMITIVE_OFFSET_M
+) -> tuple[GaitCycle, float]:
+    """``CYCLE_GAIT``'s gait cycle made for a prism ``object_af_m`` across flats (m) with
+    its centre at ``object_offset_m`` in the palm mount frame, as the shipped one is for
+    the 40 mm prism at ``PRIMITIVE_OFFSET_M``: fingertip IK on that prism's grasp, second
+    period. Also the worst fingertip IK error (m): how far the hand falls short of the
+    gait there (``docs/robustness.md``: the ring finger's reach limits the placement)."""
     if not 0.02 <= object_af_m <= 0.06:
         raise ValueError(f"cycle_for_prism: object_af_m must be in [0.02, 0.06] m, got {object_af_m!r}")
     warnings.filterwarnings("ignore", message="Attach conflict")
-    scene = HandSceneConfig(object_af_m=float(object_af_m))
+    scene = HandSceneConfig(object_af_m=float(object_af_m), object_offset_m=tuple(map(float, object_offset_m)))
     model = hand_scene_with_grasp(scene)
-    cycle, _ = gait_cycle(model, CYCLE_GAIT, scene, model.key("grasp").qpos.copy())
-    return cycle
+    return gait_cycle(model, CYCLE_GAIT, scene, model.key("grasp").qpos.copy())

@@ -1,0 +1,68 @@
+"""How far each fingertip falls short of the rotation gait, over prism placements in the
+hand: ``CYCLE_GAIT``'s cycle traced by fingertip IK (``rotation_primitive.cycle_for_prism``'s
+procedure) for a prism centred at (x, y) in the palm mount frame, the worst miss per finger
+over one period (docs/robustness.md, where the prism can sit in the hand):
+
+    python scripts/placement_reach_map.py --size-mm 40 --x-mm 10 --y-mm=-12.5:25:6.25
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import warnings
+
+import mujoco
+import numpy as np
+
+from primpc_drake.models.grasp import hand_scene_with_grasp
+from primpc_drake.models.hand_scene import FINGERS, HandSceneConfig
+from primpc_drake.models.ik import site_position_ik
+from primpc_drake.primitives.finger_gait import cycle_period_deg, fingertip_targets
+from primpc_drake.primitives.rotation_primitive import CYCLE_GAIT
+
+
+def worst_miss_m(af_m: float, offset_m: tuple[float, float, float]) -> np.ndarray:
+    """(4,) worst fingertip IK miss (m) of each finger over the gait's second period."""
+    scene = HandSceneConfig(object_af_m=af_m, object_offset_m=offset_m)
+    model = hand_scene_with_grasp(scene)
+    data = mujoco.MjData(model)
+    data.qpos[:] = model.key("grasp").qpos
+    rows = round(cycle_period_deg(CYCLE_GAIT))  # 1 deg per row, two periods
+    gait = dataclasses.replace(CYCLE_GAIT, speed_deg_s=100.0, rate_hz=100.0, duration_s=2.0 * rows / 100.0)
+    _, targets = fingertip_targets(gait, scene)
+    joints = model.actuator_trnid[:, 0]
+    worst = np.zeros(len(FINGERS))
+    for k in range(targets.shape[0]):
+        for i, finger in enumerate(FINGERS):
+            site_position_ik(model, data, f"{finger}_tip", targets[k, i], joints[4 * i : 4 * i + 4], iterations=30)
+            if k >= rows:  # the first period lets the IK's warm start settle
+                worst[i] = max(worst[i], np.linalg.norm(data.site(f"{finger}_tip").xpos - targets[k, i]))
+    return worst
+
+
+def _values_mm(text: str) -> list[float]:
+    if ":" not in text:
+        return [float(v) for v in text.split(",")]
+    start, stop, step = (float(v) for v in text.split(":"))
+    return list(np.arange(start, stop + 1e-9, step))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--size-mm", type=float, default=40.0, help="prism across flats (mm)")
+    parser.add_argument("--x-mm", default="10", help="x values (mm): a,b,c or start:stop:step")
+    parser.add_argument("--y-mm", default="-12.5:25:6.25", help="y values (mm), as --x-mm")
+    parser.add_argument("--z-mm", type=float, default=70.0)
+    args = parser.parse_args(argv)
+    warnings.filterwarnings("ignore", message="Attach conflict")
+    print(f"{args.size_mm:g} mm prism: worst fingertip miss (mm) per finger " + " ".join(FINGERS))
+    for y in _values_mm(args.y_mm):
+        for x in _values_mm(args.x_mm):
+            miss = worst_miss_m(args.size_mm / 1e3, (x / 1e3, y / 1e3, args.z_mm / 1e3))
+            print(f"x {x:6.2f} y {y:6.2f}: " + " ".join(f"{v * 1e3:5.1f}" for v in miss), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
