@@ -145,7 +145,7 @@ def test_placements_vary_within_the_disc_and_pair_trials_across_conditions():
 
     campaign = campaign_from_mapping(small(trials=40, placement_radius_m=0.0125))
     nominal = np.array(HandSceneConfig().object_offset_m)  # the base leaves it null: the task scene's own
-    offsets = np.array([placement_offset(campaign, k) for k in range(40)])
+    offsets = np.array([placement_offset(campaign, k, nominal) for k in range(40)])
     radial = np.linalg.norm(offsets[:, :2] - nominal[:2], axis=1)
     assert np.all(radial <= 0.0125 + 1e-6) and radial.max() > 0.009  # spread of ~2.5 cm across trials
     assert np.allclose(offsets[:, 2], nominal[2])  # in the palm plane only

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -64,14 +65,9 @@ class TrialSpec:
         return data
 
 
-def placement_offset(
-    campaign: CampaignConfig, index: int, nominal_m: tuple[float, float, float] | None = None
-) -> tuple[float, float, float]:
+def placement_offset(campaign: CampaignConfig, index: int, nominal_m: Sequence[float]) -> tuple[float, float, float]:
     """Prism centre (palm mount frame, m) of trial ``index``: uniform on a disc of
-    ``placement_radius_m`` in the palm plane (x, y) around ``nominal_m`` (default: the
-    base placement, or the palm-down hand scene's when that is null)."""
-    if nominal_m is None:
-        nominal_m = campaign.base.scene.object_offset_m or _task_nominal_offset("rotation")
+    ``placement_radius_m`` in the palm plane (x, y) around ``nominal_m``."""
     nominal = np.asarray(nominal_m, dtype=float)
     # Seeded by (campaign seed, trial index) only: the same draw in every condition.
     rng = np.random.default_rng(np.random.SeedSequence([campaign.seed, index, 0x5EED]))

@@ -62,7 +62,7 @@ class HandSceneConfig:
     object_friction: float = 1.0  # sliding coefficient; the object's geom has priority
     # Object centre in the palm mount frame (x along fingers, z out of the palm face): the
     # middle of the y band where all four fingertips reach the rotation gait's faces at
-    # 35-45 mm; ~7 mm either side of it one finger falls short (docs/robustness.md).
+    # 35-45 mm (within 1 mm to y = +-5 mm, 2-4 mm to +-10 mm; docs/robustness.md).
     object_offset_m: tuple[float, float, float] = (0.010, 0.000, 0.070)
     hand_pos_m: tuple[float, float, float] = (0.0, 0.0, 0.16)
     hand_quat_wxyz: tuple[float, float, float, float] = (0.0, 1.0, 0.0, 0.0)
