@@ -1,20 +1,14 @@
 # In-hand rotation where the paper says it works: three prism sizes, and a plant whose
 # object is slipperier / grippier / lighter / heavier than the planner's twin believes,
 # all with realistic sensing. The rotation defaults (its twin believes the prism's
-# friction x0.5, TaskEntry.twin_friction_scale; placements around the centre of the gait's
-# reach, each with its own gait cycle), N = 350, seeds 1000-1004, paired with
-# results/robustness_old_placement: the same seeds and placement draws, about the new
-# centre. The placement default comes from the kinematic reach map (docs/robustness.md),
-# which seed 1001's slowness there prompted; no closed-loop run of these seeds at the new
-# default informed it. Run, resume and report:
+# friction x0.5, TaskEntry.twin_friction_scale), N = 350, seeds 1000-1004 (no default
+# was tuned on them). Run, resume and report:
 #
-#   scripts/run_campaign_committing.sh campaigns/robustness.yaml results/robustness --workers 2
+#   scripts/run_campaign_committing.sh campaigns/robustness.yaml results/robustness --workers 1
 #   primpc campaign report results/robustness
 #
-# Earlier runs of these conditions, each its own record (folder, campaign.yaml, report):
-# results/robustness_old_placement (seeds 1000-1004, 18 of 40, placements around the old
-# centre 10 mm to -y, one cycle per size) and results/robustness_nominal_twin (before the
-# twin believed friction x0.5, with robust rollouts, 21 of 50). docs/robustness.md.
+# The same conditions against a nominal twin, and robust rollouts (4 twins), ran before
+# that default (21 of 50 trials): results/robustness_nominal_twin (its own report).
 #
 # Rerunning the first command continues where it stopped (finished trials are kept by
 # their config hash); each finished trial's trial.json / metrics.json are small and

@@ -141,11 +141,9 @@ def test_a_plant_mismatch_condition_changes_the_simulated_world_and_not_the_twin
 
 
 def test_placements_vary_within_the_disc_and_pair_trials_across_conditions():
-    from primpc_drake.models.hand_scene import HandSceneConfig
-
     campaign = campaign_from_mapping(small(trials=40, placement_radius_m=0.0125))
-    nominal = np.array(HandSceneConfig().object_offset_m)  # the base leaves it null: the task scene's own
-    offsets = np.array([placement_offset(campaign, k, nominal) for k in range(40)])
+    nominal = np.array(campaign.base.scene.object_offset_m)
+    offsets = np.array([placement_offset(campaign, k) for k in range(40)])
     radial = np.linalg.norm(offsets[:, :2] - nominal[:2], axis=1)
     assert np.all(radial <= 0.0125 + 1e-6) and radial.max() > 0.009  # spread of ~2.5 cm across trials
     assert np.allclose(offsets[:, 2], nominal[2])  # in the palm plane only
@@ -159,29 +157,13 @@ def test_placements_vary_within_the_disc_and_pair_trials_across_conditions():
     assert {s.object_offset_m for s in plan_trials(fixed)} == {tuple(nominal)}
 
 
-def test_a_null_placement_is_each_scene_s_own_and_every_trial_states_its_placement():
-    from primpc_drake.models.grasp_scene import GraspSceneConfig
+def test_scene_default_placement_is_the_hand_scene_default():
     from primpc_drake.models.hand_scene import HandSceneConfig
-    from primpc_drake.tasks.scenes import SceneConfig, grasp_scene, hand_scene, nominal_offset_m
+    from primpc_drake.tasks.scenes import SceneConfig
 
-    assert SceneConfig().object_offset_m is None
-    # Palm-down: the centre of the rotation gait's reach; the table grasp: where its primitive was made.
-    assert nominal_offset_m(hand_scene) == HandSceneConfig().object_offset_m == (0.010, 0.0, 0.070)
-    assert nominal_offset_m(grasp_scene)[:2] == GraspSceneConfig().object_xy_in_mount_m == (0.010, -0.010)
+    assert tuple(SceneConfig().object_offset_m) == HandSceneConfig().object_offset_m
     with pytest.raises(ValueError, match="SceneConfig.object_offset_m"):
         SceneConfig(object_offset_m=(0.0, 0.0))
-    from primpc_drake.diagrams.config import SimulationConfig, config_from_yaml
-
-    null = config_from_yaml(data="scene: {object_offset_m: null}", schema=SimulationConfig)
-    assert null.scene.object_offset_m is None
-    placed = config_from_yaml(data="scene: {object_offset_m: [0.01, 0.002, 0.07]}", schema=SimulationConfig)
-    assert placed.scene.object_offset_m == [0.01, 0.002, 0.07]
-    with pytest.raises(ValueError, match=r"scene.object_offset_m: expected a list, got 3"):
-        config_from_yaml(data="scene: {object_offset_m: 3}", schema=SimulationConfig)
-    fixed = [{"name": "rot", "vary_placement": False}, {"name": "g", "task": "grasp", "vary_placement": False}]
-    campaign = campaign_from_mapping(small(conditions=fixed))
-    offsets = {s.condition: s.object_offset_m for s in plan_trials(campaign)}
-    assert offsets == {"rot": HandSceneConfig().object_offset_m, "g": nominal_offset_m(grasp_scene)}
 
 
 @pytest.mark.parametrize("name", ["quick", "paper"])

@@ -17,7 +17,7 @@ from primpc_drake.diagrams.config import (
     load_simulation_config,
 )
 from primpc_drake.diagrams.graphviz import write_diagram_graphviz
-from primpc_drake.diagrams.simulation import build_simulation_diagram, scene_model, with_stated_defaults
+from primpc_drake.diagrams.simulation import build_simulation_diagram, scene_model, with_stated_twin
 from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.tasks.registry import get_task
 
@@ -73,10 +73,7 @@ def test_model_mismatch_perturbs_the_plant_only_and_the_twin_believes_its_tasks_
     finally:
         built.close()
     stated = dataclasses.replace(config, twin=dataclasses.replace(config.twin, friction_scale=1.0))
-    assert with_stated_defaults(config).twin.friction_scale == 0.5
-    assert with_stated_defaults(config).scene.object_offset_m == [0.010, 0.0, 0.070]  # where the scene put it
-    placed = dataclasses.replace(stated, scene=dataclasses.replace(stated.scene, object_offset_m=[0.01, 0.002, 0.07]))
-    assert with_stated_defaults(placed) is placed
+    assert with_stated_twin(config).twin.friction_scale == 0.5 and with_stated_twin(stated) is stated
     assert scene_model(entry, stated, stated.twin).geom_friction[geom, 0] == scene.geom_friction[geom, 0]
 
 

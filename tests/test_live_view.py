@@ -19,7 +19,7 @@ from primpc_drake.diagrams.config import (
     SimulationConfig,
     load_simulation_config,
 )
-from primpc_drake.diagrams.simulation import build_simulation_diagram, with_stated_defaults
+from primpc_drake.diagrams.simulation import build_simulation_diagram, with_stated_twin
 from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.planning.planner import SamplingPlanner
 from primpc_drake.sim.run import run_simulation
@@ -167,9 +167,9 @@ def test_stop_ends_the_run_and_config_yaml_repeats_it_with_the_final_values(mesh
     final = load_simulation_config(tmp_path / "run" / "config.yaml")
     assert final.controller.planner.num_samples == 10 and final.controller.planner.optimizer.num_elites == 2
     assert dict(final.task_options) == {"w_perp": 50.0}
-    assert load_simulation_config(tmp_path / "run" / "config_initial.yaml") == with_stated_defaults(ROTATION)
+    assert load_simulation_config(tmp_path / "run" / "config_initial.yaml") == with_stated_twin(ROTATION)
     assert final == dataclasses.replace(
-        with_stated_defaults(ROTATION),
+        with_stated_twin(ROTATION),
         task_options={"w_perp": 50.0},
         controller=dataclasses.replace(ROTATION.controller, planner=dataclasses.replace(TINY, num_samples=10)),
     )

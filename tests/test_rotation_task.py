@@ -1,6 +1,7 @@
 """The rotation cost, its angle bookkeeping and the drop constraint, on hand-made states."""
 
 import math
+import warnings
 
 import mujoco
 import numpy as np
@@ -126,49 +127,40 @@ def _open_loop_turn_deg(model, cycle, seconds: float) -> tuple[float, float | No
     return replay.rotation_deg, replay.drop_time_s
 
 
-def test_each_prism_gets_a_cycle_made_for_its_size_where_it_was_placed_unless_told_otherwise():
+def test_the_40mm_prism_keeps_the_shipped_cycle_and_other_sizes_get_their_own():
     from primpc_drake.primitives.io import load_primitive
-    from primpc_drake.primitives.rotation_primitive import PRIMITIVE_OFFSET_M, cycle_for_prism
     from primpc_drake.tasks.rotation import DEFAULT_GAIT_PRIMITIVE, RotationOptions, make_rotation
     from primpc_drake.tasks.scenes import SceneConfig, hand_scene
 
     shipped = load_primitive(DEFAULT_GAIT_PRIMITIVE).cycle
-    nominal = HandSceneConfig().object_offset_m
-    placed = [nominal[0] + 0.004, nominal[1] + 0.007, nominal[2]]  # a campaign-like placement
-    for af_m in (0.035, 0.040, 0.045):
-        scene = SceneConfig(object_af_m=af_m, object_offset_m=placed)
-        _, space = make_rotation(hand_scene(scene, 0.01), RotationOptions())
+    for af_m, same in ((0.040, True), (0.035, False), (0.045, False)):
+        _, space = make_rotation(hand_scene(SceneConfig(object_af_m=af_m), 0.01), RotationOptions())
         cycle = space.primitive.cycle
-        np.testing.assert_array_equal(cycle.q, cycle_for_prism(af_m, tuple(placed))[0].q)
+        assert np.array_equal(cycle.q, shipped.q) == same
         assert cycle.period_rad == shipped.period_rad and cycle.rate_rad_s == shipped.rate_rad_s
-    model = hand_scene(SceneConfig(object_offset_m=placed), 0.01)
-    _, at_nominal = make_rotation(model, RotationOptions(cycle_for_placement=False))
-    np.testing.assert_array_equal(at_nominal.primitive.cycle.q, cycle_for_prism(0.040, nominal)[0].q)
-    _, kept = make_rotation(model, RotationOptions(cycle_for_size=False, cycle_for_placement=False))
+    _, kept = make_rotation(hand_scene(SceneConfig(object_af_m=0.045), 0.01), RotationOptions(cycle_for_size=False))
     assert np.array_equal(kept.primitive.cycle.q, shipped.q)
-    # The shipped cycle is the one made for the 40 mm prism where the shipped gaits were traced.
-    at_shipped = hand_scene(SceneConfig(object_offset_m=list(PRIMITIVE_OFFSET_M)), 0.01)
-    _, same = make_rotation(at_shipped, RotationOptions())
-    assert np.array_equal(same.primitive.cycle.q, shipped.q)
-    np.testing.assert_allclose(cycle_for_prism(0.040)[0].q, shipped.q, atol=1e-12)
 
 
-def test_all_four_fingertips_reach_the_gait_at_the_default_placement_and_the_task_warns_where_one_cannot():
+def test_the_task_warns_where_the_fingertips_cannot_reach_the_gait_and_not_at_the_nominal_placement():
     from primpc_drake.models.hand_scene import object_offset_in_mount_m
     from primpc_drake.primitives.rotation_primitive import cycle_for_prism
     from primpc_drake.tasks.rotation import REACH_WARNING_M, RotationOptions, make_rotation
     from primpc_drake.tasks.scenes import SceneConfig, hand_scene
 
     nominal = HandSceneConfig().object_offset_m
-    for af_m in (0.035, 0.040, 0.045):
-        assert cycle_for_prism(af_m, nominal)[1] < 1e-3  # IK within 1 mm of every face target
-    # 17 mm to -y the ring finger cannot reach its face (docs/robustness.md, the placement map).
-    far = [nominal[0], nominal[1] - 0.017, nominal[2]]
+    assert cycle_for_prism(0.040, nominal)[1] < 0.003  # the ring finger 2.2 mm short at most
+    assert cycle_for_prism(0.040, (nominal[0], nominal[1] + 0.010, nominal[2]))[1] < 1e-3  # all four reach
+    # 7 mm to -y the ring finger cannot reach its face (docs/robustness.md, the placement map).
+    far = [nominal[0], nominal[1] - 0.007, nominal[2]]
     model = hand_scene(SceneConfig(object_offset_m=far), 0.01)
     assert object_offset_in_mount_m(model) == pytest.approx(tuple(far), abs=1e-6)
     assert cycle_for_prism(0.040, tuple(far))[1] > REACH_WARNING_M
     with pytest.warns(UserWarning, match="cannot reach the gait"):
         make_rotation(model, RotationOptions())
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", message="rotation: the hand cannot reach")
+        make_rotation(hand_scene(SceneConfig(), 0.01), RotationOptions())
 
 
 @pytest.mark.slow

@@ -16,7 +16,7 @@ from primpc_drake.diagrams.config import (
     SimulationConfig,
     load_simulation_config,
 )
-from primpc_drake.diagrams.simulation import with_stated_defaults
+from primpc_drake.diagrams.simulation import with_stated_twin
 from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.planning.planner import SamplingPlanner
 from primpc_drake.sim.run import run_simulation
@@ -64,7 +64,7 @@ def test_run_folder_has_signals_metrics_plots_and_replay(tmp_path):
     assert metrics["real_time_factor"] > 0
     html = (out / "replay.html").read_text()
     assert html.startswith("<!DOCTYPE html>") and "embedded-json" in html
-    assert load_simulation_config(out / "config.yaml") == with_stated_defaults(SMALL)  # reproducible from its folder
+    assert load_simulation_config(out / "config.yaml") == with_stated_twin(SMALL)  # reproducible from its folder
 
 
 class _FailingPlanner(SamplingPlanner):

@@ -72,10 +72,7 @@ def _check_value(value: object, tp: object, here: str) -> None:
     origin, args = typing.get_origin(tp), typing.get_args(tp)
     if value is None and type(None) in args:
         return
-    optional = [a for a in args if a is not type(None)] if origin in (typing.Union, types.UnionType) else []
-    if len(optional) == 1 and typing.get_origin(optional[0]) in (list, dict):  # e.g. list[float] | None
-        _check_value(value, optional[0], here)
-    elif dataclasses.is_dataclass(tp):
+    if dataclasses.is_dataclass(tp):
         _check_document(value, tp, here)
     elif members:
         if not isinstance(value, Mapping):

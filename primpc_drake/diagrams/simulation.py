@@ -45,7 +45,6 @@ from primpc_drake.planning.task import Task
 from primpc_drake.systems.mujoco_plant import CTRL, MujocoPlant, MujocoPlantConfig, command_layout
 from primpc_drake.systems.plan_message import PLAN_INFO_FIELDS
 from primpc_drake.tasks.registry import get_task
-from primpc_drake.tasks.scenes import nominal_offset_m
 from primpc_drake.tasks.task_entry import TaskEntry
 
 
@@ -166,19 +165,13 @@ def scene_model(entry: TaskEntry, config: SimulationConfig, part: PlantConfig | 
     return model
 
 
-def with_stated_defaults(config: SimulationConfig) -> SimulationConfig:
-    """``config`` with what the task fills in where it is null stated -- the twin's friction
-    factor (the task's belief) and the prism's placement (the task scene's own) -- as a run
-    folder records it: the run repeats after a task's default changes."""
-    entry = get_task(config.task)
-    if config.twin.friction_scale is None:
-        twin = dataclasses.replace(config.twin, friction_scale=entry.twin_friction_scale)
-        config = dataclasses.replace(config, twin=twin)
-    placement = nominal_offset_m(entry.build_scene)
-    if config.scene.object_offset_m is None and placement is not None:
-        scene = dataclasses.replace(config.scene, object_offset_m=[float(v) for v in placement])
-        config = dataclasses.replace(config, scene=scene)
-    return config
+def with_stated_twin(config: SimulationConfig) -> SimulationConfig:
+    """``config`` with the twin's friction factor stated (the task's own belief where it
+    is null), as a run folder records it: the run repeats after a task's default changes."""
+    if config.twin.friction_scale is not None:
+        return config
+    friction = get_task(config.task).twin_friction_scale
+    return dataclasses.replace(config, twin=dataclasses.replace(config.twin, friction_scale=friction))
 
 
 def twin_ensemble(entry: TaskEntry, config: SimulationConfig) -> TwinEnsemble | None:

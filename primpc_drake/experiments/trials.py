@@ -10,7 +10,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
-from collections.abc import Sequence
 
 import numpy as np
 
@@ -47,7 +46,7 @@ class TrialSpec:
     index: int
     seed: int
     task: str
-    object_offset_m: tuple[float, float, float] | None  # None: a scene without a placement
+    object_offset_m: tuple[float, float, float]
     duration_s: float
     num_samples: int
     config_yaml: str
@@ -60,34 +59,21 @@ class TrialSpec:
 
     def as_dict(self) -> dict:
         data = dataclasses.asdict(self)
-        data["object_offset_m"] = None if self.object_offset_m is None else list(self.object_offset_m)
+        data["object_offset_m"] = list(self.object_offset_m)
         del data["config_yaml"]
         return data
 
 
-def placement_offset(campaign: CampaignConfig, index: int, nominal_m: Sequence[float]) -> tuple[float, float, float]:
+def placement_offset(campaign: CampaignConfig, index: int) -> tuple[float, float, float]:
     """Prism centre (palm mount frame, m) of trial ``index``: uniform on a disc of
-    ``placement_radius_m`` in the palm plane (x, y) around ``nominal_m``."""
-    nominal = np.asarray(nominal_m, dtype=float)
+    ``placement_radius_m`` in the palm plane (x, y) around the base placement."""
+    nominal = np.asarray(campaign.base.scene.object_offset_m, dtype=float)
     # Seeded by (campaign seed, trial index) only: the same draw in every condition.
     rng = np.random.default_rng(np.random.SeedSequence([campaign.seed, index, 0x5EED]))
     radius = campaign.placement_radius_m * math.sqrt(rng.uniform())
     angle = rng.uniform(0.0, 2.0 * math.pi)
     offset = nominal + np.array([radius * math.cos(angle), radius * math.sin(angle), 0.0])
     return tuple(float(round(v, 6)) for v in offset)
-
-
-def _task_nominal_offset(task: str) -> tuple[float, float, float] | None:
-    """Where ``task``'s scene puts the prism by default (``scenes.nominal_offset_m``);
-    None for a task not registered here or whose scene has no placement."""
-    from primpc_drake.tasks.registry import get_task, task_names
-    from primpc_drake.tasks.scenes import nominal_offset_m
-
-    return nominal_offset_m(get_task(task).build_scene) if task in task_names() else None
-
-
-def _offset_tuple(offset: list[float] | None) -> tuple[float, float, float] | None:
-    return None if offset is None else tuple(offset)
 
 
 def _twin_friction(task: str, friction_scale: float | None) -> float:
@@ -124,14 +110,10 @@ def trial_config(campaign: CampaignConfig, condition: ConditionConfig, index: in
     n = condition.num_samples or planner.num_samples
     planner = dataclasses.replace(planner, num_samples=n, nthread=campaign.threads_per_trial)
     scene = base.scene
-    # Every trial states where its prism was: the base placement or, when that is null,
-    # the task scene's own, varied on the disc unless the condition says not to.
-    nominal = scene.object_offset_m or _task_nominal_offset(condition.task)
-    offset = placement_offset(campaign, index, nominal) if condition.vary_placement and nominal else nominal
     scene = dataclasses.replace(
         scene,
         object_af_m=condition.object_af_m or scene.object_af_m,
-        object_offset_m=None if offset is None else [float(v) for v in offset],
+        object_offset_m=placement_offset(campaign, index) if condition.vary_placement else scene.object_offset_m,
     )
     twin = dataclasses.replace(
         base.twin,
@@ -185,7 +167,7 @@ def plan_trials(campaign: CampaignConfig) -> list[TrialSpec]:
                     index=index,
                     seed=config.seed,
                     task=config.task,
-                    object_offset_m=_offset_tuple(config.scene.object_offset_m),
+                    object_offset_m=tuple(config.scene.object_offset_m),
                     duration_s=config.duration_s,
                     num_samples=config.controller.planner.num_samples,
                     config_yaml=text,

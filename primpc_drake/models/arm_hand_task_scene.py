@@ -155,18 +155,13 @@ def initial_command(model: mujoco.MjModel, keyframe: str = "home") -> np.ndarray
     return np.concatenate((key.ctrl, key.mpos[:3], key.mquat[:4]))
 
 
-GRASP_OFFSET_M = (0.010, -0.010, 0.070)  # the designed grasp's prism centre, palm mount frame (m)
-
-
 def designed_grasp_in_palm(object_af_m: float = 0.040, object_length_m: float = 0.080) -> tuple[np.ndarray, np.ndarray]:
     """Object pose (position m, quaternion wxyz) in the palm body frame for the designed
     fingertip grasp of the hand scene (``HandSceneConfig.object_start_pose``: where the
     grasp keyframe's contact layout places the prism), with the prism's frame flipped
     180 deg about its x axis (a symmetry of the prism) so that its z axis points *up*
     when the palm faces down, as for a prism standing on a table."""
-    # The palm-down grasp at the placement the arm-hand task was designed and measured
-    # with, not HandSceneConfig's current default (which follows the rotation gait).
-    config = HandSceneConfig(object_af_m=object_af_m, object_length_m=object_length_m, object_offset_m=GRASP_OFFSET_M)
+    config = HandSceneConfig(object_af_m=object_af_m, object_length_m=object_length_m)
     model = build_hand_model(config)
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)

@@ -51,7 +51,7 @@ class GraspSceneConfig:
     object_length_m: float = 0.080
     object_mass_kg: float = 0.050
     object_friction: float = 1.0
-    object_xy_in_mount_m: tuple[float, float] = (0.010, -0.010)  # where the grasp primitive was made
+    object_xy_in_mount_m: tuple[float, float] = (0.010, -0.010)  # as the rotation grasp
     hand_height_m: float = 0.16  # mount above the table top
     open_posture_rad: tuple[float, ...] = OPEN_POSTURE
     settle_s: float = 0.3

@@ -60,10 +60,11 @@ class HandSceneConfig:
     object_length_m: float = 0.080
     object_mass_kg: float = 0.050
     object_friction: float = 1.0  # sliding coefficient; the object's geom has priority
-    # Object centre in the palm mount frame (x along fingers, z out of the palm face): the
-    # middle of the y band where all four fingertips reach the rotation gait's faces at
-    # 35-45 mm (within 1 mm to y = +-5 mm, 2-4 mm to +-10 mm; docs/robustness.md).
-    object_offset_m: tuple[float, float, float] = (0.010, 0.000, 0.070)
+    # Object centre in the palm mount frame (x along fingers, z out of the palm face).
+    # Where the rotation gait's fingertips reach (docs/robustness.md, where the prism can
+    # sit in the hand): within 1 mm for y in [-5, 5] mm, and the ring finger 0.6-3.8 mm
+    # short here; moving it to y = 0 was measured and reverted.
+    object_offset_m: tuple[float, float, float] = (0.010, -0.010, 0.070)
     hand_pos_m: tuple[float, float, float] = (0.0, 0.0, 0.16)
     hand_quat_wxyz: tuple[float, float, float, float] = (0.0, 1.0, 0.0, 0.0)
     table_top_z_m: float = 0.0

@@ -22,7 +22,7 @@ import numpy as np
 
 from primpc_drake.core.paths import check_output_dir
 from primpc_drake.diagrams.config import SimulationConfig, config_as_dict, config_to_yaml
-from primpc_drake.diagrams.simulation import SimulationDiagram, build_simulation_diagram, with_stated_defaults
+from primpc_drake.diagrams.simulation import SimulationDiagram, build_simulation_diagram, with_stated_twin
 from primpc_drake.sim.live_meshcat import record_live_tuning, stopped_by_view
 from primpc_drake.sim.metrics import Signals, arm_speed_metrics, compute_metrics
 from primpc_drake.sim.progress import SimProgress
@@ -82,7 +82,7 @@ def run_simulation(
     from pydrake.systems.analysis import Simulator
 
     out = check_output_dir(out_dir, "run folder")
-    config = with_stated_defaults(config)
+    config = with_stated_twin(config)
     # Built before the folder exists: a config the task rejects leaves nothing behind.
     sim = build_simulation_diagram(config, planner_factory=planner_factory, meshcat=meshcat)
     try:

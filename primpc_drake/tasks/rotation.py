@@ -51,10 +51,10 @@ from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import contact_flags, read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, twist_swing_z
 from primpc_drake.core.time_series import checked_log, unique_times
-from primpc_drake.models.hand_scene import HandSceneConfig, object_offset_in_mount_m
+from primpc_drake.models.hand_scene import object_offset_in_mount_m
 from primpc_drake.planning.task import Task
 from primpc_drake.primitives.io import load_primitive
-from primpc_drake.primitives.rotation_primitive import CYCLE_GAIT, PRIMITIVE_OFFSET_M, cycle_for_prism
+from primpc_drake.primitives.rotation_primitive import CYCLE_GAIT, cycle_for_prism
 from primpc_drake.tasks.action_space_options import (
     HandSpaceOptions,
     check_primitive_file,
@@ -250,7 +250,6 @@ class RotationOptions(HandSpaceOptions):
     absorb_clamp: bool = True  # on: no finger freezes past a limit (tasks.action_space_options)
     gait_phase: bool = True
     cycle_for_size: bool = True  # a prism of another size than the cycle's gets its own cycle
-    cycle_for_placement: bool = True  # made where this prism is, not at the nominal placement
     phase_explore_rad: float = 0.1
     phase_refine_rad: float = 0.02
     phase_rate_scale: float = 1.0
@@ -315,7 +314,7 @@ def make_rotation(model: mujoco.MjModel, options: RotationOptions, keyframe: str
                 f"primitive file {path} holds no gait cycle; "
                 "set gait_phase=false or make one with scripts/make_rotation_primitive.py --cycle"
             )
-        primitive = cycle_made_for_prism(primitive, model, options.cycle_for_size, options.cycle_for_placement)
+        primitive = sized_cycle(primitive, model, warn_reach=True) if options.cycle_for_size else primitive
         gait = {
             "phase_floors_rad": (options.phase_explore_rad, options.phase_refine_rad),
             "correction_decay_s": options.correction_decay_s or None,  # 0: persist
@@ -334,41 +333,40 @@ def prism_af_m(model: mujoco.MjModel) -> float:
 REACH_WARNING_M = 0.005
 
 
-def cycle_made_for_prism(primitive, model: mujoco.MjModel, for_size: bool = True, for_placement: bool = True):
-    """``primitive`` with a gait cycle made for the model's prism: its size (``for_size``;
-    else the file's) at the scene's nominal placement (``HandSceneConfig``), or where this
-    prism was placed (``for_placement``). The file's own cycle when that is the prism it
-    was made for (0.1 mm), or when the file's cycle is not ``CYCLE_GAIT``'s. A file that
-    does not say where its prism was (``object_offset_m``) was made at
-    ``PRIMITIVE_OFFSET_M``, as the shipped ones are; with both flags off the file's cycle
-    is kept as it is. Warns when the fingertips cannot reach the gait where the prism is
-    (``REACH_WARNING_M``; docs/robustness.md)."""
-    made_af = primitive.metadata.get("object_af_m")
-    if primitive.metadata.get("cycle_gait") != repr(CYCLE_GAIT) or made_af is None:
+def sized_cycle(primitive, model: mujoco.MjModel, warn_reach: bool = False):
+    """``primitive`` with a gait cycle made for the model's prism, when the prism is not
+    the one its cycle was made for (0.1 mm) and the file says the cycle is
+    ``CYCLE_GAIT``'s; otherwise ``primitive`` itself. ``warn_reach``: warn when the
+    fingertips cannot reach the gait where the prism was placed (``REACH_WARNING_M``)."""
+    made_for = primitive.metadata.get("object_af_m")
+    if primitive.metadata.get("cycle_gait") != repr(CYCLE_GAIT) or made_for is None:
         return primitive
-    if not (for_size or for_placement):
+    af = prism_af_m(model)
+    if warn_reach:
+        warn_if_out_of_reach(model, round(af, 5))
+    if abs(af - float(made_for)) <= 1e-4:
         return primitive
-    made_offset = tuple(float(v) for v in primitive.metadata.get("object_offset_m", PRIMITIVE_OFFSET_M))
-    af = round(prism_af_m(model), 5) if for_size else float(made_af)
+    return dataclasses.replace(primitive, cycle=cycle_for_prism(round(af, 5))[0])
+
+
+def warn_if_out_of_reach(model: mujoco.MjModel, af_m: float) -> float | None:
+    """Warn when ``CYCLE_GAIT``'s fingertips fall more than ``REACH_WARNING_M`` short of
+    the faces of a prism ``af_m`` where ``model`` placed it; the worst miss (m), None for
+    a hand mounted elsewhere than ``HandSceneConfig`` puts it (no map for it)."""
     try:
         placed = object_offset_in_mount_m(model)
-    except ValueError as exc:
-        raise ValueError(
-            f"rotation: {exc}; cycle_for_size=false and cycle_for_placement=false keep the primitive file's cycle"
-        ) from None
-    _, worst_m = cycle_for_prism(af, placed)
+    except ValueError:
+        return None
+    worst_m = cycle_for_prism(af_m, placed)[1]
     if worst_m > REACH_WARNING_M:
         warnings.warn(
-            f"rotation: the hand cannot reach the gait for a {af * 1e3:.1f} mm prism at "
+            f"rotation: the hand cannot reach the gait for a {af_m * 1e3:.1f} mm prism at "
             f"{[round(v * 1e3, 1) for v in placed]} mm in the palm mount frame (fingertips up to "
             f"{worst_m * 1e3:.1f} mm short of their faces): expect it to turn slower "
             "(docs/robustness.md, where the prism can sit in the hand)",
-            stacklevel=2,
+            stacklevel=3,
         )
-    offset = placed if for_placement else tuple(HandSceneConfig().object_offset_m)
-    if abs(af - float(made_af)) <= 1e-4 and max(abs(a - b) for a, b in zip(offset, made_offset)) <= 1e-4:
-        return primitive
-    return dataclasses.replace(primitive, cycle=cycle_for_prism(af, offset)[0])
+    return worst_m
 
 
 def rotation_run_metrics(

@@ -15,13 +15,12 @@ from primpc_drake.models.hand_scene import check_scene_ranges
 class SceneConfig(Config):
     """What the scene builders take besides the timestep: the prism (m, kg) and its
     placement ``object_offset_m`` (centre in the palm mount frame, m; campaigns vary it
-    per trial; null: the scene's own, :func:`nominal_offset_m`) and the hand's joint
-    stiffness. Defaults equal ``HandSceneConfig``'s."""
+    per trial) and the hand's joint stiffness. Defaults equal ``HandSceneConfig``'s."""
 
     object_af_m: float = 0.040
     object_length_m: float = 0.080
     object_mass_kg: float = 0.050
-    object_offset_m: list[float] | None = None
+    object_offset_m: list[float] = dataclasses.field(default_factory=lambda: [0.010, -0.010, 0.070])
     finger_kp_nm_per_rad: float = 3.0  # hand position-actuator stiffness (models.actuation)
 
     def check(self) -> None:
@@ -33,9 +32,6 @@ class SceneConfig(Config):
                 or not (math.isfinite(value) and value > 0)
             ):
                 raise ValueError(f"SceneConfig.{name} must be a finite number > 0, got {value!r}")
-        if self.object_offset_m is None:
-            check_scene_ranges("SceneConfig", self)
-            return
         offset = list(self.object_offset_m) if isinstance(self.object_offset_m, tuple | list) else []
         if len(offset) != 3 or not all(
             isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in offset
@@ -43,26 +39,6 @@ class SceneConfig(Config):
             raise ValueError(f"SceneConfig.object_offset_m must be 3 finite numbers (m), got {self.object_offset_m!r}")
         self.object_offset_m = [float(v) for v in offset]
         check_scene_ranges("SceneConfig", self)
-
-
-def nominal_offset_m(build_scene) -> tuple[float, float, float] | None:
-    """Where ``build_scene`` puts the prism when ``SceneConfig.object_offset_m`` is null
-    (palm mount frame, m): for the palm-down grasp the centre of the rotation gait's reach
-    (``HandSceneConfig``), for the table grasp where its primitive was made
-    (``GraspSceneConfig``, depth unused); None for a scene that does not read it."""
-    from primpc_drake.models.grasp_scene import GraspSceneConfig
-    from primpc_drake.models.hand_scene import HandSceneConfig
-
-    if build_scene is hand_scene:
-        return HandSceneConfig().object_offset_m
-    if build_scene is grasp_scene:
-        return (*GraspSceneConfig().object_xy_in_mount_m, HandSceneConfig().object_offset_m[2])
-    return None
-
-
-def _offset_m(scene: SceneConfig, build_scene) -> tuple[float, float, float]:
-    offset = getattr(scene, "object_offset_m", None)
-    return tuple(float(v) for v in offset) if offset is not None else nominal_offset_m(build_scene)
 
 
 def hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
@@ -76,11 +52,16 @@ def hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
             object_af_m=scene.object_af_m,
             object_length_m=scene.object_length_m,
             object_mass_kg=scene.object_mass_kg,
-            object_offset_m=_offset_m(scene, hand_scene),
+            object_offset_m=tuple(scene.object_offset_m),
             timestep_s=timestep_s,
             gains=PdGains(kp_nm_per_rad=scene.finger_kp_nm_per_rad),
         )
     )
+
+
+def _object_xy(scene: SceneConfig) -> tuple[float, float]:
+    offset = getattr(scene, "object_offset_m", (0.010, -0.010, 0.070))
+    return float(offset[0]), float(offset[1])
 
 
 def grasp_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
@@ -92,7 +73,7 @@ def grasp_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
             object_af_m=scene.object_af_m,
             object_length_m=scene.object_length_m,
             object_mass_kg=scene.object_mass_kg,
-            object_xy_in_mount_m=_offset_m(scene, grasp_scene)[:2],
+            object_xy_in_mount_m=_object_xy(scene),
             timestep_s=timestep_s,
         )
     )

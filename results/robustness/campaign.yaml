@@ -46,7 +46,12 @@ base:
       mocap_orientation_noise_rad: 0.005, mocap_period_s: 0.008333, mocap_position_noise_m: 0.0003}
     solver_iterations: 0
     timestep_s: 0.002
-  scene: {finger_kp_nm_per_rad: 3.0, object_af_m: 0.04, object_length_m: 0.08, object_mass_kg: 0.05}
+  scene:
+    finger_kp_nm_per_rad: 3.0
+    object_af_m: 0.04
+    object_length_m: 0.08
+    object_mass_kg: 0.05
+    object_offset_m: [0.01, -0.01, 0.07]
   seed: 0
   task: hold
   task_options: {}

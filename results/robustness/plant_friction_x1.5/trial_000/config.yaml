@@ -5,7 +5,7 @@ scene:
   object_af_m: 0.04
   object_length_m: 0.08
   object_mass_kg: 0.05
-  object_offset_m: [0.014109, 0.007112, 0.07]
+  object_offset_m: [0.014109, -0.002888, 0.07]
   finger_kp_nm_per_rad: 3.0
 task_options:
   absorb_clamp: !!bool 'true'
@@ -13,7 +13,6 @@ task_options:
   coef_explore_scale: 0.1
   coef_refine_scale: 0.03
   correction_decay_s: 0.2
-  cycle_for_placement: !!bool 'true'
   cycle_for_size: !!bool 'true'
   direction: 1.0
   drop_constraint: !!bool 'true'
