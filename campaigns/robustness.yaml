@@ -8,7 +8,9 @@
 #   primpc campaign report results/robustness
 #
 # The same conditions against a nominal twin, and robust rollouts (4 twins), ran before
-# that default (21 of 50 trials): results/robustness_nominal_twin (its own report).
+# that default (21 of 50 trials): results/robustness_nominal_twin (its own report); and
+# with placements around (10, 0) mm and a cycle per placement, tried and reverted (5
+# trials): results/robustness_centre_placement (docs/robustness.md).
 #
 # Rerunning the first command continues where it stopped (finished trials are kept by
 # their config hash); each finished trial's trial.json / metrics.json are small and
