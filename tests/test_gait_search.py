@@ -22,7 +22,7 @@ from primpc_drake.primitives.rotation_primitive import PRIMITIVE_OFFSET_M
 
 pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
 
-# Where the search ran (and the shipped primitives were traced), not today's nominal placement.
+# Where the search ran and the shipped primitives were traced, whatever the scene's default.
 SCENE = HandSceneConfig(object_af_m=0.040, object_offset_m=PRIMITIVE_OFFSET_M)
 SCRIPT = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"
 # The search's best gait (scripts/search_rotation_gaits.py), 4 s instead of 12.

@@ -155,6 +155,8 @@ def test_the_task_warns_where_the_fingertips_cannot_reach_the_gait_and_not_at_th
     far = [nominal[0], nominal[1] - 0.007, nominal[2]]
     model = hand_scene(SceneConfig(object_offset_m=far), 0.01)
     assert object_offset_in_mount_m(model) == pytest.approx(tuple(far), abs=1e-6)
+    with pytest.raises(ValueError, match="palm is at"):  # a hand mounted elsewhere has no map
+        object_offset_in_mount_m(model, HandSceneConfig(hand_pos_m=(0.0, 0.0, 0.2)))
     assert cycle_for_prism(0.040, tuple(far))[1] > REACH_WARNING_M
     with pytest.warns(UserWarning, match="cannot reach the gait"):
         make_rotation(model, RotationOptions())

@@ -60,10 +60,10 @@ class HandSceneConfig:
     object_length_m: float = 0.080
     object_mass_kg: float = 0.050
     object_friction: float = 1.0  # sliding coefficient; the object's geom has priority
-    # Object centre in the palm mount frame (x along fingers, z out of the palm face).
-    # Where the rotation gait's fingertips reach (docs/robustness.md, where the prism can
-    # sit in the hand): within 1 mm for y in [-5, 5] mm, and the ring finger 0.6-3.8 mm
-    # short here; moving it to y = 0 was measured and reverted.
+    # Object centre in the palm mount frame (x along fingers, z out of the palm face). The
+    # rotation gait's fingertips reach every face within 1 mm for y in [-5, 5] mm; here the
+    # ring finger falls 0.6-3.8 mm short, yet placements about y = 0 stalled more often,
+    # not less (docs/robustness.md, where the prism can sit in the hand).
     object_offset_m: tuple[float, float, float] = (0.010, -0.010, 0.070)
     hand_pos_m: tuple[float, float, float] = (0.0, 0.0, 0.16)
     hand_quat_wxyz: tuple[float, float, float, float] = (0.0, 1.0, 0.0, 0.0)

@@ -11,9 +11,9 @@ tighter basis couples the fingers into the gait, ``docs/experiments.md``). Both 
 scripted kinematic gaits, not a learned policy, and say so in their metadata.
 Deterministic: rebuilding gives the same arrays (``tests/test_rotation_primitive.py``).
 
-A prism of another size or placement gets its own cycle (:func:`cycle_for_prism`): the
-same gait, fingertip IK on that prism's faces where it is, so the fingers press the faces
-they meet instead of the shipped prism's (a few s; for the shipped prism it is the
+A prism of another size gets its own cycle (:func:`cycle_for_prism`, which also takes a
+placement): the same gait, fingertip IK on that prism's faces, so the fingers press the
+faces they meet instead of the 40 mm ones (a few s; for the shipped prism it is the
 shipped cycle to 1e-14 rad).
 """
 

@@ -349,14 +349,14 @@ def sized_cycle(primitive, model: mujoco.MjModel, warn_reach: bool = False):
     return dataclasses.replace(primitive, cycle=cycle_for_prism(round(af, 5))[0])
 
 
-def warn_if_out_of_reach(model: mujoco.MjModel, af_m: float) -> float | None:
+def warn_if_out_of_reach(model: mujoco.MjModel, af_m: float) -> None:
     """Warn when ``CYCLE_GAIT``'s fingertips fall more than ``REACH_WARNING_M`` short of
-    the faces of a prism ``af_m`` where ``model`` placed it; the worst miss (m), None for
-    a hand mounted elsewhere than ``HandSceneConfig`` puts it (no map for it)."""
+    the faces of a prism ``af_m`` where ``model`` placed it; silent for a hand mounted
+    elsewhere than ``HandSceneConfig`` puts it (there is no reach map for it)."""
     try:
         placed = object_offset_in_mount_m(model)
     except ValueError:
-        return None
+        return
     worst_m = cycle_for_prism(af_m, placed)[1]
     if worst_m > REACH_WARNING_M:
         warnings.warn(
@@ -366,7 +366,6 @@ def warn_if_out_of_reach(model: mujoco.MjModel, af_m: float) -> float | None:
             "(docs/robustness.md, where the prism can sit in the hand)",
             stacklevel=3,
         )
-    return worst_m
 
 
 def rotation_run_metrics(
