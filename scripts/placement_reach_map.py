@@ -1,7 +1,8 @@
 """How far each fingertip falls short of the rotation gait, over prism placements in the
-hand: ``CYCLE_GAIT``'s cycle traced by fingertip IK (``rotation_primitive.cycle_for_prism``'s
-procedure) for a prism centred at (x, y) in the palm mount frame, the worst miss per finger
-over one period (docs/robustness.md, where the prism can sit in the hand):
+hand: ``CYCLE_GAIT``'s cycle traced by fingertip IK (``finger_gait.trace_gait``, as
+``rotation_primitive.cycle_for_prism`` traces it, at 1 deg per sample) for a prism
+centred at (x, y) in the palm mount frame, the worst miss per finger over one period
+(docs/robustness.md, where the prism can sit in the hand):
 
     python scripts/placement_reach_map.py --size-mm 40 --x-mm 10 --y-mm=-12.5:25:6.25
 """
@@ -9,16 +10,13 @@ over one period (docs/robustness.md, where the prism can sit in the hand):
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import warnings
 
-import mujoco
 import numpy as np
 
 from primpc_drake.models.grasp import hand_scene_with_grasp
 from primpc_drake.models.hand_scene import FINGERS, HandSceneConfig
-from primpc_drake.models.ik import site_position_ik
-from primpc_drake.primitives.finger_gait import cycle_period_deg, fingertip_targets
+from primpc_drake.primitives.finger_gait import cycle_sampling, trace_gait
 from primpc_drake.primitives.rotation_primitive import CYCLE_GAIT
 
 
@@ -26,19 +24,9 @@ def worst_miss_m(af_m: float, offset_m: tuple[float, float, float]) -> np.ndarra
     """(4,) worst fingertip IK miss (m) of each finger over the gait's second period."""
     scene = HandSceneConfig(object_af_m=af_m, object_offset_m=offset_m)
     model = hand_scene_with_grasp(scene)
-    data = mujoco.MjData(model)
-    data.qpos[:] = model.key("grasp").qpos
-    rows = round(cycle_period_deg(CYCLE_GAIT))  # 1 deg per row, two periods
-    gait = dataclasses.replace(CYCLE_GAIT, speed_deg_s=100.0, rate_hz=100.0, duration_s=2.0 * rows / 100.0)
-    _, targets = fingertip_targets(gait, scene)
-    joints = model.actuator_trnid[:, 0]
-    worst = np.zeros(len(FINGERS))
-    for k in range(targets.shape[0]):
-        for i, finger in enumerate(FINGERS):
-            site_position_ik(model, data, f"{finger}_tip", targets[k, i], joints[4 * i : 4 * i + 4], iterations=30)
-            if k >= rows:  # the first period lets the IK's warm start settle
-                worst[i] = max(worst[i], np.linalg.norm(data.site(f"{finger}_tip").xpos - targets[k, i]))
-    return worst
+    sampled, rows = cycle_sampling(CYCLE_GAIT, step_deg=1.0)
+    _, _, miss = trace_gait(model, sampled, scene, model.key("grasp").qpos.copy())
+    return miss[rows:].max(axis=0)  # the first period lets the IK's warm start settle
 
 
 def _values_mm(text: str) -> list[float]:

@@ -15,6 +15,7 @@ contact counters ``object_table_contact`` / ``object_palm_contact`` (> 0 = touch
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import mujoco
 import numpy as np
@@ -152,17 +153,25 @@ def object_offset_in_mount_m(model: mujoco.MjModel, config: HandSceneConfig | No
     ValueError if the model's palm is not where that mount puts it."""
     config = config or HandSceneConfig()
     palm = model.body(f"{HAND_PREFIX}palm")
-    mount = build_hand_model(dataclasses.replace(config, object_offset_m=(0.0, 0.0, 0.07)))
-    expected = mount.body(f"{HAND_PREFIX}palm")
-    if not (np.allclose(palm.pos, expected.pos, atol=1e-9) and np.allclose(palm.quat, expected.quat, atol=1e-9)):
+    expected_pos, expected_quat = _mounted_palm_pose(tuple(config.hand_pos_m), tuple(config.hand_quat_wxyz))
+    if not (np.allclose(palm.pos, expected_pos, atol=1e-9) and np.allclose(palm.quat, expected_quat, atol=1e-9)):
         raise ValueError(
             f"the model's palm is at {palm.pos.tolist()} (quat {palm.quat.tolist()}), not where "
-            f"HandSceneConfig mounts it ({expected.pos.tolist()}, quat {expected.quat.tolist()})"
+            f"HandSceneConfig mounts it ({list(expected_pos)}, quat {list(expected_quat)})"
         )
     rot = np.zeros(9)
     mujoco.mju_quat2Mat(rot, np.asarray(config.hand_quat_wxyz, float) / np.linalg.norm(config.hand_quat_wxyz))
     offset = rot.reshape(3, 3).T @ (model.body("object").pos - np.asarray(config.hand_pos_m))
     return tuple(round(float(v), 6) for v in offset)
+
+
+@functools.lru_cache(maxsize=4)
+def _mounted_palm_pose(hand_pos_m: tuple, hand_quat_wxyz: tuple) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The palm body's compiled pose for a hand mounted there (one model compile per mount)."""
+    palm = build_hand_model(HandSceneConfig(hand_pos_m=hand_pos_m, hand_quat_wxyz=hand_quat_wxyz)).body(
+        f"{HAND_PREFIX}palm"
+    )
+    return tuple(map(float, palm.pos)), tuple(map(float, palm.quat))
 
 
 def _set_options(spec: mujoco.MjSpec, timestep_s: float, integrator: str) -> None:

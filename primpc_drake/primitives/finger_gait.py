@@ -109,20 +109,28 @@ def gait_trajectory(
     model: mujoco.MjModel, config: GaitConfig, scene: HandSceneConfig, start_qpos: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Joint targets (T, 16) in rad tracing the gait, their times (T,) and the worst IK error (m)."""
+    times, q, miss = trace_gait(model, config, scene, start_qpos)
+    return times, q, float(miss.max())
+
+
+def trace_gait(
+    model: mujoco.MjModel, config: GaitConfig, scene: HandSceneConfig, start_qpos: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """As :func:`gait_trajectory`, with each fingertip's IK miss (T, 4) in m (ff, mf, rf, th)."""
     times, targets = fingertip_targets(config, scene)
     data = mujoco.MjData(model)
     data.qpos[:] = start_qpos
     hand_joints = model.actuator_trnid[:, 0]
     q = np.empty((times.size, model.nu))
-    worst = 0.0
+    miss = np.empty((times.size, len(FINGERS)))
     for k in range(times.size):
         for i, finger in enumerate(FINGERS):
             joints = hand_joints[4 * i : 4 * i + 4]
             q[k, 4 * i : 4 * i + 4] = site_position_ik(
                 model, data, f"{finger}_tip", targets[k, i], joints, iterations=30
             )
-            worst = max(worst, float(np.linalg.norm(data.site(f"{finger}_tip").xpos - targets[k, i])))
-    return times, q, worst
+            miss[k, i] = np.linalg.norm(data.site(f"{finger}_tip").xpos - targets[k, i])
+    return times, q, miss
 
 
 def _smoothstep(x: np.ndarray) -> np.ndarray:
@@ -151,11 +159,18 @@ def gait_cycle(
     """One period of the gait's joint targets against prism angle, every ``step_deg``,
     with the gait's speed as its nominal rate; and the worst IK error (m). The period
     taken is the second one, so the IK's warm start from ``start_qpos`` has settled."""
+    sampled, rows = cycle_sampling(config, step_deg)
+    _, q, worst = gait_trajectory(model, sampled, scene, start_qpos)
+    period_rad = math.radians(cycle_period_deg(config))
+    return GaitCycle(q[rows : 2 * rows], period_rad, math.radians(config.speed_deg_s)), worst
+
+
+def cycle_sampling(config: GaitConfig, step_deg: float = 0.5) -> tuple[GaitConfig, int]:
+    """``config`` slowed to ``step_deg`` of prism angle per sample over two periods (the
+    trace :func:`gait_cycle` takes its second period from), and the rows per period."""
     period = cycle_period_deg(config)
     rows = round(period / step_deg)
     if abs(rows * step_deg - period) > 1e-9:
         raise ValueError(f"step_deg={step_deg} must divide the gait period {period} deg")
     rate = 100.0
-    sampled = dataclasses.replace(config, speed_deg_s=step_deg * rate, rate_hz=rate, duration_s=2.0 * rows / rate)
-    _, q, worst = gait_trajectory(model, sampled, scene, start_qpos)
-    return GaitCycle(q[rows : 2 * rows], math.radians(period), math.radians(config.speed_deg_s)), worst
+    return dataclasses.replace(config, speed_deg_s=step_deg * rate, rate_hz=rate, duration_s=2.0 * rows / rate), rows

@@ -314,7 +314,7 @@ def make_rotation(model: mujoco.MjModel, options: RotationOptions, keyframe: str
                 f"primitive file {path} holds no gait cycle; "
                 "set gait_phase=false or make one with scripts/make_rotation_primitive.py --cycle"
             )
-        primitive = sized_cycle(primitive, model, warn_reach=True) if options.cycle_for_size else primitive
+        primitive = sized_cycle(primitive, model) if options.cycle_for_size else primitive
         gait = {
             "phase_floors_rad": (options.phase_explore_rad, options.phase_refine_rad),
             "correction_decay_s": options.correction_decay_s or None,  # 0: persist
@@ -333,17 +333,16 @@ def prism_af_m(model: mujoco.MjModel) -> float:
 REACH_WARNING_M = 0.005
 
 
-def sized_cycle(primitive, model: mujoco.MjModel, warn_reach: bool = False):
+def sized_cycle(primitive, model: mujoco.MjModel):
     """``primitive`` with a gait cycle made for the model's prism, when the prism is not
     the one its cycle was made for (0.1 mm) and the file says the cycle is
-    ``CYCLE_GAIT``'s; otherwise ``primitive`` itself. ``warn_reach``: warn when the
-    fingertips cannot reach the gait where the prism was placed (``REACH_WARNING_M``)."""
+    ``CYCLE_GAIT``'s; otherwise ``primitive`` itself. Warns when the fingertips cannot
+    reach the gait where the prism was placed (``REACH_WARNING_M``)."""
     made_for = primitive.metadata.get("object_af_m")
     if primitive.metadata.get("cycle_gait") != repr(CYCLE_GAIT) or made_for is None:
         return primitive
     af = prism_af_m(model)
-    if warn_reach:
-        warn_if_out_of_reach(model, round(af, 5))
+    warn_if_out_of_reach(model, round(af, 5))
     if abs(af - float(made_for)) <= 1e-4:
         return primitive
     return dataclasses.replace(primitive, cycle=cycle_for_prism(round(af, 5))[0])
