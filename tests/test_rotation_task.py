@@ -165,6 +165,36 @@ def test_the_task_warns_where_the_fingertips_cannot_reach_the_gait_and_not_at_th
         make_rotation(hand_scene(SceneConfig(), 0.01), RotationOptions())
 
 
+def test_hold_point_moves_the_held_position_to_that_point_in_the_palm_plane_and_start_keeps_the_placement():
+    from primpc_drake.models.grasp import hand_scene_with_grasp
+    from primpc_drake.tasks.rotation import RotationOptions, make_rotation
+
+    placed = (0.009265, -0.016962, 0.070)
+    model = hand_scene_with_grasp(HandSceneConfig(object_offset_m=placed, timestep_s=0.01))
+    start, _ = make_rotation(model, RotationOptions(hold="start"))
+    assert np.array_equal(start.p0, model.key("grasp").qpos[0:3])
+    point, _ = make_rotation(model, RotationOptions(hold="point", hold_x_m=0.010, hold_y_m=-0.003))
+    # The palm faces down (180 deg about world x): mount +y is world -y; the height is kept.
+    assert point.p0 - start.p0 == pytest.approx([0.000735, -0.013962, 0.0], abs=1e-9)
+    # Held where it was placed, the point is the start.
+    there, _ = make_rotation(model, RotationOptions(hold="point", hold_x_m=placed[0], hold_y_m=placed[1]))
+    assert there.p0 == pytest.approx(start.p0, abs=1e-9)
+    elsewhere = hand_scene_with_grasp(HandSceneConfig(hand_pos_m=(0.0, 0.0, 0.2), timestep_s=0.01))
+    with pytest.raises(ValueError, match="hold=point needs the hand"):
+        make_rotation(elsewhere, RotationOptions(hold="point"))
+    make_rotation(elsewhere, RotationOptions(hold="start"))
+
+
+@pytest.mark.parametrize(
+    "kw, field", [({"hold": "centre"}, "hold"), ({"hold_y_m": 0.2}, "hold_y_m"), ({"hold_x_m": True}, "hold_x_m")]
+)
+def test_bad_hold_options_name_the_field(kw, field):
+    from primpc_drake.tasks.rotation import RotationOptions
+
+    with pytest.raises(ValueError, match=f"RotationOptions.{field} must"):
+        RotationOptions(**kw)
+
+
 @pytest.mark.slow
 def test_a_cycle_made_for_the_45mm_prism_turns_it_further_open_loop_than_the_40mm_cycle():
     from primpc_drake.primitives.io import load_primitive

@@ -91,9 +91,7 @@ class HandSceneConfig:
     def object_start_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """World position (m) and wxyz quaternion of the object, axis along the palm normal."""
         quat = np.asarray(self.hand_quat_wxyz, float) / np.linalg.norm(self.hand_quat_wxyz)
-        rot = np.zeros(9)
-        mujoco.mju_quat2Mat(rot, quat)
-        pos = np.asarray(self.hand_pos_m) + rot.reshape(3, 3) @ np.asarray(self.object_offset_m)
+        pos = np.asarray(self.hand_pos_m) + mount_to_world_rotation(self) @ np.asarray(self.object_offset_m)
         return pos, quat
 
 
@@ -159,10 +157,16 @@ def object_offset_in_mount_m(model: mujoco.MjModel, config: HandSceneConfig | No
             f"the model's palm is at {palm.pos.tolist()} (quat {palm.quat.tolist()}), not where "
             f"HandSceneConfig mounts it ({list(expected_pos)}, quat {list(expected_quat)})"
         )
+    offset = mount_to_world_rotation(config).T @ (model.body("object").pos - np.asarray(config.hand_pos_m))
+    return tuple(round(float(v), 6) for v in offset)
+
+
+def mount_to_world_rotation(config: HandSceneConfig | None = None) -> np.ndarray:
+    """3x3 rotation from the palm mount frame of ``config`` (default ``HandSceneConfig()``) to the world."""
+    config = config or HandSceneConfig()
     rot = np.zeros(9)
     mujoco.mju_quat2Mat(rot, np.asarray(config.hand_quat_wxyz, float) / np.linalg.norm(config.hand_quat_wxyz))
-    offset = rot.reshape(3, 3).T @ (model.body("object").pos - np.asarray(config.hand_pos_m))
-    return tuple(round(float(v), 6) for v in offset)
+    return rot.reshape(3, 3)
 
 
 @functools.lru_cache(maxsize=4)

@@ -51,7 +51,7 @@ from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import contact_flags, read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, twist_swing_z
 from primpc_drake.core.time_series import checked_log, unique_times
-from primpc_drake.models.hand_scene import object_offset_in_mount_m
+from primpc_drake.models.hand_scene import mount_to_world_rotation, object_offset_in_mount_m
 from primpc_drake.planning.task import Task
 from primpc_drake.primitives.io import load_primitive
 from primpc_drake.primitives.rotation_primitive import CYCLE_GAIT, cycle_for_prism
@@ -254,8 +254,17 @@ class RotationOptions(HandSpaceOptions):
     phase_refine_rad: float = 0.02
     phase_rate_scale: float = 1.0
     correction_decay_s: float = 0.2
+    hold: str = "start"  # where w_pos holds the prism: "start" (where placed) or "point"
+    hold_x_m: float = 0.010  # the held point with hold=point: palm mount frame, palm plane
+    hold_y_m: float = -0.003
 
     def __post_init__(self) -> None:
+        if self.hold not in ("start", "point"):
+            raise ValueError(f"RotationOptions.hold must be 'start' or 'point', got {self.hold!r}")
+        for name in ("hold_x_m", "hold_y_m"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) or not abs(value) <= 0.05:
+                raise ValueError(f"RotationOptions.{name} must be a number within +-0.05 m of the palm, got {value!r}")
         if not isinstance(self.gait_phase, bool):
             raise ValueError(f"RotationOptions.gait_phase must be true or false, got {self.gait_phase!r}")
         for name, paper, phase in (("coef_explore_scale", 1.0, 0.1), ("coef_refine_scale", 0.3, 0.03)):
@@ -299,6 +308,8 @@ class RotationOptions(HandSpaceOptions):
 def make_rotation(model: mujoco.MjModel, options: RotationOptions, keyframe: str = "grasp"):
     """(RotationTask, action space) on the twin ``model``, starting from ``keyframe``."""
     task = RotationTask(model, options.task_config(), model.key(keyframe).qpos.copy())
+    if options.hold == "point":
+        task.p0 = task.p0 + held_point_shift_m(model, options.hold_x_m, options.hold_y_m)
     low, high = actuator_ctrl_range(model)
     if options.action_space == "joint":
         return task, make_hand_space(options, low, high, primitive=None)
@@ -321,6 +332,17 @@ def make_rotation(model: mujoco.MjModel, options: RotationOptions, keyframe: str
             "phase_rate_rad_s": options.phase_rate_scale * primitive.cycle.rate_rad_s,
         }
     return task, make_hand_space(options, low, high, lambda: primitive, gait)
+
+
+def held_point_shift_m(model: mujoco.MjModel, x_m: float, y_m: float) -> np.ndarray:
+    """World displacement (m) from where ``model`` placed the prism to (x_m, y_m) in the
+    palm plane of the mount frame, at the placement's height. ValueError for a hand
+    mounted elsewhere than ``HandSceneConfig`` puts it (no mount frame to hold in)."""
+    try:
+        placed = np.asarray(object_offset_in_mount_m(model))
+    except ValueError as error:
+        raise ValueError(f"RotationOptions.hold=point needs the hand HandSceneConfig mounts: {error}") from None
+    return mount_to_world_rotation() @ (np.array([x_m, y_m, placed[2]]) - placed)
 
 
 def prism_af_m(model: mujoco.MjModel) -> float:
