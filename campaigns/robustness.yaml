@@ -1,16 +1,19 @@
 # In-hand rotation where the paper says it works: three prism sizes, and a plant whose
 # object is slipperier / grippier / lighter / heavier than the planner's twin believes,
 # all with realistic sensing. The rotation defaults (its twin believes the prism's
-# friction x0.5, TaskEntry.twin_friction_scale), N = 350, seeds 1000-1004 (no default
+# friction x0.5, TaskEntry.twin_friction_scale; the cost holds the prism at (10, -3) mm,
+# RotationOptions.hold), N = 350, seeds 1000-1004 (no default
 # was tuned on them). Run, resume and report:
 #
-#   scripts/run_campaign_committing.sh campaigns/robustness.yaml results/robustness --workers 1
+#   scripts/run_campaign_committing.sh campaigns/robustness.yaml results/robustness --workers 2
 #   primpc campaign report results/robustness
 #
 # The same conditions against a nominal twin, and robust rollouts (4 twins), ran before
-# that default (21 of 50 trials): results/robustness_nominal_twin (its own report); and
-# with placements around (10, 0) mm and a cycle per placement, tried and reverted (5
-# trials): results/robustness_centre_placement (docs/robustness.md).
+# that default (21 of 50 trials): results/robustness_nominal_twin (its own report); with
+# placements around (10, 0) mm and a cycle per placement, tried and reverted (5 trials):
+# results/robustness_centre_placement; with the prism held where it was placed (the
+# rotation option hold=start, the default before hold=point; 25 of 40 trials):
+# results/robustness_hold_at_start (each with its own report; docs/robustness.md).
 #
 # Rerunning the first command continues where it stopped (finished trials are kept by
 # their config hash); each finished trial's trial.json / metrics.json are small and

@@ -142,7 +142,7 @@ def test_the_40mm_prism_keeps_the_shipped_cycle_and_other_sizes_get_their_own():
     assert np.array_equal(kept.primitive.cycle.q, shipped.q)
 
 
-def test_the_task_warns_where_the_fingertips_cannot_reach_the_gait_and_not_at_the_nominal_placement():
+def test_the_task_warns_where_the_fingertips_cannot_reach_the_gait_where_the_prism_is_held():
     from primpc_drake.models.hand_scene import object_offset_in_mount_m
     from primpc_drake.primitives.rotation_primitive import cycle_for_prism
     from primpc_drake.tasks.rotation import REACH_WARNING_M, RotationOptions, make_rotation
@@ -151,6 +151,9 @@ def test_the_task_warns_where_the_fingertips_cannot_reach_the_gait_and_not_at_th
     nominal = HandSceneConfig().object_offset_m
     assert cycle_for_prism(0.040, nominal)[1] < 0.003  # the ring finger 2.2 mm short at most
     assert cycle_for_prism(0.040, (nominal[0], nominal[1] + 0.010, nominal[2]))[1] < 1e-3  # all four reach
+    held = RotationOptions()
+    for af_m in (0.035, 0.040, 0.045):  # where the default holds it, all four reach at every size
+        assert cycle_for_prism(af_m, (held.hold_x_m, held.hold_y_m, nominal[2]))[1] < 1e-3
     # 7 mm to -y the ring finger cannot reach its face (docs/robustness.md, the placement map).
     far = [nominal[0], nominal[1] - 0.007, nominal[2]]
     model = hand_scene(SceneConfig(object_offset_m=far), 0.01)
@@ -158,11 +161,14 @@ def test_the_task_warns_where_the_fingertips_cannot_reach_the_gait_and_not_at_th
     with pytest.raises(ValueError, match="palm is at"):  # a hand mounted elsewhere has no map
         object_offset_in_mount_m(model, HandSceneConfig(hand_pos_m=(0.0, 0.0, 0.2)))
     assert cycle_for_prism(0.040, tuple(far))[1] > REACH_WARNING_M
-    with pytest.warns(UserWarning, match="cannot reach the gait"):
-        make_rotation(model, RotationOptions())
+    with pytest.warns(UserWarning, match="cannot reach the gait"):  # held where it was placed
+        make_rotation(model, RotationOptions(hold="start"))
+    with pytest.warns(UserWarning, match="cannot reach the gait"):  # held out of reach
+        make_rotation(hand_scene(SceneConfig(), 0.01), RotationOptions(hold_y_m=far[1]))
     with warnings.catch_warnings():
         warnings.filterwarnings("error", message="rotation: the hand cannot reach")
-        make_rotation(hand_scene(SceneConfig(), 0.01), RotationOptions())
+        make_rotation(hand_scene(SceneConfig(), 0.01), RotationOptions(hold="start"))
+        make_rotation(model, RotationOptions())  # the default brings it where all four reach
 
 
 def test_hold_point_moves_the_held_position_to_that_point_in_the_palm_plane_and_start_keeps_the_placement():

@@ -4,7 +4,12 @@ Running cost per simulated step:
 
     w_pos ||p - p0||^2 + w_par (psi - psi_des)^2 + w_perp ||e_perp||^2
 
-with p the object position (m), psi its unwrapped rotation about its own principal
+with p the object position (m) and p0 where it is held: with ``hold`` ``point`` (the
+default) at (``hold_x_m``, ``hold_y_m``) = (10, -3) mm in the palm plane of the mount
+frame, at the height it was placed -- inside the band where all four fingertips reach
+the gait, so a prism placed off it is brought there instead of held where three fingers
+hold it and none can swing (``docs/robustness.md``); with ``start`` where it was placed
+(the paper's p0). psi is its unwrapped rotation about its own principal
 (body z) axis relative to the start orientation q0 (rad), and e_perp the rotation vector
 (rad) of what is left of the orientation error once that twist is removed. psi_des is
 re-set at every replanning to ``lead_rad`` (one revolution) ahead of the measured psi,
@@ -38,6 +43,7 @@ is *incomplete* and counts neither way (its progress appears, last, in
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import pathlib
@@ -254,7 +260,7 @@ class RotationOptions(HandSpaceOptions):
     phase_refine_rad: float = 0.02
     phase_rate_scale: float = 1.0
     correction_decay_s: float = 0.2
-    hold: str = "start"  # where w_pos holds the prism: "start" (where placed) or "point"
+    hold: str = "point"  # where w_pos holds the prism: "point" (below) or "start" (where placed)
     hold_x_m: float = 0.010  # the held point with hold=point: palm mount frame, palm plane
     hold_y_m: float = -0.003
 
@@ -308,8 +314,13 @@ class RotationOptions(HandSpaceOptions):
 def make_rotation(model: mujoco.MjModel, options: RotationOptions, keyframe: str = "grasp"):
     """(RotationTask, action space) on the twin ``model``, starting from ``keyframe``."""
     task = RotationTask(model, options.task_config(), model.key(keyframe).qpos.copy())
+    held_at_m = None  # where the prism is held in the palm mount frame, if the hand is mounted as usual
     if options.hold == "point":
         task.p0 = task.p0 + held_point_shift_m(model, options.hold_x_m, options.hold_y_m)
+        held_at_m = (options.hold_x_m, options.hold_y_m, object_offset_in_mount_m(model)[2])
+    else:
+        with contextlib.suppress(ValueError):
+            held_at_m = object_offset_in_mount_m(model)
     low, high = actuator_ctrl_range(model)
     if options.action_space == "joint":
         return task, make_hand_space(options, low, high, primitive=None)
@@ -325,7 +336,7 @@ def make_rotation(model: mujoco.MjModel, options: RotationOptions, keyframe: str
                 f"primitive file {path} holds no gait cycle; "
                 "set gait_phase=false or make one with scripts/make_rotation_primitive.py --cycle"
             )
-        primitive = sized_cycle(primitive, model) if options.cycle_for_size else primitive
+        primitive = sized_cycle(primitive, model, held_at_m) if options.cycle_for_size else primitive
         gait = {
             "phase_floors_rad": (options.phase_explore_rad, options.phase_refine_rad),
             "correction_decay_s": options.correction_decay_s or None,  # 0: persist
@@ -355,34 +366,31 @@ def prism_af_m(model: mujoco.MjModel) -> float:
 REACH_WARNING_M = 0.005
 
 
-def sized_cycle(primitive, model: mujoco.MjModel):
+def sized_cycle(primitive, model: mujoco.MjModel, held_at_m: tuple[float, float, float] | None = None):
     """``primitive`` with a gait cycle made for the model's prism, when the prism is not
     the one its cycle was made for (0.1 mm) and the file says the cycle is
     ``CYCLE_GAIT``'s; otherwise ``primitive`` itself. Warns when the fingertips cannot
-    reach the gait where the prism was placed (``REACH_WARNING_M``)."""
+    reach the gait where the prism is held (``held_at_m``, palm mount frame; None: no
+    reach map, e.g. a hand mounted elsewhere) by ``REACH_WARNING_M``."""
     made_for = primitive.metadata.get("object_af_m")
     if primitive.metadata.get("cycle_gait") != repr(CYCLE_GAIT) or made_for is None:
         return primitive
     af = prism_af_m(model)
-    warn_if_out_of_reach(model, round(af, 5))
+    if held_at_m is not None:
+        warn_if_out_of_reach(round(af, 5), held_at_m)
     if abs(af - float(made_for)) <= 1e-4:
         return primitive
     return dataclasses.replace(primitive, cycle=cycle_for_prism(round(af, 5))[0])
 
 
-def warn_if_out_of_reach(model: mujoco.MjModel, af_m: float) -> None:
+def warn_if_out_of_reach(af_m: float, held_at_m: tuple[float, float, float]) -> None:
     """Warn when ``CYCLE_GAIT``'s fingertips fall more than ``REACH_WARNING_M`` short of
-    the faces of a prism ``af_m`` where ``model`` placed it; silent for a hand mounted
-    elsewhere than ``HandSceneConfig`` puts it (there is no reach map for it)."""
-    try:
-        placed = object_offset_in_mount_m(model)
-    except ValueError:
-        return
-    worst_m = cycle_for_prism(af_m, placed)[1]
+    the faces of a prism ``af_m`` held at ``held_at_m`` (palm mount frame)."""
+    worst_m = cycle_for_prism(af_m, tuple(held_at_m))[1]
     if worst_m > REACH_WARNING_M:
         warnings.warn(
-            f"rotation: the hand cannot reach the gait for a {af_m * 1e3:.1f} mm prism at "
-            f"{[round(v * 1e3, 1) for v in placed]} mm in the palm mount frame (fingertips up to "
+            f"rotation: the hand cannot reach the gait for a {af_m * 1e3:.1f} mm prism held at "
+            f"{[round(v * 1e3, 1) for v in held_at_m]} mm in the palm mount frame (fingertips up to "
             f"{worst_m * 1e3:.1f} mm short of their faces): expect it to turn slower "
             "(docs/robustness.md, where the prism can sit in the hand)",
             stacklevel=3,
