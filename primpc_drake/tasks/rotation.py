@@ -314,13 +314,15 @@ class RotationOptions(HandSpaceOptions):
 def make_rotation(model: mujoco.MjModel, options: RotationOptions, keyframe: str = "grasp"):
     """(RotationTask, action space) on the twin ``model``, starting from ``keyframe``."""
     task = RotationTask(model, options.task_config(), model.key(keyframe).qpos.copy())
-    held_at_m = None  # where the prism is held in the palm mount frame, if the hand is mounted as usual
+    # Where the prism is held, in the palm mount frame (None: a hand mounted elsewhere).
+    held_at_m = None
+    with contextlib.suppress(ValueError):
+        held_at_m = object_offset_in_mount_m(model)
     if options.hold == "point":
-        task.p0 = task.p0 + held_point_shift_m(model, options.hold_x_m, options.hold_y_m)
-        held_at_m = (options.hold_x_m, options.hold_y_m, object_offset_in_mount_m(model)[2])
-    else:
-        with contextlib.suppress(ValueError):
-            held_at_m = object_offset_in_mount_m(model)
+        if held_at_m is None:
+            raise ValueError("RotationOptions.hold=point needs the hand HandSceneConfig mounts; use hold=start")
+        placed, held_at_m = held_at_m, (options.hold_x_m, options.hold_y_m, held_at_m[2])
+        task.p0 = task.p0 + mount_to_world_rotation() @ np.subtract(held_at_m, placed)
     low, high = actuator_ctrl_range(model)
     if options.action_space == "joint":
         return task, make_hand_space(options, low, high, primitive=None)
@@ -343,17 +345,6 @@ def make_rotation(model: mujoco.MjModel, options: RotationOptions, keyframe: str
             "phase_rate_rad_s": options.phase_rate_scale * primitive.cycle.rate_rad_s,
         }
     return task, make_hand_space(options, low, high, lambda: primitive, gait)
-
-
-def held_point_shift_m(model: mujoco.MjModel, x_m: float, y_m: float) -> np.ndarray:
-    """World displacement (m) from where ``model`` placed the prism to (x_m, y_m) in the
-    palm plane of the mount frame, at the placement's height. ValueError for a hand
-    mounted elsewhere than ``HandSceneConfig`` puts it (no mount frame to hold in)."""
-    try:
-        placed = np.asarray(object_offset_in_mount_m(model))
-    except ValueError as error:
-        raise ValueError(f"RotationOptions.hold=point needs the hand HandSceneConfig mounts: {error}") from None
-    return mount_to_world_rotation() @ (np.array([x_m, y_m, placed[2]]) - placed)
 
 
 def prism_af_m(model: mujoco.MjModel) -> float:
