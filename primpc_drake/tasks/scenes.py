@@ -8,7 +8,7 @@ import math
 import mujoco
 
 from primpc_drake.core.config_checks import Config
-from primpc_drake.models.hand_scene import check_scene_ranges
+from primpc_drake.models.hand_scene import HandSceneConfig, check_scene_ranges
 
 
 @dataclasses.dataclass
@@ -20,7 +20,7 @@ class SceneConfig(Config):
     object_af_m: float = 0.040
     object_length_m: float = 0.080
     object_mass_kg: float = 0.050
-    object_offset_m: list[float] = dataclasses.field(default_factory=lambda: [0.010, -0.010, 0.070])
+    object_offset_m: list[float] = dataclasses.field(default_factory=lambda: list(HandSceneConfig.object_offset_m))
     finger_kp_nm_per_rad: float = 3.0  # hand position-actuator stiffness (models.actuation)
 
     def check(self) -> None:
@@ -60,7 +60,7 @@ def hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
 
 
 def _object_xy(scene: SceneConfig) -> tuple[float, float]:
-    offset = getattr(scene, "object_offset_m", (0.010, -0.010, 0.070))
+    offset = getattr(scene, "object_offset_m", HandSceneConfig.object_offset_m)
     return float(offset[0]), float(offset[1])
 
 
