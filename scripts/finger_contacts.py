@@ -1,6 +1,7 @@
-"""Which fingers held the prism in a logged run: the fraction of the plant's logged states
-in which each finger's distal or tip body touches the prism (docs/robustness.md, where the
-prism can sit in the hand). Needs the run's local ``signals.npz``:
+"""Which fingers held the prism in a logged run, and where: the fraction of the plant's
+logged states in which each finger's distal or tip body touches the prism, and the median
+of the prism's centre after the first 2 s in the palm mount frame (docs/robustness.md,
+where the prism can sit in the hand). Needs the run's local ``signals.npz``:
 
     python scripts/finger_contacts.py RUN [RUN ...]
 """
@@ -14,12 +15,15 @@ import mujoco
 import numpy as np
 
 from primpc_drake.diagrams.config import load_simulation_config
-from primpc_drake.models.hand_scene import FINGERS, HAND_PREFIX
+from primpc_drake.models.hand_scene import FINGERS, HAND_PREFIX, HandSceneConfig, mount_to_world_rotation
 from primpc_drake.tasks.registry import get_task
 
+SETTLE_S = 2.0  # past the first second, in which the cost moves the prism towards its held point
 
-def touch_fractions(run: str) -> np.ndarray:
-    """(4,) fraction of logged plant states with each finger (ff, mf, rf, th) on the prism."""
+
+def touch_and_position(run: str) -> tuple[np.ndarray, np.ndarray]:
+    """(4,) fraction of logged plant states with each finger (ff, mf, rf, th) on the prism,
+    and (3,) the median prism centre after ``SETTLE_S`` in the palm mount frame (m)."""
     config = load_simulation_config(f"{run}/config.yaml")
     model = get_task(config.task).build_scene(config.scene, config.plant.timestep_s)
     data = mujoco.MjData(model)
@@ -42,14 +46,20 @@ def touch_fractions(run: str) -> np.ndarray:
                 finger = finger_of.get((bodies - {prism}).pop())
                 if finger is not None:
                     touching[k, finger] = True
-    return touching.mean(axis=0)
+    times_s = signals["true_state.time_s"]
+    adr = model.jnt_qposadr[model.body_jntadr[prism]]
+    prism_m = states[:, adr : adr + 3]
+    # The rotation scene mounts the hand at HandSceneConfig's default pose.
+    in_mount_m = (prism_m - np.asarray(HandSceneConfig().hand_pos_m)) @ mount_to_world_rotation()
+    return touching.mean(axis=0), np.median(in_mount_m[times_s > SETTLE_S], axis=0)
 
 
 def main(runs: list[str]) -> int:
     warnings.filterwarnings("ignore", message="Attach conflict")
     for run in runs:
-        fractions = touch_fractions(run)
-        print(f"{run}: " + ", ".join(f"{f} {v:.2f}" for f, v in zip(FINGERS, fractions)))
+        fractions, held_m = touch_and_position(run)
+        touch = ", ".join(f"{f} {v:.2f}" for f, v in zip(FINGERS, fractions))
+        print(f"{run}: {touch}; held at ({held_m[0] * 1e3:.1f}, {held_m[1] * 1e3:.1f}) mm")
     return 0
 
 
