@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 from primpc_drake.diagrams.config import load_simulation_config
-from primpc_drake.models.hand_scene import FINGERS, HAND_PREFIX, HandSceneConfig, mount_to_world_rotation
+from primpc_drake.models.hand_scene import FINGERS, HAND_PREFIX, world_to_mount_m
 from primpc_drake.tasks.registry import get_task
 
 SETTLE_S = 2.0  # past the first second, in which the cost moves the prism towards its held point
@@ -49,8 +49,7 @@ def touch_and_position(run: str) -> tuple[np.ndarray, np.ndarray]:
     times_s = signals["true_state.time_s"]
     adr = model.jnt_qposadr[model.body_jntadr[prism]]
     prism_m = states[:, adr : adr + 3]
-    # The rotation scene mounts the hand at HandSceneConfig's default pose.
-    in_mount_m = (prism_m - np.asarray(HandSceneConfig().hand_pos_m)) @ mount_to_world_rotation()
+    in_mount_m = world_to_mount_m(prism_m)  # the rotation scene mounts the hand at the default pose
     return touching.mean(axis=0), np.median(in_mount_m[times_s > SETTLE_S], axis=0)
 
 

@@ -157,8 +157,13 @@ def object_offset_in_mount_m(model: mujoco.MjModel, config: HandSceneConfig | No
             f"the model's palm is at {palm.pos.tolist()} (quat {palm.quat.tolist()}), not where "
             f"HandSceneConfig mounts it ({list(expected_pos)}, quat {list(expected_quat)})"
         )
-    offset = mount_to_world_rotation(config).T @ (model.body("object").pos - np.asarray(config.hand_pos_m))
-    return tuple(round(float(v), 6) for v in offset)
+    return tuple(round(float(v), 6) for v in world_to_mount_m(model.body("object").pos, config))
+
+
+def world_to_mount_m(points_m: np.ndarray, config: HandSceneConfig | None = None) -> np.ndarray:
+    """World points (..., 3) in the palm mount frame of ``config`` (default ``HandSceneConfig()``), m."""
+    config = config or HandSceneConfig()
+    return (np.asarray(points_m, float) - np.asarray(config.hand_pos_m)) @ mount_to_world_rotation(config)
 
 
 def mount_to_world_rotation(config: HandSceneConfig | None = None) -> np.ndarray:
