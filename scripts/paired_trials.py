@@ -1,32 +1,41 @@
 """Two rotation campaigns' finished trials side by side, paired by condition and trial
 index (so by seed and placement, when both were planned from the same campaign file):
 each pair's turned angle and full turns / attempts, then the sums per seed over the pairs
-both ran. Reads only the committed ``trial.json`` and ``metrics.json``:
+both ran; with ``--signed-rank``, the exact Wilcoxon signed-rank p over all pairs' turned
+angles. Reads each folder as the report does (its ``plan.json``, and the trial records
+that match it):
 
-    python scripts/paired_trials.py results/robustness results/robustness_hold_at_start
+    python scripts/paired_trials.py results/robustness results/robustness_hold_at_start [--signed-rank]
 """
 
 from __future__ import annotations
 
 import collections
-import json
 import pathlib
 import sys
 
+import scipy.stats
 
-def _trial(folder: pathlib.Path) -> tuple[dict, dict] | None:
-    if not (folder / "trial.json").is_file() or not (folder / "metrics.json").is_file():
-        return None
-    trial = json.loads((folder / "trial.json").read_text())
-    return trial, json.loads((folder / "metrics.json").read_text())["task_metrics"]
+from primpc_drake.experiments.outcomes import TrialRow, load_trial_rows
+from primpc_drake.experiments.runner import PLAN_FILE, load_plan
 
 
-def _cell(metrics: dict) -> str:
-    drops = "no drop" if not metrics["drops"] else f"dropped at {metrics['drop_time_s']:.2f} s"
-    return f"{metrics['accumulated_rotation_deg']:.0f} deg, {metrics['successes']} / {metrics['attempts']}, {drops}"
+def _finished_rotation(folder: pathlib.Path) -> tuple[dict, dict]:
+    """(condition, index) -> row of each completed rotation trial, and -> its plan entry."""
+    plan = load_plan(folder)
+    rows = load_trial_rows(folder, plan)
+    finished = {(r.condition, r.index): r for r in rows if r.status == "completed" and r.task == "rotation"}
+    return finished, {(s["condition"], int(s["index"])): s for s in plan}
+
+
+def _cell(row: TrialRow) -> str:
+    drops = "no drop" if not row.drops else f"dropped at {row.drop_time_s:.2f} s"
+    return f"{row.accumulated_rotation_deg:.0f} deg, {row.successes} / {row.attempts}, {drops}"
 
 
 def main(argv: list[str]) -> int:
+    signed_rank = "--signed-rank" in argv
+    argv = [a for a in argv if a != "--signed-rank"]
     if len(argv) != 2:
         print(__doc__.strip().splitlines()[-1].strip(), file=sys.stderr)
         return 2
@@ -35,29 +44,36 @@ def main(argv: list[str]) -> int:
         if not folder.is_dir():
             print(f"paired_trials: {folder} is not a folder", file=sys.stderr)
             return 2
+        if not (folder / PLAN_FILE).is_file():
+            print(f"paired_trials: {folder} has no {PLAN_FILE}: not a campaign folder", file=sys.stderr)
+            return 2
+    (rows_a, plan_a), (rows_b, _) = _finished_rotation(first), _finished_rotation(second)
     sums = collections.defaultdict(lambda: [0, 0.0, 0, 0.0, 0])
-    for trial_json in sorted(first.glob("*/trial_*/trial.json")):
-        a = _trial(trial_json.parent)
-        b = _trial(second / trial_json.parent.parent.name / trial_json.parent.name)
-        if a is None or b is None or a[0]["task"] != "rotation":
-            continue
-        (trial, ma), (_, mb) = a, b
-        x_mm, y_mm = (1e3 * v for v in trial["object_offset_m"][:2])
+    pairs = sorted(rows_a.keys() & rows_b.keys())
+    for key in pairs:
+        a, b = rows_a[key], rows_b[key]
+        x_mm, y_mm = (1e3 * v for v in plan_a[key]["object_offset_m"][:2])
         print(
-            f"{trial['condition']:32s} seed {trial['seed']} ({x_mm:.1f}, {y_mm:.1f}) mm: "
-            f"{first.name} {_cell(ma)} | {second.name} {_cell(mb)}"
+            f"{a.condition:32s} seed {a.seed} ({x_mm:.1f}, {y_mm:.1f}) mm: "
+            f"{first.name} {_cell(a)} | {second.name} {_cell(b)}"
         )
-        row = sums[trial["seed"]]
+        row = sums[a.seed]
         row[0] += 1
-        row[1] += ma["accumulated_rotation_deg"]
-        row[2] += ma["successes"]
-        row[3] += mb["accumulated_rotation_deg"]
-        row[4] += mb["successes"]
-    for seed, (pairs, deg_a, turns_a, deg_b, turns_b) in sorted(sums.items()):
+        row[1] += a.accumulated_rotation_deg
+        row[2] += a.successes
+        row[3] += b.accumulated_rotation_deg
+        row[4] += b.successes
+    for seed, (count, deg_a, turns_a, deg_b, turns_b) in sorted(sums.items()):
         print(
-            f"seed {seed}, {pairs} pairs: {first.name} {deg_a:.0f} deg, {turns_a} full turns; "
+            f"seed {seed}, {count} pairs: {first.name} {deg_a:.0f} deg, {turns_a} full turns; "
             f"{second.name} {deg_b:.0f} deg, {turns_b} full turns"
         )
+    if signed_rank and pairs:
+        deg_a = [rows_a[k].accumulated_rotation_deg for k in pairs]
+        deg_b = [rows_b[k].accumulated_rotation_deg for k in pairs]
+        further = sum(a > b for a, b in zip(deg_a, deg_b))
+        p = scipy.stats.wilcoxon(deg_a, deg_b, method="exact").pvalue
+        print(f"{len(pairs)} pairs: {first.name} further in {further}; exact signed-rank p = {p:.2f}")
     return 0
 
 

@@ -10,16 +10,21 @@ SCRIPT = pathlib.Path(__file__).parents[1] / "scripts" / "paired_trials.py"
 
 
 def _trial(root, condition, index, seed, deg, turns, drop_time_s=None, task="rotation"):
+    """One finished trial in campaign folder ``root``, added to its plan.json."""
     folder = root / condition / f"trial_{index:03d}"
     folder.mkdir(parents=True)
-    trial = {
+    spec = {
         "condition": condition,
         "index": index,
         "seed": seed,
         "task": task,
         "object_offset_m": [0.01, -0.003, 0.07],
+        "config_hash": f"{condition}-{index}",
     }
-    (folder / "trial.json").write_text(json.dumps(trial))
+    plan_file = root / "plan.json"
+    plan = json.loads(plan_file.read_text()) if plan_file.exists() else []
+    plan_file.write_text(json.dumps([*plan, spec]))
+    (folder / "trial.json").write_text(json.dumps({**spec, "status": "completed"}))
     metrics = {
         "accumulated_rotation_deg": deg,
         "successes": turns,
@@ -52,6 +57,25 @@ def test_pairs_by_condition_and_index_and_sums_each_seed_over_the_pairs_both_ran
 
 
 def test_a_missing_folder_is_refused_naming_it(tmp_path):
-    result = _run(tmp_path, tmp_path / "nowhere")
+    _trial(tmp_path / "point", "size_40mm", 0, 1000, 720.0, 2)
+    result = _run(tmp_path / "point", tmp_path / "nowhere")
     assert result.returncode == 2
     assert result.stderr.strip() == f"paired_trials: {tmp_path / 'nowhere'} is not a folder"
+
+
+def test_a_folder_without_a_plan_is_refused_naming_it(tmp_path):
+    result = _run(tmp_path, tmp_path)
+    assert result.returncode == 2
+    assert result.stderr.strip() == f"paired_trials: {tmp_path} has no plan.json: not a campaign folder"
+
+
+def test_signed_rank_adds_the_exact_test_over_all_pairs(tmp_path):
+    a, b = tmp_path / "point", tmp_path / "start"
+    for index, (deg_a, deg_b) in enumerate([(500.0, 400.0), (600.0, 450.0), (300.0, 320.0)]):
+        _trial(a, "size_40mm", index, 1000 + index, deg_a, 1)
+        _trial(b, "size_40mm", index, 1000 + index, deg_b, 1)
+    result = _run(a, b, "--signed-rank")
+    assert result.returncode == 0, result.stderr
+    # Differences +100, +150, -20: ranks 2, 3 positive and 1 negative; of the 8 equally
+    # likely sign patterns, W+ >= 5 in two and W- >= 5 in two: p = 4 / 8.
+    assert result.stdout.splitlines()[-1] == "3 pairs: point further in 2; exact signed-rank p = 0.50"
