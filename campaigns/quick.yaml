@@ -8,9 +8,10 @@
 #
 # Budget, from the measured cost (~0.45 s wall per planner update at N = 350 on 2
 # threads, one update per 38 ms simulated: ~24 CPU-s per simulated s, scaled with N):
-# `primpc campaign run campaigns/quick.yaml --dry-run` prints ~97 min on 2 cores (the
+# `primpc campaign run campaigns/quick.yaml --dry-run` prints ~127 min on 2 cores (the
 # previous version, 88 min, took 79 min on a 2-core Intel Xeon). The plant-mismatch and
-# robust-rollout rows live in campaigns/robust_rollouts.yaml and robustness.yaml.
+# robust-rollout rows here are short looks at what campaigns/robustness.yaml (5 x 30 s per
+# world) and robust_rollouts.yaml measure.
 # Conditions that the paper evaluates over attempts (they never complete a turn) get 6 s,
 # those evaluated over 3-minute trials get 12 s. At ~20 deg/s a turn takes ~18 s, so
 # expect few or no completed turns here: speeds and success ratios need paper.yaml.
@@ -63,11 +64,24 @@ conditions:
   # -- object sizes: the 40 mm primitive's basis, a gait cycle made for the prism ---------
   - {name: size_35mm, label: 35 mm, object_af_m: 0.035, paper: "97.9% (93/95), 2 drops"}
   - {name: size_45mm, label: 45 mm, object_af_m: 0.045, paper: "98.4% (61/62), 13.17 deg/s, 1 drop"}
-  # -- model mismatch: the planner twin's object, the plant unchanged ---------------------
-  - {name: twin_friction_x0.5, label: "friction x0.5", twin_friction_scale: 0.5, paper: "13.03 deg/s (80.9-100% across mismatch rows)"}
-  - {name: twin_friction_x1.5, label: "friction x1.5", twin_friction_scale: 1.5, paper: "80.9-100% across mismatch rows"}
-  - {name: twin_mass_x0.5, label: "mass x0.5", twin_mass_scale: 0.5, paper: "18 drops in 30 min"}
-  - {name: twin_mass_x1.5, label: "mass x1.5", twin_mass_scale: 1.5, paper: "80.9-100% across mismatch rows"}
+  # -- model mismatch, the paper's way: the planner twin's object off, the plant unchanged.
+  #    The rotation twin already believes the prism's friction x0.5 (its default,
+  #    TaskEntry.twin_friction_scale): a twin friction factor multiplies that belief. ------
+  - {name: twin_friction_x0.5, label: "twin friction x0.5 (0.25 of the plant's)", twin_friction_scale: 0.5, paper: "13.03 deg/s (80.9-100% across mismatch rows)"}
+  - {name: twin_friction_x1.5, label: "twin friction x1.5 (0.75 of the plant's)", twin_friction_scale: 1.5, paper: "80.9-100% across mismatch rows"}
+  - {name: twin_mass_x0.5, label: "twin mass x0.5", twin_mass_scale: 0.5, paper: "18 drops in 30 min"}
+  - {name: twin_mass_x1.5, label: "twin mass x1.5", twin_mass_scale: 1.5, paper: "80.9-100% across mismatch rows"}
+  # -- model mismatch, issue 18's way: the plant's object off, the twin at its defaults;
+  #    and robust rollouts (4 randomised twins, CVaR of the worst half) in the hardest one --
+  - {name: plant_friction_x0.5, label: "plant friction x0.5", plant_friction_scale: 0.5, paper: "80.9-100% across mismatch rows (twin off by +-50%)"}
+  - {name: plant_friction_x1.5, label: "plant friction x1.5", plant_friction_scale: 1.5, paper: "80.9-100% across mismatch rows"}
+  - {name: plant_mass_x0.5, label: "plant mass x0.5", plant_mass_scale: 0.5, paper: "80.9-100% across mismatch rows"}
+  - {name: plant_mass_x1.5, label: "plant mass x1.5", plant_mass_scale: 1.5, paper: "80.9-100% across mismatch rows"}
+  - {name: plant_friction_x0.5_mass_x1.5, label: "plant friction x0.5, mass x1.5", plant_friction_scale: 0.5,
+     plant_mass_scale: 1.5}
+  - {name: plant_friction_x0.5_mass_x1.5_ensemble, label: "plant friction x0.5, mass x1.5, 4 twins (CVaR 0.5)",
+     plant_friction_scale: 0.5, plant_mass_scale: 1.5, num_samples: 348,   # 87 candidates in each twin
+     twin_ensemble: {num_twins: 4, risk: cvar, cvar_fraction: 0.5}}
   # -- grasping from the table: same open-hand start every trial ---------------------------
   # With the paper's weights (w_height 10, w_rot 1) the planner never lifts in our twin (a
   # tilt costs more than a small lift gains); w_height 100 lifts (10-s probe: 6.8 cm at 3 s).
@@ -119,6 +133,12 @@ experiments:
     title: "Rotation: model mismatch in the twin (+-50 %)"
     reference: ours_n350
     conditions: [ours_n350, twin_friction_x0.5, twin_friction_x1.5, twin_mass_x0.5, twin_mass_x1.5]
+  - name: plant_mismatch
+    kind: model_mismatch
+    title: "Rotation: the world off the twin (+-50 %), and robust rollouts"
+    reference: ours_n350
+    conditions: [ours_n350, plant_friction_x0.5, plant_friction_x1.5, plant_mass_x0.5, plant_mass_x1.5,
+                 plant_friction_x0.5_mass_x1.5, plant_friction_x0.5_mass_x1.5_ensemble]
   - name: grasp
     kind: grasp
     title: "Grasping: Ours vs No primitive"

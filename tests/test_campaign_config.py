@@ -170,9 +170,12 @@ def test_scene_default_placement_is_the_hand_scene_default():
 def test_shipped_campaigns_declare_every_paper_condition(name):
     campaign = load_campaign(CAMPAIGNS / f"{name}.yaml")
     # quick.yaml adds rows beyond the paper's conditions: grasping with the paper's weights,
-    # and reorientation against a plant whose prism is off (so the constraint has work).
+    # reorientation against a plant whose prism is off (so the constraint has work), and
+    # rotation in worlds off the twin (issue 18's targets), one with robust rollouts.
+    plant = {f"plant_{p}" for p in ("friction_x0.5", "friction_x1.5", "mass_x0.5", "mass_x1.5")}
+    plant |= {"plant_friction_x0.5_mass_x1.5", "plant_friction_x0.5_mass_x1.5_ensemble"}
     extra = (
-        {"grasp_ours_paper_w", "reorient_mismatch_constraint", "reorient_mismatch_no_constraint"}
+        {"grasp_ours_paper_w", "reorient_mismatch_constraint", "reorient_mismatch_no_constraint"} | plant
         if name == "quick"
         else set()
     )
@@ -199,6 +202,10 @@ def test_shipped_campaigns_declare_every_paper_condition(name):
     assert c("no_constraint").task_options == {"drop_constraint": False}
     assert (c("size_35mm").object_af_m, c("size_45mm").object_af_m) == (0.035, 0.045)
     assert c("twin_mass_x0.5").twin_mass_scale == 0.5 and c("twin_friction_x1.5").twin_friction_scale == 1.5
+    if name == "quick":
+        hard = c("plant_friction_x0.5_mass_x1.5_ensemble")
+        assert (hard.plant_friction_scale, hard.plant_mass_scale, hard.twin_friction_scale) == (0.5, 1.5, 1.0)
+        assert hard.num_samples % hard.twin_ensemble.num_twins == 0
     assert [c(f"ours_n{n}").num_samples for n in (100, 350, 600)] == [100, 350, 600]
     assert c("arm_hand").num_samples == 500
     assert {c(n).task for n in ("grasp_ours", "reorient_constraint", "arm_hand")} == {
@@ -208,10 +215,10 @@ def test_shipped_campaigns_declare_every_paper_condition(name):
     }
 
 
-def test_quick_campaign_fits_in_100_minutes_on_two_cores_and_paper_follows_the_protocol():
+def test_quick_campaign_fits_in_130_minutes_on_two_cores_and_paper_follows_the_protocol():
     quick = load_campaign(CAMPAIGNS / "quick.yaml")
     estimate = estimate_campaign(plan_trials(quick))
-    assert estimate.wall_s(cores=2) < 100 * 60
+    assert estimate.wall_s(cores=2) < 130 * 60
     paper = load_campaign(CAMPAIGNS / "paper.yaml")
     for name in ("ours_n350", "no_constraint", "size_45mm", "twin_mass_x0.5"):
         condition = paper.condition(name)
