@@ -3,7 +3,7 @@
 # and heavier than the twin believes (friction x0.5, mass x1.5: the hardest pair of the
 # paper's +-50 % and of campaigns/robustness.yaml), with and without the constraint,
 # realistic sensing. With a perfect twin the constraint has nothing to prevent
-# (results/quick: 3/3 vs 3/3).
+# (results/quick_before_gait_phase: 3/3 vs 3/3).
 # - mild_*: one 30 deg cycle at the paper's 6 deg/s (5 s sweeps, 1.5 s holds: 13 s). One
 #   trial each: bit-identical runs (no rollout the constraint rejects ever mattered), so
 #   more trials of it measure nothing.

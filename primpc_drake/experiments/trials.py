@@ -25,7 +25,7 @@ CORE_S_PER_ROLLOUT_UPDATE = 0.9 / 350
 PLANT_CORE_S_PER_SIM_S = 0.5
 TRIAL_OVERHEAD_CORE_S = 8.0
 # Rollout cost of a task's update relative to the hand scene's, per rollout. Arm-hand,
-# measured only on loaded machines: 1.6 x from results/quick's mean updates (1.04 s at
+# measured only on loaded machines: 1.6 x from results/quick_before_gait_phase's mean updates (1.04 s at
 # N = 500 vs 0.65 s at N = 350 for grasping, one thread each), ~3.5 x from a 7 s run's
 # wall time on one thread beside three others (1036 s vs a rotation trial's rate); the
 # former 0.6 (from bare twin step times) made `--dry-run` promise a third of the time.
