@@ -13,8 +13,8 @@
 # robust-rollout rows here are short looks at what campaigns/robustness.yaml (5 x 30 s per
 # world) and robust_rollouts.yaml measure.
 # Conditions that the paper evaluates over attempts (they never complete a turn) get 6 s,
-# those evaluated over 3-minute trials get 12 s. At ~20 deg/s a turn takes ~18 s, so
-# expect few or no completed turns here: speeds and success ratios need paper.yaml.
+# those evaluated over 3-minute trials get 12 s: one or two full turns at the rotation
+# defaults (~65 deg/s), too few for speeds and success ratios (those need paper.yaml).
 #
 name: quick
 description: >-
