@@ -36,9 +36,11 @@ def touch_and_position(run: str) -> tuple[np.ndarray, np.ndarray]:
         for part in ("tip", "distal")
     }
     touching = np.zeros((len(states), len(FINGERS)), dtype=bool)
+    prism_m = np.empty((len(states), 3))
     for k, qpos in enumerate(states):
         data.qpos[:] = qpos
         mujoco.mj_kinematics(model, data)
+        prism_m[k] = data.xpos[prism]
         mujoco.mj_collision(model, data)
         for contact in data.contact[: data.ncon]:
             bodies = {model.geom_bodyid[contact.geom1], model.geom_bodyid[contact.geom2]}
@@ -47,8 +49,6 @@ def touch_and_position(run: str) -> tuple[np.ndarray, np.ndarray]:
                 if finger is not None:
                     touching[k, finger] = True
     times_s = signals["true_state.time_s"]
-    adr = model.jnt_qposadr[model.body_jntadr[prism]]
-    prism_m = states[:, adr : adr + 3]
     in_mount_m = world_to_mount_m(prism_m)  # the rotation scene mounts the hand at the default pose
     return touching.mean(axis=0), np.median(in_mount_m[times_s > SETTLE_S], axis=0)
 
