@@ -267,3 +267,12 @@ def test_shipped_task_options_are_accepted_by_the_tasks(name):
         options_into(cls, options, f"{name}.yaml {condition.name}")
         checked += 1
     assert checked >= 16  # every rotation condition at least
+
+
+@pytest.mark.parametrize("path", sorted(CAMPAIGNS.glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_shipped_campaign_loads_and_plans_one_distinct_trial_per_condition_and_index(path):
+    # Planning builds every trial's config, with its task options validated by the task.
+    campaign = load_campaign(path)
+    specs = plan_trials(campaign)
+    assert len(specs) == sum(campaign.trials_of(c) for c in campaign.conditions)
+    assert len({s.config_hash for s in specs}) == len(specs)
