@@ -21,7 +21,7 @@ def constraint_activity(run: str, times_s: list[float], updates: int) -> list[st
     if "drop_constraint" in options:
         options["drop_constraint"] = True  # count what the constraint would stop
     if "palm_constraint" in options:
-        options["palm_constraint"] = False  # rotation's palm rule stays on without the drop constraint
+        options["palm_constraint"] = False  # No-constraint runs keep it: count the table rule alone
     config, _, twin, task, space, signals = load_run_twin(run, options)
     planner_config = config.controller.planner.planner_config(config.seed)
     lines = [f"t (s) | rollouts stopped by the constraint, of {planner_config.num_samples}, per update"]
