@@ -177,13 +177,17 @@ def test_hold_point_moves_the_held_position_to_that_point_in_the_palm_plane_and_
 
     placed = (0.009265, -0.016962, 0.070)
     model = hand_scene_with_grasp(HandSceneConfig(object_offset_m=placed, timestep_s=0.01))
-    start, _ = make_rotation(model, RotationOptions(hold="start"))
+    with pytest.warns(UserWarning, match="cannot reach the gait"):  # seed 1001's placement, off the reach
+        start, _ = make_rotation(model, RotationOptions(hold="start"))
     assert np.array_equal(start.p0, model.key("grasp").qpos[0:3])
-    point, _ = make_rotation(model, RotationOptions(hold="point", hold_x_m=0.010, hold_y_m=-0.003))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # held at the point, the gait is in reach: no warning
+        point, _ = make_rotation(model, RotationOptions(hold="point", hold_x_m=0.010, hold_y_m=-0.003))
     # The palm faces down (180 deg about world x): mount +y is world -y; the height is kept.
     assert point.p0 - start.p0 == pytest.approx([0.000735, -0.013962, 0.0], abs=1e-9)
     # Held where it was placed, the point is the start.
-    there, _ = make_rotation(model, RotationOptions(hold="point", hold_x_m=placed[0], hold_y_m=placed[1]))
+    with pytest.warns(UserWarning, match="cannot reach the gait"):
+        there, _ = make_rotation(model, RotationOptions(hold="point", hold_x_m=placed[0], hold_y_m=placed[1]))
     assert there.p0 == pytest.approx(start.p0, abs=1e-9)
     elsewhere = hand_scene_with_grasp(HandSceneConfig(hand_pos_m=(0.0, 0.0, 0.2), timestep_s=0.01))
     with pytest.raises(ValueError, match="hold=point needs the hand"):
