@@ -18,6 +18,7 @@ from primpc_drake.experiments.config import (
     load_campaign,
 )
 from primpc_drake.experiments.trials import estimate_campaign, placement_offset, plan_trials, run_order, trial_config
+from primpc_drake.systems.mujoco_plant import PERFECT_SENSING, REALISTIC_SENSING
 from primpc_drake.tasks.registry import resolved_task_options
 from primpc_drake.tasks.rotation import RotationOptions
 
@@ -237,42 +238,13 @@ def test_campaign_configs_are_plain_dataclasses_that_round_trip_through_drakes_y
     assert campaign_from_text(yaml_dump_typed(campaign), "x.yaml") == campaign
 
 
-TASK_OPTIONS = {
-    "rotation": ("primpc_drake.tasks.rotation", "RotationOptions"),
-    "grasp": ("primpc_drake.tasks.grasp", "GraspOptions"),
-    "reorientation": ("primpc_drake.tasks.reorientation", "ReorientationConfig"),
-    "arm-hand": ("primpc_drake.tasks.arm_hand", "ArmHandOptions"),
-}
-
-
-@pytest.mark.parametrize("name", ["quick", "paper"])
-def test_shipped_task_options_are_accepted_by_the_tasks(name):
-    """Each condition's task_options build the task's own options dataclass (tasks still
-    being written are skipped), so no shipped trial fails on an option name."""
-    import importlib
-
-    from primpc_drake.tasks.task_entry import options_into
-
-    checked = 0
-    for condition in load_campaign(CAMPAIGNS / f"{name}.yaml").conditions:
-        module_name, cls_name = TASK_OPTIONS[condition.task]
-        try:
-            cls = getattr(importlib.import_module(module_name), cls_name)
-        except (ImportError, AttributeError):
-            continue
-        options = {
-            k: int(v) if isinstance(v, float) and v.is_integer() and k == "cycles" else v
-            for k, v in condition.task_options.items()
-        }
-        options_into(cls, options, f"{name}.yaml {condition.name}")
-        checked += 1
-    assert checked >= 16  # every rotation condition at least
-
-
 @pytest.mark.parametrize("path", sorted(CAMPAIGNS.glob("*.yaml")), ids=lambda p: p.stem)
 def test_every_shipped_campaign_loads_and_plans_one_distinct_trial_per_condition_and_index(path):
-    # Planning builds every trial's config, with its task options validated by the task.
+    # Loading checks each condition's task options with the task's own options class
+    # (CampaignConfig.check), so no shipped trial fails on one; planning builds every config.
     campaign = load_campaign(path)
     specs = plan_trials(campaign)
     assert len(specs) == sum(campaign.trials_of(c) for c in campaign.conditions)
     assert len({s.config_hash for s in specs}) == len(specs)
+    # The campaigns spell the sensor models out: each copy is one of the two named levels.
+    assert campaign.base.plant.sensors in (PERFECT_SENSING, REALISTIC_SENSING)
