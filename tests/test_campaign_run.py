@@ -184,20 +184,18 @@ def test_cli_dry_run_and_report(tiny_campaign, tmp_path, capsys):
 
 
 def test_one_run_per_campaign_folder_at_a_time(tmp_path, monkeypatch):
-    import os
-
     import primpc_drake.sim.run as sim_run
-    from primpc_drake.experiments.runner import LOCK_FILE
+    from primpc_drake.core.folders import LOCK_FILE, folder_lock
 
     def broken(*args, **kwargs):
         raise RuntimeError("not run in this test")
 
     monkeypatch.setattr(sim_run, "run_simulation", broken)  # workers=1 runs in this process
     campaign = campaign_from_mapping({**TINY, "conditions": TINY["conditions"][:1], "experiments": []})
-    (tmp_path / LOCK_FILE).write_text(str(os.getpid()))  # a live process holds it
-    with pytest.raises(RuntimeError, match="is being run by process"):
-        run_campaign(campaign, tmp_path, workers=1, progress=False, log=lambda _: None)
-    (tmp_path / LOCK_FILE).write_text("999999999")  # its owner is gone: taken over
+    with folder_lock(tmp_path, "campaign folder"):  # another run holds it
+        with pytest.raises(RuntimeError, match="is in use by process"):
+            run_campaign(campaign, tmp_path, workers=1, progress=False, log=lambda _: None)
+    (tmp_path / LOCK_FILE).write_text("999999999")  # left by a run that died: the lock is free
     assert run_campaign(campaign, tmp_path, workers=1, progress=False, log=lambda _: None).errors == 2
     assert not (tmp_path / LOCK_FILE).exists()
 

@@ -335,6 +335,21 @@ def test_the_cli_runner_reports_a_silenced_hand_as_a_fault():
 
 
 @pytest.mark.timeout(60)
+def test_a_run_whose_object_pose_never_arrives_fails_and_says_why():
+    config = tiny_config(timing="off", seconds=0.6)
+    # A motion-capture receiver on a free loopback port that nothing sends to.
+    silent = dataclasses.replace(
+        config.object_pose.mocap, protocol="pose_udp", bind_address="127.0.0.1", port=0, multicast_group=None
+    )
+    pose = dataclasses.replace(config.object_pose, source="mocap", mocap=silent)
+    result = run_hardware(dataclasses.replace(config, object_pose=pose), emulate=True)
+    assert result.status == "failed", result.error
+    assert "never valid" in result.error and "'mocap'" in result.error
+    assert result.metrics["planner"]["estimate_valid_fraction"] == 0.0
+    assert "FAILED: the state estimate was never valid" in format_report(result.metrics, emulate=True)
+
+
+@pytest.mark.timeout(60)
 def test_primpc_hardware_emulate_reports_rate_jitter_frames_and_tracking(capsys):
     parser = argparse.ArgumentParser(prog="primpc")
     add_hardware_parser(parser.add_subparsers(dest="command", required=True))

@@ -127,7 +127,7 @@ def test_bad_mocap_inputs_fail_in_one_line_naming_the_field(capsys, tmp_path):
         (["driver", "mocap", "--fake-pose", "1,2,3"], ["fake_pose"]),
         (["driver", "mocap", "--fake-pose", "a,b"], ["--fake-pose"]),
         (["driver", "mocap", "--channel", ""], ["channel"]),
-        (["driver", "mocap", "--lcm-url", "tcp://x:1"], ["lcm_url"]),
+        (["driver", "mocap", "--lcm-url", "tcp://x:1"], ["--lcm-url"]),
         (["driver", "allegro", "--config", str(tmp_path / "missing.yaml")], ["missing.yaml"]),
     ]:
         assert main(argv) == 2, argv

@@ -24,24 +24,31 @@ COLUMNS = ("step", "pos_collision", "col_broad", "col_narrow", "constraint")
 
 
 def parse_twin(text: str, base: object) -> tuple[str, object]:
-    """``NAME=field:value,field:value`` -> (NAME, ``base`` with those fields replaced)."""
+    """``NAME=field:value,field:value`` -> (NAME, ``base`` with those fields replaced).
+    Each value is read as the YAML a ``twin:`` block would give it, by the config loader
+    itself: typed by the field (a null default, ``friction_scale``, takes a number) and
+    checked as a loaded config is."""
+    from primpc_drake.core.config_yaml import load_config
+
     name, sep, body = text.partition("=")
     if not sep or not name:
         raise ValueError(f"--twin expects NAME=field:value,..., got {text!r}")
-    changes = {}
-    fields = {f.name: f for f in dataclasses.fields(base)}
+    fields = {f.name for f in dataclasses.fields(base)}
+    lines = []
     for item in filter(None, body.split(",")):
-        key, _, value = item.partition(":")
+        key, colon, value = item.partition(":")
         if key not in fields:
-            raise ValueError(f"--twin {name}: unknown TwinConfig field {key!r}; known: {sorted(fields)}")
-        current = getattr(base, key)
-        changes[key] = type(current)(value) if not isinstance(current, str) else value
-    return name, dataclasses.replace(base, **changes)
+            raise ValueError(f"--twin {name}: unknown {type(base).__name__} field {key!r}; known: {sorted(fields)}")
+        if not colon or not value.strip() or "\n" in value:
+            raise ValueError(f"--twin {name}: {key} needs a value ({key}:VALUE), got {item!r}")
+        lines.append(f"{key}: {value.strip()}")
+    return name, load_config(type(base), data="\n".join(lines) + "\n", defaults=base, source=f"--twin {name}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from primpc_drake.diagrams.config import TwinConfig, load_simulation_config
+    from primpc_drake.diagrams.config import TwinConfig
     from primpc_drake.models.perturb import BASELINE_TWIN_SETTINGS
+    from primpc_drake.sim.run_folder import read_run_folder
     from primpc_drake.sim.twin_gap import STAGES, compare_twins
 
     parser = OneLineArgumentParser(prog="primpc bench twin", description=__doc__.splitlines()[0])
@@ -59,6 +66,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--window-s", type=bounded_float(0.01, 10.0), default=0.5)
     parser.add_argument("--every-s", type=bounded_float(0.01, 10.0), default=0.25)
     args = parser.parse_args(argv)
+    default = TwinConfig()
+    extra = dict(parse_twin(text, default) for text in args.twin)  # every input checked before any work
+    folders = {run: read_run_folder(run) for run in args.runs}
     print(f"# twin replay gap and step cost, {args.window_s:g} s windows every {args.every_s:g} s\n{machine_line()}")
     print(
         "cost: the windows as one single-threaded mujoco.rollout batch; CPU us per step (thread CPU time) and "
@@ -73,14 +83,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     print("|" + "---|" * (9 + len(COLUMNS)))
     stage_rows = []
     for run in args.runs:
-        default = TwinConfig()
         twins = {} if args.no_baseline else {"baseline": dataclasses.replace(default, **BASELINE_TWIN_SETTINGS)}
         twins["default"] = default
         if args.run_twin:
-            twins["run's own"] = load_simulation_config(f"{run}/config.yaml").twin
-        for text in args.twin:
-            name, twin = parse_twin(text, default)
-            twins[name] = twin
+            twins["run's own"] = folders[run].config.twin
+        twins.update(extra)
         if args.timestep_ms is not None:
             twins = {k: dataclasses.replace(t, timestep_s=args.timestep_ms / 1e3) for k, t in twins.items()}
         gaps = compare_twins(run, twins, repeats=args.repeats, window_s=args.window_s, every_s=args.every_s)

@@ -28,10 +28,14 @@ def _stop_signals_interrupt() -> None:
     signal.signal(signal.SIGTERM, _raise_interrupt)
 
 
+def _warn(message: str) -> None:
+    print(f"primpc: warning: {message}", file=sys.stderr)
+
+
 def _run(args: argparse.Namespace) -> int:
     from primpc_drake.core.paths import check_output_dir
     from primpc_drake.experiments.config import load_campaign
-    from primpc_drake.experiments.runner import default_workers, run_campaign
+    from primpc_drake.experiments.runner import campaign_folder_check, default_workers, run_campaign
     from primpc_drake.experiments.trials import estimate_campaign, plan_trials
 
     campaign = load_campaign(args.file)
@@ -40,7 +44,7 @@ def _run(args: argparse.Namespace) -> int:
         raise ValueError(f"--workers must be in [1, 1024], got {args.workers}")
     if args.ray is not None and not RAY_ADDRESS.match(args.ray):
         raise ValueError(f"--ray must be 'auto', 'local', 'ray://HOST:PORT' or 'HOST:PORT', got {args.ray!r}")
-    check_output_dir(out, "--out", marker="campaign.yaml")
+    check_output_dir(out, "--out", "campaign", **campaign_folder_check(campaign.name))
     if args.dry_run:
         specs = plan_trials(campaign)
         workers = args.workers or default_workers(campaign.threads_per_trial)
@@ -61,6 +65,7 @@ def _run(args: argparse.Namespace) -> int:
         ray_address=args.ray,
         progress=not args.quiet,
         retry_failed=args.retry_failed,
+        campaign_file=args.file,
     )
     print(summary.describe())
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a second stop during the report just ends it
@@ -68,7 +73,7 @@ def _run(args: argparse.Namespace) -> int:
         try:
             from primpc_drake.experiments.report import write_report
 
-            md, page = write_report(out)
+            md, page = write_report(out, warn=_warn)
             print(f"report: {md} and {page}")
         except Exception as exc:  # noqa: BLE001 -- the trials are safe; the report can be redone
             print(
@@ -93,7 +98,7 @@ def _run(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from primpc_drake.experiments.report import write_report
 
-    md, page = write_report(args.dir, args.campaign)
+    md, page = write_report(args.dir, args.campaign, warn=_warn)
     print(f"wrote {md} and {page}")
     return 0
 

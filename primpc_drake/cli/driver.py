@@ -54,8 +54,34 @@ def _load_yaml(args: argparse.Namespace, schema: type):
     return load_config(schema, filename=args.config) if args.config else schema()
 
 
+def check_address_flags(args: argparse.Namespace) -> None:
+    """Every address-like flag given, by ``hardware.addresses``, naming the flag (before any
+    config is built or any socket opened)."""
+    from primpc_drake.hardware import addresses
+
+    if getattr(args, "lcm_url", None) is not None:
+        addresses.parse_lcm_url(args.lcm_url, "--lcm-url")
+    if getattr(args, "can_port", None) is not None:
+        addresses.check_port(args.can_port, "--can-port")
+        # The emulated rig puts its LCM 1000 ports above the bus (hardware_run, fault_table).
+        if args.can_port > 65535 - _LCM_PORT_OFFSET:
+            raise ValueError(
+                f"--can-port must be <= {65535 - _LCM_PORT_OFFSET} (the LCM port above it), got {args.can_port}"
+            )
+    if getattr(args, "port", None) is not None:
+        addresses.check_port(args.port, "--port")
+    if getattr(args, "multicast_group", None):  # "": unicast
+        addresses.check_multicast_group(args.multicast_group, "--multicast-group")
+    if getattr(args, "fci_ip", None) is not None:
+        addresses.check_host(args.fci_ip, "--fci-ip")
+
+
+_LCM_PORT_OFFSET = 1000
+
+
 def _common_overrides(args: argparse.Namespace, config):
     """The flags given on the command line replace the config's values (None: not given)."""
+    check_address_flags(args)
     given = {
         "lcm_url": getattr(args, "lcm_url", None),
         "duration_s": args.seconds,
@@ -68,6 +94,7 @@ def _common_overrides(args: argparse.Namespace, config):
 def allegro_config_from_args(args: argparse.Namespace):
     from primpc_drake.hardware.allegro_config import CanBusConfig
     from primpc_drake.hardware.allegro_lcm_driver import AllegroLcmDriverConfig
+    from primpc_drake.hardware.allegro_limits import JITTER_WINDOW_MAX
     from primpc_drake.hardware.emulator_process import EMULATOR_PORT, emulator_bus
 
     config = _common_overrides(args, _load_yaml(args, AllegroLcmDriverConfig))
@@ -90,6 +117,7 @@ def allegro_config_from_args(args: argparse.Namespace):
     # Keep every period of the run for the jitter percentiles (333 Hz).
     seconds = config.duration_s
     window = max(driver.jitter_window, int(400 * seconds) + 1) if seconds > 0 else 1 << 18
+    window = min(window, JITTER_WINDOW_MAX)  # a very long run keeps the newest periods
     driver = dataclasses.replace(driver, bus=bus, safety=safety, jitter_window=window)
     return dataclasses.replace(config, driver=driver)
 
@@ -175,11 +203,13 @@ def _emulator(args: argparse.Namespace) -> int:
     from primpc_drake.hardware.emulator_process import (
         EMULATOR_READY,
         EmulatorProcessConfig,
+        claimed_bus,
         emulator_bus,
         run_emulator_process,
     )
 
     _check_json(args)
+    check_address_flags(args)
     config = EmulatorProcessConfig(
         bus=emulator_bus(args.can_port),
         faults=list(args.fault),
@@ -189,13 +219,15 @@ def _emulator(args: argparse.Namespace) -> int:
     )
     stop = threading.Event()
     install_stop_signals(lambda *_: stop.set())
-    print(
-        f"allegro emulator on CAN udp_multicast:{config.bus.channel} port {args.can_port}"
-        + (f", faults {', '.join(config.faults)}" if config.faults else ""),
-        file=sys.stderr,
-        flush=True,
-    )
-    report = run_emulator_process(config, stop, on_ready=lambda _: print(EMULATOR_READY, file=sys.stderr, flush=True))
+    with claimed_bus(config):  # a second emulator on this port stops here
+        print(
+            f"allegro emulator on CAN udp_multicast:{config.bus.channel} port {args.can_port}"
+            + (f", faults {', '.join(config.faults)}" if config.faults else ""),
+            file=sys.stderr,
+            flush=True,
+        )
+        ready = lambda _: print(EMULATOR_READY, file=sys.stderr, flush=True)  # noqa: E731
+        report = run_emulator_process(config, stop, on_ready=ready)
     _ignore_stop_signals()
     print(
         f"allegro emulator: {report['ticks']} ticks, {report['torque_frames_received']} torque frames, "
@@ -211,6 +243,7 @@ def _franka(args: argparse.Namespace) -> int:
     from primpc_drake.hardware.franka_lcm_driver import FrankaLcmDriver, FrankaLcmDriverConfig, make_backend
 
     _check_json(args)
+    check_address_flags(args)
     config = FrankaLcmDriverConfig(
         backend=args.backend, fci_ip=args.fci_ip, lcm_url=args.lcm_url, duration_s=args.seconds
     )

@@ -18,7 +18,7 @@ import pathlib
 import sys
 
 from primpc_drake.cli.run_arguments import add_run_arguments, apply_run_arguments
-from primpc_drake.sim.hardware_run import format_report, run_hardware
+from primpc_drake.sim.hardware_run import EXIT_CODES, format_report, run_hardware
 from primpc_drake.sim.live_meshcat import add_meshcat_arguments, live_meshcat_from_args
 
 # The emulator shares this process (and its GIL) with the driver thread, the planner
@@ -53,6 +53,10 @@ def _hardware(args: argparse.Namespace) -> int:
 
     if args.json is not None:  # before the hand is driven: a run's metrics must have somewhere to go
         check_output_file(args.json, "--json")
+    if args.lcm_url is not None:
+        from primpc_drake.hardware.addresses import parse_lcm_url
+
+        parse_lcm_url(args.lcm_url, "--lcm-url")
     if not (isinstance(args.rt_priority, int) and 0 <= args.rt_priority <= 99):
         raise ValueError(f"--rt-priority must be 0..99, got {args.rt_priority}")
     if not args.in_process and (args.meshcat or args.meshcat_port is not None):
@@ -68,9 +72,14 @@ def _hardware(args: argparse.Namespace) -> int:
             parse_fault(fault)
     config = _config_from_args(args)
     if not args.in_process:
-        from primpc_drake.sim.hardware_run import format_process_report, run_hardware_processes
+        from primpc_drake.sim.hardware_run import (
+            check_driver_block_reaches_driver,
+            format_process_report,
+            run_hardware_processes,
+        )
 
         if not args.emulate:
+            check_driver_block_reaches_driver(config)
             print(
                 f"controller on LCM {args.lcm_url or 'udpm://239.255.76.67:7667?ttl=0'}: expects `primpc driver "
                 f"allegro` running (object pose: {config.object_pose.source})",
@@ -81,7 +90,7 @@ def _hardware(args: argparse.Namespace) -> int:
         )
         print(format_process_report(result.metrics))
         _write_metrics(args.json, result.metrics)
-        return {"completed": 0, "stopped": 0, "faulted": 1, "interrupted": 130}[result.status]
+        return EXIT_CODES[result.status]
     if not args.emulate:
         print(
             f"driving the hand on CAN {config.driver.bus.interface}:{config.driver.bus.channel} "
@@ -91,7 +100,7 @@ def _hardware(args: argparse.Namespace) -> int:
     result = run_hardware(config, emulate=args.emulate, meshcat=live_meshcat_from_args(args))
     print(format_report(result.metrics, args.emulate))
     _write_metrics(args.json, result.metrics)
-    return {"completed": 0, "stopped": 0, "faulted": 1, "interrupted": 130}[result.status]
+    return EXIT_CODES[result.status]
 
 
 def _write_metrics(json_path, metrics: dict) -> None:

@@ -38,6 +38,7 @@ def _sim(args: argparse.Namespace) -> int:
     from primpc_drake.core.paths import check_output_dir
     from primpc_drake.sim.live_meshcat import live_meshcat_from_args
     from primpc_drake.sim.run import run_simulation
+    from primpc_drake.sim.run_folder import RUN_FOLDER_ENTRIES
 
     config = _config_from_args(args)
     out = (
@@ -45,21 +46,21 @@ def _sim(args: argparse.Namespace) -> int:
         if args.out is not None
         else pathlib.Path("runs") / (f"{config.task}-{datetime.datetime.now().strftime('%Y%m%d-%H%M%S')}")
     )
-    check_output_dir(out, "--out", marker="config.yaml")
+    check_output_dir(out, "--out", "run", entries=RUN_FOLDER_ENTRIES)  # a folder of the user's files is refused
     meshcat = live_meshcat_from_args(args)
     result = run_simulation(config, out, progress=not args.quiet, meshcat=meshcat)
-    metrics = result.metrics
-    obj = metrics.get("object", {})
-    planner = metrics.get("planner", {})
-    print(
-        f"{result.status}: simulated {result.simulated_s:.3f} s in {result.wall_s:.2f} s "
-        f"(real-time factor {metrics.get('real_time_factor') or 0:.3f}); "
-        f"{planner.get('plan_updates', 0)} plan updates; "
-        f"object drift {1e3 * obj.get('final_position_error_m', 0):.1f} mm, "
-        f"twist {obj.get('final_twist_deg', 0):.1f} deg, dropped {obj.get('dropped')}"
-    )
+    print(_summary(result, config.task))
     print(f"run folder: {result.out_dir}")
     return 130 if result.status == "interrupted" else 0
+
+
+def _summary(result, task: str) -> str:
+    """The line a run ends with: how it went, in the task's own terms (``TaskEntry.summary``)."""
+    from primpc_drake.sim.metrics import run_summary
+    from primpc_drake.tasks.registry import get_task
+
+    metrics = {**result.metrics, "status": result.status, "simulated_s": result.simulated_s, "wall_s": result.wall_s}
+    return run_summary(metrics, get_task(task).summary)
 
 
 def _diagram(args: argparse.Namespace) -> int:

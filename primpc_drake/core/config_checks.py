@@ -145,3 +145,95 @@ def one_of(owner: object, name: str, choices: tuple[str, ...]) -> None:
     value = getattr(owner, name)
     if value not in choices:
         raise ValueError(f"{type(owner).__name__}.{name} must be one of {list(choices)}, got {value!r}")
+
+
+# -- time: every period, rate and duration of a run ------------------------------------
+# What keeps a run finite and interruptible. Drake's simulator runs a run's periodic
+# events without returning to Python between them, so a period far below any real
+# loop's never ends a chunk (nor notices Ctrl-C).
+MIN_PERIOD_S = 1e-4  # 0.1 ms (10 kHz): faster than any loop here (the hand's CAN period is 3 ms, the Franka's 1 ms)
+MAX_PERIOD_S = 1.0  # a loop slower than 1 Hz sees nothing of a grasp (a dropped object falls 4.9 m in 1 s)
+MIN_TIMESTEP_S = 1e-4  # a MuJoCo step: 0.1 ms is already 20x the cost of the scenes' 2 ms
+MAX_TIMESTEP_S = 0.05  # 50 ms: the finger contacts (mm, ms) are lost beyond it (``primpc bench twin --timestep-ms``)
+MAX_RUN_DURATION_S = 3600.0  # an hour: far beyond any experiment here (campaign trials run minutes)
+MAX_LOG_ROWS = 2_000_000  # a signal's rows, held in memory until the run ends (the 46-column state: 0.7 GB)
+
+
+def _in_range(owner: object, name: str, low: float, high: float, unit: str, why: str) -> None:
+    value = _number(owner, name)
+    if not low <= value <= high:
+        raise ValueError(
+            f"{type(owner).__name__}.{name} must be in [{low:g}, {high:g}] {unit} ({why}), got {getattr(owner, name)!r}"
+        )
+
+
+def period(owner: object, *names: str) -> None:
+    """Each named field is a loop period in [MIN_PERIOD_S, MAX_PERIOD_S] seconds."""
+    for name in names:
+        _in_range(owner, name, MIN_PERIOD_S, MAX_PERIOD_S, "s", "a loop period: 0.1 ms to 1 s")
+
+
+def timestep(owner: object, *names: str) -> None:
+    """Each named field is a MuJoCo timestep in [MIN_TIMESTEP_S, MAX_TIMESTEP_S] seconds."""
+    for name in names:
+        _in_range(owner, name, MIN_TIMESTEP_S, MAX_TIMESTEP_S, "s", "a physics step: 0.1 ms to 50 ms")
+
+
+def rate(owner: object, *names: str) -> None:
+    """Each named field is a loop rate in Hz, the inverse of a :func:`period`."""
+    for name in names:
+        _in_range(owner, name, 1.0 / MAX_PERIOD_S, 1.0 / MIN_PERIOD_S, "Hz", "a loop rate: 1 Hz to 10 kHz")
+
+
+def run_duration(owner: object, *names: str) -> None:
+    """Each named field is a run's duration in (0, MAX_RUN_DURATION_S] seconds."""
+    for name in names:
+        positive(owner, name)
+        _in_range(owner, name, 0.0, MAX_RUN_DURATION_S, "s", "a run of at most an hour")
+
+
+def delay(owner: object, *names: str) -> None:
+    """Each named field is a delay (a latency, a phase offset) in [0, MAX_PERIOD_S] seconds."""
+    for name in names:
+        _in_range(owner, name, 0.0, MAX_PERIOD_S, "s", "a delay of a loop: 0 to 1 s")
+
+
+def _timing_rule(name: str):
+    """The bound a field's name (units in the names) gives it, or None."""
+    if name in ("latency_s", "offset_s") or name.endswith(("_latency_s", "_offset_s")):
+        return delay
+    if name == "timestep_s" or name.endswith("_timestep_s"):
+        return timestep
+    if name == "period_s" or name.endswith("_period_s"):
+        return period
+    if name.endswith("_hz"):
+        return rate
+    return None
+
+
+def check_timing(config: object, path: str = "") -> None:
+    """Every period (``*period_s``), MuJoCo timestep (``timestep_s``), rate (``*_hz``) and
+    delay (``*latency_s``, ``*offset_s``) anywhere in the config tree ``config`` within its
+    bound (:func:`period`, :func:`timestep`, :func:`rate`, :func:`delay`), found by the
+    field's name: one rule for every loop
+    of a run, its configs' own ``check`` adding what is particular to them. Null fields
+    (unset options) are skipped. Errors name the field's dotted path."""
+    if not dataclasses.is_dataclass(config) or isinstance(config, type):
+        return
+    for field in dataclasses.fields(config):
+        value = getattr(config, field.name)
+        here = f"{path}.{field.name}" if path else field.name
+        rule = _timing_rule(field.name)
+        if rule is not None and value is not None and not dataclasses.is_dataclass(value):
+            try:
+                rule(config, field.name)
+            except ValueError as exc:
+                raise ValueError(f"{path}: {exc}" if path else str(exc)) from None
+        elif isinstance(value, list | tuple):
+            for i, item in enumerate(value):
+                check_timing(item, f"{here}[{i}]")
+        elif isinstance(value, dict):
+            for key, item in value.items():
+                check_timing(item, f"{here}.{key}")
+        else:
+            check_timing(value, here)

@@ -55,7 +55,8 @@ class PlantConfig(checks.Config):
     arm_impedance: CartesianImpedanceConfig = dataclasses.field(default_factory=CartesianImpedanceConfig)
 
     def check(self) -> None:
-        checks.positive(self, "timestep_s", "friction_scale", "mass_scale")
+        checks.timestep(self, "timestep_s")
+        checks.positive(self, "friction_scale", "mass_scale")
         checks.integer(self, "solver_iterations", 0)
         checks.one_of(self, "arm", ("impedance", "mocap_weld"))
 
@@ -117,7 +118,8 @@ class TwinConfig(checks.Config):
     ensemble: TwinEnsembleConfig = dataclasses.field(default_factory=TwinEnsembleConfig)
 
     def check(self) -> None:
-        checks.positive(self, "timestep_s", "mass_scale", "impratio")
+        checks.timestep(self, "timestep_s")
+        checks.positive(self, "mass_scale", "impratio")
         if self.friction_scale is not None:
             checks.positive(self, "friction_scale")
         checks.integer(self, "solver_iterations", 0)
@@ -151,12 +153,17 @@ class PlannerSettings(checks.Config):
     def check(self) -> None:
         checks.one_of(self, "interpolation", tuple(i.value for i in Interpolation))
         checks.positive(self, "horizon_s", "failure_cost")
+        if self.horizon_s > MAX_HORIZON_S:
+            raise ValueError(
+                f"PlannerSettings.horizon_s must be <= {MAX_HORIZON_S:g} s (every rollout simulates it; "
+                f"the tasks plan 0.5 s), got {self.horizon_s!r}"
+            )
         # Upper bounds: beyond them an update would not fit in memory or in a lifetime.
         checks.integer(self, "num_knots", 1, 100)
         checks.integer(self, "num_samples", 2, 100_000)
         checks.integer(self, "iterations", 1, 100)
         checks.integer(self, "nthread", 0, 256)
-        checks.integer(self, "chunk_steps", 0)
+        checks.integer(self, "chunk_steps", 0, 100_000)
         if type(self.optimizer) not in OPTIMIZERS:
             raise ValueError(
                 f"PlannerSettings.optimizer must be one of {[c.__name__ for c in OPTIMIZERS]}, got {self.optimizer!r}"
@@ -197,7 +204,12 @@ class LoggingConfig(checks.Config):
     replay_fps: float = 30.0
 
     def check(self) -> None:
-        checks.positive(self, "period_s", "replay_fps")
+        checks.period(self, "period_s")
+        if not (isinstance(self.replay_fps, int | float) and 1.0 <= self.replay_fps <= MAX_REPLAY_FPS):
+            raise ValueError(
+                f"LoggingConfig.replay_fps must be in [1, {MAX_REPLAY_FPS:g}] frames/s (faster draws frames "
+                f"no screen shows), got {self.replay_fps!r}"
+            )
 
 
 @dataclasses.dataclass
@@ -217,12 +229,13 @@ class RunConfig(checks.Config):
     controller: ControllerConfig = dataclasses.field(default_factory=ControllerConfig)
 
     def check(self) -> None:
-        checks.positive(self, "duration_s")
+        checks.run_duration(self, "duration_s")
         checks.integer(self, "seed", 0)
         check_task_name(self, "task")
         check_task_options_values(self)
         if self.duration_s < MIN_DURATION_S:
             raise ValueError(f"{type(self).__name__}.duration_s must be >= {MIN_DURATION_S} s, got {self.duration_s!r}")
+        checks.check_timing(self)  # every loop of the run, in this config's own parts and its subclass's
 
 
 @dataclasses.dataclass
@@ -233,7 +246,30 @@ class SimulationConfig(RunConfig):
     plant: PlantConfig = dataclasses.field(default_factory=PlantConfig)
     logging: LoggingConfig = dataclasses.field(default_factory=LoggingConfig)
 
+    def check(self) -> None:
+        super().check()
+        # Each logger keeps its rows in memory until the run ends: bound them.
+        for label, period_s in logged_periods(self).items():
+            if self.duration_s / period_s > checks.MAX_LOG_ROWS:
+                raise ValueError(
+                    f"SimulationConfig: {self.duration_s:g} s at a {label} of {period_s:g} s logs more than "
+                    f"{checks.MAX_LOG_ROWS} rows (held in memory until the run ends); shorten the run or the rate"
+                )
 
+
+def logged_periods(config: SimulationConfig) -> dict[str, float]:
+    """The sample period of each logged signal, by the field that sets it."""
+    controller = config.controller
+    return {
+        "logging.period_s": config.logging.period_s,
+        "controller.source.period_s": controller.source.period_s,
+        "controller.estimator.period_s": controller.estimator.period_s,
+        "plant.sensors.mocap_period_s": config.plant.sensors.mocap_period_s,
+    }
+
+
+MAX_HORIZON_S = 5.0  # 500 twin steps per rollout at the 10 ms twin, 10x the tasks' horizon
+MAX_REPLAY_FPS = 1000.0  # beyond a screen's refresh (60-240 Hz) and the log's own 100 rows/s
 MIN_DURATION_S = 0.001  # shorter runs hold no planner update, no log row: nothing to show
 
 

@@ -206,6 +206,11 @@ def plant_scene_model(entry: TaskEntry, config: SimulationConfig) -> tuple[mujoc
         return scene_model(entry, config, part), None
     from primpc_drake.models.arm_hand_task_scene import panda_impedance
 
+    if part.timestep_s not in (PlantConfig.timestep_s, part.arm_impedance.period_s):  # never silently ignored
+        raise ValueError(
+            f"plant.timestep_s={part.timestep_s!r}: this plant steps at plant.arm_impedance.period_s "
+            f"({part.arm_impedance.period_s} s, the Franka's control rate); set that one, or plant.arm: mocap_weld"
+        )
     arm_entry = dataclasses.replace(entry, build_scene=entry.build_arm_plant)
     model = scene_model(arm_entry, config, dataclasses.replace(part, timestep_s=part.arm_impedance.period_s))
     return model, panda_impedance(model, part.arm_impedance)

@@ -68,6 +68,7 @@ class ConditionSummary:
     median_heading_rmse_deg: float | None
     median_hold_error_deg: float | None
     simulated_s: float
+    skipped: int = 0  # trial folders that are not this campaign's trial (outcomes.load_trial_rows)
 
 
 def summarize(name: str, label: str, rows: Sequence[TrialRow]) -> ConditionSummary:
@@ -111,6 +112,7 @@ def summarize(name: str, label: str, rows: Sequence[TrialRow]) -> ConditionSumma
         median_heading_rmse_deg=_median(rmse),
         median_hold_error_deg=_median(hold),
         simulated_s=sum(r.simulated_s or 0.0 for r in ok),
+        skipped=status["skipped"],
     )
 
 

@@ -33,7 +33,8 @@ import json
 import math
 import pathlib
 
-from primpc_drake.experiments.trial_exec import TRIAL_RECORD
+from primpc_drake.core.folders import MARKER_FILE, read_marker
+from primpc_drake.experiments.trial_exec import TRIAL_RECORD, file_sha256
 
 HEADING_TRACE_KEYS = ("heading_time_s", "heading_desired_deg", "heading_measured_deg")
 # A grasp lift held this long (the planner's horizon) is no throw: staying 5 cm up for
@@ -47,7 +48,7 @@ class TrialRow:
 
     condition: str
     index: int
-    status: str  # completed | failed | not_run | interrupted | pending
+    status: str  # completed | failed | error | not_run | interrupted | pending | skipped (failure: why)
     task: str = ""
     seed: int | None = None
     num_samples: int | None = None
@@ -103,6 +104,10 @@ def _integer(value) -> int | None:
     return None if number is None else int(number)
 
 
+def _mapping(value) -> dict:
+    return value if isinstance(value, dict) else {}
+
+
 def _flag(value) -> bool | None:
     return value if isinstance(value, bool) else None
 
@@ -133,14 +138,12 @@ def trial_row(record: dict, metrics: dict | None) -> TrialRow:
         task=str(record.get("task", "")),
         seed=_integer(record.get("seed")),
         num_samples=_integer(record.get("num_samples")),
-        failure=failure.get("message") if isinstance(failure, dict) else None,
+        failure=str(failure.get("message")) if isinstance(failure, dict) else None,
         wall_s=_number(record.get("wall_s")),
     )
     if metrics is None or base["status"] != "completed":
         return TrialRow(**base)
-    task = metrics.get("task_metrics") or {}
-    obj = metrics.get("object") or {}
-    planner = metrics.get("planner") or {}
+    task, obj, planner = (_mapping(metrics.get(key)) for key in ("task_metrics", "object", "planner"))
     simulated = _number(metrics.get("simulated_s"))
     dropped = _flag(obj.get("dropped"))
     drops = _integer(task.get("drops"))
@@ -206,33 +209,85 @@ def _read_json(path: pathlib.Path) -> dict | None:
     return value if isinstance(value, dict) else None
 
 
-def load_trial_rows(out_dir: str | pathlib.Path, plan: list[dict]) -> list[TrialRow]:
-    """A row for every planned trial of a campaign folder (``pending`` if it has no record)."""
+def _pending_row(spec: dict, status: str = "pending", reason: str | None = None) -> TrialRow:
+    return TrialRow(
+        condition=spec["condition"],
+        index=int(spec["index"]),
+        status=status,
+        task=str(spec.get("task", "")),
+        seed=_integer(spec.get("seed")),
+        num_samples=_integer(spec.get("num_samples")),
+        failure=reason,
+    )
+
+
+# metrics.json keys that name the run; where a metrics.json states one, it is the record's
+_RUN_IDENTITY = (("task", "task"), ("seed", "seed"), ("num_samples", "num_samples"), ("requested_s", "duration_s"))
+
+
+def _skip_reason(folder: pathlib.Path, spec: dict, campaign: str | None) -> tuple[str | None, dict | None]:
+    """(why the trial folder does not count as trial ``spec`` of ``campaign``, or None; its
+    record). A folder without a record is a trial not finished yet (no reason)."""
+    path = folder / TRIAL_RECORD
+    if not path.exists():
+        return None, None
+    where = f"{spec['condition']}/trial_{int(spec['index']):03d}"
+    try:
+        marker = read_marker(folder)
+    except ValueError:
+        return f"its folder marker {MARKER_FILE} is damaged", None
+    if marker is not None and (marker.get("kind") != "trial" or (campaign and marker.get("campaign") != campaign)):
+        return f"the folder is marked as {marker.get('kind')} of campaign {marker.get('campaign')!r}", None
+    record = _read_json(path)
+    if record is None:
+        return "trial.json is damaged (not a JSON object)", None
+    if campaign is not None and "campaign" in record and record["campaign"] != campaign:
+        return f"trial.json is of campaign {record['campaign']!r}", None
+    if record.get("condition") != spec["condition"] or record.get("index") != spec["index"]:
+        return f"trial.json is of trial {record.get('condition')!r} {record.get('index')!r}, not {where}", None
+    if record.get("config_hash") != spec.get("config_hash"):
+        return "trial.json ran another config than planned (campaign changed since; 'campaign run' reruns it)", None
+    if record.get("status") not in TRIAL_STATUSES:
+        return f"trial.json has no known status (got {record.get('status')!r})", None
+    if record["status"] != "completed":
+        return None, record
+    metrics = _read_json(folder / "metrics.json")
+    if metrics is None:
+        return "metrics.json of the completed trial is missing or damaged", None
+    digest = record.get("metrics_sha256")
+    if digest is not None and file_sha256(folder / "metrics.json") != digest:
+        return "metrics.json was changed after the trial ended (another run written into its folder?)", None
+    for key, record_key in _RUN_IDENTITY:
+        if key in metrics and record_key in record and metrics[key] != record[record_key]:
+            return (
+                f"metrics.json is of another run ({key} {metrics[key]!r}, the trial's is {record[record_key]!r})",
+                None,
+            )
+    return None, record
+
+
+def load_trial_rows(out_dir: str | pathlib.Path, plan: list[dict], campaign: str | None = None) -> list[TrialRow]:
+    """A row for every planned trial of a campaign folder: ``pending`` if it has no record,
+    ``skipped`` (``failure``: why) when its folder is not that trial of ``campaign`` as
+    planned (another campaign's or config's record, a damaged file, metrics of another run)."""
     out = pathlib.Path(out_dir)
     rows = []
     for spec in plan:
         folder = out / spec["condition"] / f"trial_{int(spec['index']):03d}"
-        record = _read_json(folder / TRIAL_RECORD)
-        if record is None or record.get("config_hash") != spec.get("config_hash"):
-            rows.append(
-                TrialRow(
-                    condition=spec["condition"],
-                    index=int(spec["index"]),
-                    status="pending",
-                    task=spec.get("task", ""),
-                    seed=spec.get("seed"),
-                    num_samples=spec.get("num_samples"),
-                )
-            )
-            continue
-        rows.append(trial_row(record, _read_json(folder / "metrics.json")))
+        reason, record = _skip_reason(folder, spec, campaign)
+        if reason is not None:
+            rows.append(_pending_row(spec, "skipped", reason))
+        elif record is None:
+            rows.append(_pending_row(spec))
+        else:
+            rows.append(trial_row(record, _read_json(folder / "metrics.json")))
     return rows
 
 
 def heading_trace(out_dir: str | pathlib.Path, row: TrialRow) -> dict[str, list[float]] | None:
     """The reorientation heading trace of a trial, if its task logged one."""
     metrics = _read_json(pathlib.Path(out_dir) / row.condition / f"trial_{row.index:03d}" / "metrics.json") or {}
-    task = metrics.get("task_metrics") or {}
+    task = _mapping(metrics.get("task_metrics"))
     if all(isinstance(task.get(k), list) and task.get(k) for k in HEADING_TRACE_KEYS):
         return {k: task[k] for k in HEADING_TRACE_KEYS}
     return None

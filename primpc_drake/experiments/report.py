@@ -15,10 +15,11 @@ import dataclasses
 import html
 import json
 import pathlib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from primpc_drake.core.folders import KIND_TEXT, MARKER_FILE, read_marker
 from primpc_drake.core.paths import read_text_file
 from primpc_drake.experiments import figures
 from primpc_drake.experiments.aggregate import (
@@ -57,36 +58,87 @@ def _placement_text(campaign) -> str:
     return f"Placements vary within a {2e2 * campaign.placement_radius_m:.1f} cm disc{where}. "
 
 
+def _plan_error(plan_path: pathlib.Path, message: str) -> ValueError:
+    return ValueError(f"trial plan {plan_path} {message}; rerun 'primpc campaign run' on the folder's campaign")
+
+
+def _read_plan(plan_path: pathlib.Path, campaign: CampaignConfig, campaign_path: pathlib.Path) -> list[dict]:
+    """``plan.json``, checked against the trials planned from ``campaign.yaml``: the same
+    campaign, conditions, trial indices, seeds, tasks, budgets and durations (the config
+    hashes are the plan's: what ran, with the code of the day)."""
+    from primpc_drake.experiments.trials import plan_trials
+
+    expected = {(s.condition, s.index): s.as_dict() for s in plan_trials(campaign)}
+    if not plan_path.is_file():
+        return list(expected.values())
+    try:
+        plan = json.loads(read_text_file(plan_path, "trial plan"))
+    except json.JSONDecodeError as exc:
+        raise _plan_error(plan_path, f"is not JSON ({exc})") from None
+    if not isinstance(plan, list) or not all(
+        isinstance(s, dict)
+        and isinstance(s.get("condition"), str)
+        and isinstance(s.get("index"), int)
+        and not isinstance(s.get("index"), bool)
+        and isinstance(s.get("config_hash"), str)
+        for s in plan
+    ):
+        raise _plan_error(plan_path, "is not a list of trials (condition, index, config_hash)")
+    names = {s.get("campaign") for s in plan} - {None}
+    if names and names != {campaign.name}:
+        raise _plan_error(
+            plan_path,
+            f"is of campaign {sorted(names)[0]!r}, but {campaign_path} is campaign {campaign.name!r} "
+            "(another campaign's file copied in?)",
+        )
+    given = {(s["condition"], s["index"]): s for s in plan}
+    if len(given) != len(plan) or set(given) != set(expected):
+        missing, extra = sorted(set(expected) - set(given)), sorted(set(given) - set(expected))
+        raise _plan_error(
+            plan_path,
+            f"does not hold the trials of {campaign_path} (missing {missing[:3]}, not planned {extra[:3]})",
+        )
+    for key, spec in expected.items():
+        for field in ("seed", "task", "num_samples", "duration_s"):
+            if field in given[key] and given[key][field] != spec[field]:
+                raise _plan_error(
+                    plan_path,
+                    f"gives {key[0]} trial {key[1]} {field} {given[key][field]!r}, but {campaign_path} plans "
+                    f"{spec[field]!r} (another campaign's file copied in?)",
+                )
+    return [{**expected[(s["condition"], s["index"])], "config_hash": s["config_hash"]} for s in plan]
+
+
 def load_campaign_folder(
     out_dir: str | pathlib.Path,
     campaign_file: str | pathlib.Path | None = None,
 ) -> tuple[CampaignConfig, list[dict], list[TrialRow]]:
-    """The campaign, its trial plan and a row per planned trial, from a campaign folder.
+    """The campaign, its trial plan and a row per planned trial, from a campaign folder,
+    checked: its marker (when it has one, ``core.folders``) of this campaign, ``plan.json``
+    that of its ``campaign.yaml``, and each trial folder that trial (``outcomes.
+    load_trial_rows``: others are ``skipped``, saying why). One-line errors name the file.
 
     ``campaign_file``: report with this campaign YAML's labels, ``paper`` texts and
     experiments instead of the folder's copy (the trials stay the folder's); it must
     declare exactly the folder's conditions.
     """
     out = pathlib.Path(out_dir)
+    if not out.is_dir():
+        raise ValueError(f"campaign folder {out} {'does not exist' if not out.exists() else 'is not a folder'}")
     path = out / CAMPAIGN_FILE
+    marker = read_marker(out)
+    if marker is not None and marker["kind"] != "campaign":
+        raise ValueError(f"{out} is {KIND_TEXT[marker['kind']]} ({MARKER_FILE}), not a campaign folder")
     if not path.is_file():
         raise ValueError(f"{out} is not a campaign folder: no {CAMPAIGN_FILE} (made by 'primpc campaign run')")
     campaign = campaign_from_text(read_text_file(path, "campaign file"), str(path))
-    plan_path = out / PLAN_FILE
-    if plan_path.is_file():
-        try:
-            plan = json.loads(read_text_file(plan_path, "trial plan"))
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"trial plan {plan_path} is not JSON ({exc}); rerun 'primpc campaign run'") from None
-        if not isinstance(plan, list) or not all(
-            isinstance(s, dict) and isinstance(s.get("condition"), str) and isinstance(s.get("index"), int)
-            for s in plan
-        ):
-            raise ValueError(f"trial plan {plan_path} is not a list of trials; rerun 'primpc campaign run'")
-    else:
-        from primpc_drake.experiments.trials import plan_trials
-
-        plan = [s.as_dict() for s in plan_trials(campaign)]
+    if marker is not None and marker.get("campaign") != campaign.name:
+        raise ValueError(
+            f"campaign file {path} is campaign {campaign.name!r}, but {out} is the folder of campaign "
+            f"{marker.get('campaign')!r} ({MARKER_FILE}; another campaign's file copied in?)"
+        )
+    plan = _read_plan(out / PLAN_FILE, campaign, path)
+    rows = load_trial_rows(out, plan, campaign.name)
     if campaign_file is not None:
         from primpc_drake.experiments.config import load_campaign
 
@@ -99,7 +151,18 @@ def load_campaign_folder(
                 f"{sorted(ran - given)}, not run {sorted(given - ran)}"
             )
         campaign = override
-    return campaign, plan, load_trial_rows(out, plan)
+    return campaign, plan, rows
+
+
+def skipped_trials(rows: Sequence[TrialRow]) -> list[tuple[str, list[str]]]:
+    """(reason, trial folders) of every trial folder that was not counted, by reason."""
+    by_reason: dict[str, list[str]] = {}
+    for row in rows:
+        if row.status == "skipped":
+            by_reason.setdefault(row.failure or "not this campaign's trial", []).append(
+                f"{row.condition}/trial_{row.index:03d}"
+            )
+    return list(by_reason.items())
 
 
 def _n_of(campaign: CampaignConfig, condition: ConditionConfig) -> int:
@@ -108,7 +171,8 @@ def _n_of(campaign: CampaignConfig, condition: ConditionConfig) -> int:
 
 def _trials_text(s: ConditionSummary) -> str:
     text = f"{s.completed}/{s.trials}"
-    extra = [f"{v} {k}" for k, v in (("failed", s.failed), ("not run", s.not_run), ("pending", s.pending)) if v]
+    counts = (("failed", s.failed), ("not run", s.not_run), ("pending", s.pending), ("skipped", s.skipped))
+    extra = [f"{v} {k}" for k, v in counts if v]
     return text + (f" ({', '.join(extra)})" if extra else "")
 
 
@@ -383,15 +447,20 @@ def _failure_blocks(campaign: CampaignConfig, rows: Sequence[TrialRow]) -> list[
     ]
 
 
-def build_report(out_dir: str | pathlib.Path, campaign_file: str | pathlib.Path | None = None) -> list[Block]:
+def build_report(
+    out_dir: str | pathlib.Path,
+    campaign_file: str | pathlib.Path | None = None,
+    warn: Callable[[str], None] | None = None,
+) -> list[Block]:
     """The report's blocks (figures are written to ``out_dir/report/figures``);
-    ``campaign_file`` as in :func:`load_campaign_folder`."""
+    ``campaign_file`` as in :func:`load_campaign_folder`; ``warn`` gets one line per
+    reason trial folders were not counted."""
     out = pathlib.Path(out_dir)
     campaign, plan, rows = load_campaign_folder(out, campaign_file)
     figure_dir = out / "report" / "figures"
     status = {
         k: sum(r.status == k for r in rows)
-        for k in ("completed", "failed", "error", "not_run", "pending", "interrupted")
+        for k in ("completed", "failed", "error", "not_run", "pending", "interrupted", "skipped")
     }
     simulated = sum(r.simulated_s or 0.0 for r in rows)
     wall = sum(r.wall_s or 0.0 for r in rows)
@@ -402,7 +471,9 @@ def build_report(out_dir: str | pathlib.Path, campaign_file: str | pathlib.Path 
             "p",
             f"{len(rows)} trials in {len(campaign.conditions)} conditions: {status['completed']} completed, "
             f"{status['failed']} failed, {status['error']} error(s), {status['not_run']} not run, "
-            f"{status['pending'] + status['interrupted']} pending. {simulated:.0f} s simulated in "
+            f"{status['pending'] + status['interrupted']} pending"
+            + (f", {status['skipped']} not counted (see the end)" if status["skipped"] else "")
+            + f". {simulated:.0f} s simulated in "
             f"{wall / 3600:.2f} trial-hours of wall time. {_placement_text(campaign)}Trial k has seed "
             f"{campaign.seed} + k in every condition.",
         ),
@@ -421,6 +492,20 @@ def build_report(out_dir: str | pathlib.Path, campaign_file: str | pathlib.Path 
             ]
             blocks.append(_experiment_table(kind, campaign, entries, {}))
     blocks += _failure_blocks(campaign, rows)
+    skipped = skipped_trials(rows)
+    for reason, folders in skipped if warn is not None else ():
+        shown = ", ".join(folders[:3]) + (f" and {len(folders) - 3} more" if len(folders) > 3 else "")
+        warn(f"{out}: {len(folders)} trial folder(s) not counted: {reason} ({shown})")
+    if skipped:
+        blocks += [
+            ("h2", "Trial folders not counted"),
+            (
+                "p",
+                "These folders do not hold the campaign's trial as planned from its campaign.yaml, so "
+                "nothing of them is counted above.",
+            ),
+            Table(("reason", "trials", "folders"), tuple((r, str(len(f)), ", ".join(f)) for r, f in skipped)),
+        ]
     return blocks
 
 
@@ -483,10 +568,12 @@ def to_html(blocks: Sequence[Block], title: str) -> str:
 def write_report(
     out_dir: str | pathlib.Path,
     campaign_file: str | pathlib.Path | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> tuple[pathlib.Path, pathlib.Path]:
-    """Write ``report/report.md`` and ``report/report.html`` into a campaign folder."""
+    """Write ``report/report.md`` and ``report/report.html`` into a campaign folder;
+    ``warn`` gets one line per reason trial folders were not counted."""
     out = pathlib.Path(out_dir)
-    blocks = build_report(out, campaign_file)
+    blocks = build_report(out, campaign_file, warn)
     report_dir = out / "report"
     report_dir.mkdir(parents=True, exist_ok=True)
     md, page = report_dir / "report.md", report_dir / "report.html"

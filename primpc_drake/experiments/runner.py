@@ -5,6 +5,8 @@ Output folder::
     OUT/campaign.yaml               the campaign as run (what ``campaign report`` reads)
     OUT/plan.json                   every trial: condition, index, seed, placement, cost
     OUT/<condition>/trial_<k>/      the trial's run folder (``primpc sim``) + trial.json, log.txt
+    OUT/.primpc-folder              marks OUT as this campaign's folder (``core.folders``);
+                                    OUT/.primpc.lock is held while a ``campaign run`` writes it
 
 Resuming: a trial whose ``trial.json`` says completed (or failed: no grasp for its
 placement) with the same config hash is not rerun (``trial_exec`` lists the statuses),
@@ -33,8 +35,10 @@ from collections.abc import Callable, Iterator
 
 from pydrake.common.yaml import yaml_dump
 
+from primpc_drake.core.paths import own_output_dir
 from primpc_drake.experiments.config import CampaignConfig
 from primpc_drake.experiments.trial_exec import (
+    check_trial_folder,
     execute_trial,
     needs_run,
     read_trial_record,
@@ -45,7 +49,6 @@ from primpc_drake.experiments.trials import TrialSpec, estimate_campaign, plan_t
 
 CAMPAIGN_FILE = "campaign.yaml"
 PLAN_FILE = "plan.json"
-LOCK_FILE = ".campaign.lock"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -100,30 +103,26 @@ def default_workers(threads_per_trial: int) -> int:
     return max(1, cores // max(1, threads_per_trial))
 
 
-@contextlib.contextmanager
-def _campaign_lock(out: pathlib.Path):
-    """One ``campaign run`` per output folder (two would run the same trials twice)."""
-    path = out / LOCK_FILE
-    for _ in range(2):
-        try:
-            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-            break
-        except FileExistsError:
-            try:
-                pid = int(path.read_text().strip() or 0)
-                os.kill(pid, 0)
-            except (ValueError, ProcessLookupError, PermissionError, OSError):
-                path.unlink(missing_ok=True)  # its owner is gone
-                continue
-            raise RuntimeError(f"{out} is being run by process {pid} (remove {path} if that is wrong)") from None
-    else:
-        raise RuntimeError(f"could not take the lock {path}")
-    os.write(fd, str(os.getpid()).encode())
-    os.close(fd)
+def is_legacy_campaign_folder(path: pathlib.Path, name: str) -> bool:
+    """A campaign folder from before folder markers (the committed ``results/*``): its
+    ``campaign.yaml`` names campaign ``name`` and a ``plan.json`` lies beside it. Such a
+    folder is resumed by that campaign only, and marked as its folder then."""
+    import yaml
+
+    if not ((path / CAMPAIGN_FILE).is_file() and (path / PLAN_FILE).is_file()):
+        return False
     try:
-        yield
-    finally:
-        path.unlink(missing_ok=True)
+        document = yaml.safe_load((path / CAMPAIGN_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError, yaml.YAMLError):
+        return False
+    return isinstance(document, dict) and document.get("name") == name
+
+
+def campaign_folder_check(name: str) -> dict:
+    """Keyword arguments of ``core.paths.check_output_dir`` / ``own_output_dir`` for the
+    folder of campaign ``name``: a new or empty folder, its own marked folder, or its
+    legacy folder."""
+    return {"legacy": lambda path: is_legacy_campaign_folder(path, name), "campaign": name}
 
 
 def _cost(spec: TrialSpec) -> int:
@@ -267,6 +266,8 @@ def _pending(specs: list[TrialSpec], out: pathlib.Path, retry_failed: bool):
 
     known = set(task_names())
     todo, done, not_run = [], [], []
+    for spec in specs:  # first: a folder that is not this campaign's trial stops the run before any trial
+        check_trial_folder(out / spec.folder, spec)
     for spec in specs:
         if not needs_run(read_trial_record(out / spec.folder), spec, retry_failed):
             done.append(spec)
@@ -289,19 +290,24 @@ def run_campaign(
     progress: bool = True,
     retry_failed: bool = False,
     log: Callable[[str], None] | None = None,
+    campaign_file: str | os.PathLike | None = None,
 ) -> CampaignRunSummary:
     """Run the campaign's unfinished trials into ``out_dir``.
 
     ``workers``: trials at once (default ``cores // threads_per_trial``; with Ray, the
     cluster decides). ``ray_address``: run on that Ray cluster (``auto``, ``ray://..``
     or ``local`` to start one here); an already initialised Ray is used as it is.
+    ``out_dir`` must be new, empty or this campaign's folder (``campaign_folder_check``);
+    it is locked while the campaign runs. ``campaign_file``: the file the campaign was
+    read from; when that is the folder's own ``campaign.yaml``, it is not rewritten.
     """
     log = log or (lambda message: print(message, file=sys.stderr))
     out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
-    with _campaign_lock(out):
-        (out / CAMPAIGN_FILE).write_text(yaml_dump(campaign_to_dict(campaign)))
+    with own_output_dir(out, "campaign folder", "campaign", **campaign_folder_check(campaign.name)):
+        own_copy = out / CAMPAIGN_FILE
+        if campaign_file is None or not (own_copy.exists() and os.path.samefile(campaign_file, own_copy)):
+            own_copy.write_text(yaml_dump(campaign_to_dict(campaign)))
         specs = plan_trials(campaign)
         write_json_atomic(out / PLAN_FILE, [s.as_dict() for s in specs])
         todo, done, not_run = _pending(specs, out, retry_failed)

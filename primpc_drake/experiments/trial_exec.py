@@ -26,9 +26,55 @@ import sys
 import time
 import traceback
 
+from primpc_drake.core.folders import write_marker
+from primpc_drake.core.paths import check_folder_ours
 from primpc_drake.experiments.trials import TrialSpec
 
 TRIAL_RECORD = "trial.json"
+TRIAL_LOG = "log.txt"
+
+
+def trial_entries() -> tuple[str, ...]:
+    """Everything a trial folder may hold: a run folder's files, the record and the log."""
+    from primpc_drake.sim.run_folder import RUN_FOLDER_ENTRIES
+
+    return RUN_FOLDER_ENTRIES + (TRIAL_RECORD, TRIAL_LOG)
+
+
+def _legacy_trial_folder(path: pathlib.Path) -> bool:
+    """A trial folder from before folder markers: only a trial's own files in it."""
+    allowed = trial_entries()
+    return all(entry.name in allowed for entry in path.iterdir())
+
+
+def check_trial_folder(trial_dir: str | os.PathLike, spec: TrialSpec) -> None:
+    """``trial_dir`` (if it exists) is this campaign's trial folder and may be emptied:
+    ValueError naming it when it holds anything else (a ``primpc sim`` run, the user's
+    files, another campaign's trial)."""
+    trial_dir = pathlib.Path(trial_dir)
+    if trial_dir.is_symlink() or (trial_dir.exists() and not trial_dir.is_dir()):
+        raise ValueError(f"trial folder {trial_dir} is not a folder; move it out of the campaign folder")
+    if trial_dir.exists():
+        check_folder_ours(
+            trial_dir,
+            "trial folder",
+            "trial",
+            entries=None,  # marked as this campaign's trial: all in it is a (killed) attempt's
+            legacy=_legacy_trial_folder,
+            campaign=spec.campaign,
+        )
+
+
+def fresh_trial_folder(trial_dir: str | os.PathLike, spec: TrialSpec) -> pathlib.Path:
+    """Empty ``trial_dir`` (checked by :func:`check_trial_folder`) and mark it as the trial
+    of ``spec``: leftovers of a killed attempt never mix with this one."""
+    trial_dir = pathlib.Path(trial_dir)
+    check_trial_folder(trial_dir, spec)
+    if trial_dir.exists():
+        shutil.rmtree(trial_dir)
+    trial_dir.mkdir(parents=True)
+    write_marker(trial_dir, "trial", campaign=spec.campaign, condition=spec.condition, index=spec.index)
+    return trial_dir
 
 
 def _now() -> str:
@@ -40,6 +86,16 @@ def write_json_atomic(path: pathlib.Path, data: object) -> None:
     tmp = path.with_name(path.name + f".tmp{os.getpid()}")
     tmp.write_text(json.dumps(data, indent=2, allow_nan=False))
     os.replace(tmp, path)
+
+
+def file_sha256(path: pathlib.Path) -> str | None:
+    """Hex SHA-256 of a file's bytes (None when it cannot be read)."""
+    import hashlib
+
+    try:
+        return hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return None
 
 
 def read_trial_record(trial_dir: pathlib.Path) -> dict | None:
@@ -85,10 +141,7 @@ def not_run_record(spec: TrialSpec, kind: str, message: str) -> dict:
 
 def record_not_run(trial_dir: pathlib.Path, spec: TrialSpec, kind: str, message: str) -> dict:
     """Write a ``not_run`` record (nothing was simulated) into a fresh ``trial_dir``."""
-    trial_dir = pathlib.Path(trial_dir)
-    if trial_dir.exists():
-        shutil.rmtree(trial_dir)
-    trial_dir.mkdir(parents=True)
+    trial_dir = fresh_trial_folder(trial_dir, spec)
     record = not_run_record(spec, kind, message)
     write_json_atomic(trial_dir / TRIAL_RECORD, record)
     return record
@@ -133,10 +186,7 @@ def execute_trial(spec: TrialSpec, trial_dir: str | os.PathLike, capture_output:
     from primpc_drake.diagrams.config import SimulationConfig, config_from_yaml
     from primpc_drake.sim.run import run_simulation
 
-    trial_dir = pathlib.Path(trial_dir)
-    if trial_dir.exists():
-        shutil.rmtree(trial_dir)  # leftovers of a killed attempt must not mix with this one
-    trial_dir.mkdir(parents=True)
+    trial_dir = fresh_trial_folder(trial_dir, spec)
     record = {
         **spec.as_dict(),
         "status": None,
@@ -147,13 +197,17 @@ def execute_trial(spec: TrialSpec, trial_dir: str | os.PathLike, capture_output:
         "started_at": _now(),
     }
     started = time.perf_counter()
-    output = redirect_output(trial_dir / "log.txt") if capture_output else contextlib.nullcontext()
+    output = redirect_output(trial_dir / TRIAL_LOG) if capture_output else contextlib.nullcontext()
     with output:
         try:
             config = config_from_yaml(data=spec.config_yaml, schema=SimulationConfig)
-            result = run_simulation(config, trial_dir, progress=False)
+            result = run_simulation(
+                config, trial_dir, progress=False, folder_kind="trial", extra_entries=(TRIAL_RECORD, TRIAL_LOG)
+            )
             record["sim_status"] = result.status
             record["status"] = "completed" if result.status == "completed" else "interrupted"
+            # What the report checks the folder's metrics against (a run written over them later).
+            record["metrics_sha256"] = file_sha256(trial_dir / "metrics.json")
         except KeyboardInterrupt:
             record["status"] = "interrupted"
         except Exception as exc:  # noqa: BLE001 -- a failed trial is a result, not a crash

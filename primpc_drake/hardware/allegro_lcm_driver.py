@@ -260,6 +260,7 @@ class AllegroLcmDriver:
             "bus": f"{bus.interface}:{bus.channel}",
             "lcm_url": self.config.lcm_url,
             "position_timeout_s": self.config.driver.safety.position_timeout_s,
+            "driver_config": dataclasses.asdict(self.config.driver),  # what this process ran with
             "position_arrival_gap_max_s": stats.position_arrival_gap_max_s,
             "command_period_jitter_s": {
                 "p50": jitter.p50_s,

@@ -23,6 +23,11 @@ Values and where they come from:
   ``primpc_drake/models/actuation.py`` uses for the twin. The later
   allegro_hand_linux_v4 package ships far softer defaults (kp 500..1000, kd 0.01 PWM
   units), too soft to hold a grasp, so they are not used.
+
+Bounds on the driver's settings (``allegro_config``; every path that builds a driver
+config runs them before anything starts), each beside its source below: joint limits
+inside the ranges above, gains and torque within what the hardware can use, watchdogs
+and timeouts within what the 333 Hz loop (``CONTROL_PERIOD_S``) can use.
 """
 
 from __future__ import annotations
@@ -50,6 +55,34 @@ _KP_PWM_PER_RAD = (4000.0,) * 16
 _KD_PWM_S_PER_RAD = (150.0, 200.0, 150.0, 150.0) * 3 + (300.0, 200.0, 200.0, 150.0)
 DEFAULT_KP_NM_PER_RAD = tuple(k / TORQUE_TO_PWM_V4 for k in _KP_PWM_PER_RAD)
 DEFAULT_KD_NMS_PER_RAD = tuple(k / TORQUE_TO_PWM_V4 for k in _KD_PWM_S_PER_RAD)
+
+# -- bounds on the driver's settings -------------------------------------------------------
+
+# v4_spec.hpp / the hand's SET_PERIOD {3, 0, 0}: one position set per 3 ms (333 Hz).
+CONTROL_PERIOD_S = 0.003
+# Gains: at most ten times the SimLab gains_pd.yaml values; at that kp the smallest PWM
+# limit (thumb far joint) saturates at 7 mrad of error, beyond it the PD is bang-bang on
+# encoder noise.
+KP_MAX_NM_PER_RAD = 10.0 * max(DEFAULT_KP_NM_PER_RAD)
+KD_MAX_NMS_PER_RAD = 10.0 * max(DEFAULT_KD_NMS_PER_RAD)
+# The velocity filter runs once per period: a cutoff above Nyquist filters nothing.
+VELOCITY_CUTOFF_MAX_PERIOD_FRACTION = 0.5  # cutoff <= 0.5 / control period
+# Position watchdog: at least two periods (one late set is jitter, not a silent finger),
+# at most 1 s (a hand silent for longer is gone; torque must not run blind that long).
+POSITION_TIMEOUT_MIN_PERIODS = 2.0
+WATCHDOG_MAX_S = 1.0  # also the bound of the command, HAND_INFO and frozen-encoder timeouts
+COMMAND_TIMEOUT_MIN_PERIODS = 1.0  # shorter, every command is stale on arrival
+# Start-up: the hand streams within a few periods of SET_PERIOD; a minute covers a
+# USB adapter's enumeration, and a run waiting longer is hung, not starting.
+STARTUP_TIMEOUT_MAX_S = 60.0
+# HAND_INFO polling: at most once per period (bus load), at least every 0.1 s.
+INFO_REQUEST_PERIOD_MAX_S = 0.1
+# Sends, startup frames and the receive poll happen inside one period: longer, the next
+# torque batch is late.
+SEND_RETRY_MAX_PERIODS = 1.0
+RECV_POLL_MAX_PERIODS = 1.0
+STARTUP_GAP_MAX_S = 0.01  # between startup frames (the source's usleep(100)), x100
+JITTER_WINDOW_MAX = 1 << 24  # periods kept for the jitter percentiles (~14 h at 333 Hz)
 
 assert JOINT_LOWER_RAD.shape == JOINT_UPPER_RAD.shape == PWM_LIMIT.shape == (NUM_JOINTS,)
 

@@ -10,6 +10,7 @@ monotonic clock (the driver process on the same computer reports its fault time 
 same clock), and what reached the bus (PWM limit violations must be 0).
 """
 
+import contextlib
 import dataclasses
 import math
 import threading
@@ -73,8 +74,26 @@ class EmulatorProcessConfig(Config):
             raise ValueError(f"EmulatorProcessConfig.rt_priority must be 0..99, got {self.rt_priority!r}")
 
 
+@contextlib.contextmanager
+def claimed_bus(config: EmulatorProcessConfig):
+    """Hold the emulated bus for this process (``can_buses.claim_emulated_bus``): a second
+    emulator on the same port fails here, before it starts, instead of answering beside
+    the first. Buses that do not cross processes need no claim."""
+    claim = None
+    if config.bus.interface == "udp_multicast":
+        from primpc_drake.hardware.can_buses import claim_emulated_bus
+
+        claim = claim_emulated_bus(config.bus.channel, int(config.bus.extra_kwargs.get("port", EMULATOR_PORT)))
+    try:
+        yield
+    finally:
+        if claim is not None:
+            claim.close()
+
+
 def run_emulator_process(config: EmulatorProcessConfig, stop: threading.Event, on_ready=None) -> dict:
-    """Run the emulated hand until ``stop`` or ``duration_s``; inject the scheduled faults."""
+    """Run the emulated hand until ``stop`` or ``duration_s``; inject the scheduled faults.
+    Call it inside :func:`claimed_bus`."""
     from primpc_drake.hardware.allegro_emulator import AllegroHandEmulator, EmulatorConfig
     from primpc_drake.hardware.allegro_lcm_driver import no_gc_pauses, set_realtime_priority
 

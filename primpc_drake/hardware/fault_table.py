@@ -18,6 +18,7 @@ import math
 import tempfile
 import time
 
+from primpc_drake.hardware.addresses import check_port
 from primpc_drake.hardware.allegro_lcm_driver import ALLEGRO_COMMAND_CHANNEL
 from primpc_drake.hardware.allegro_limits import JOINT_LOWER_RAD, JOINT_UPPER_RAD
 from primpc_drake.hardware.emulator_faults import FAULT_KIND_NAMES
@@ -128,6 +129,13 @@ def measure_fault_table(kinds=None, inject_at_s: float = 1.0, base_port: int = 4
     unknown = [k for k in kinds if k not in FAULT_KIND_NAMES]
     if unknown:
         raise ValueError(f"fault-table: unknown fault kind(s) {unknown}; known: {', '.join(FAULT_KIND_NAMES)}")
+    if not (isinstance(inject_at_s, int | float) and math.isfinite(inject_at_s) and 0 < inject_at_s <= 60):
+        raise ValueError(f"fault-table --at must be in (0, 60] s after the stream starts, got {inject_at_s!r}")
+    # Two tries per kind, two ports each (bus, bus + 1), and each run's LCM 1000 ports above its bus.
+    check_port(base_port, "fault-table --can-port")
+    top = base_port + 4 * len(kinds) + 1000
+    if top > 65535:
+        raise ValueError(f"fault-table --can-port {base_port}: the table uses ports up to {top}, past 65535")
     log_dir = pathlib.Path(log_dir or tempfile.mkdtemp(prefix="primpc-faults-"))
     rows = []
     for i, kind in enumerate(kinds):

@@ -20,10 +20,12 @@ import threading
 import numpy as np
 
 from primpc_drake.core.quaternions import normalize_quat, quat_mul
+from primpc_drake.hardware.addresses import check_host
 from primpc_drake.hardware.arm_backend import PANDA_DOF, ArmBackend
 from primpc_drake.hardware.clock import Clock, monotonic_clock
 from primpc_drake.hardware.driver_status import DriverState, DriverStatus
 
+# Franka Emika Panda datasheet ("Robot and interface specifications"), joint position limits.
 PANDA_LOWER_RAD = (-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973)
 PANDA_UPPER_RAD = (2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973)
 
@@ -52,6 +54,14 @@ class FrankaConfig:
             or np.any(lower + 2 * self.joint_margin_rad >= upper)
         ):
             raise ValueError("FrankaConfig joint limits need 7 entries with lower + 2 margin < upper")
+        if np.any(lower < np.asarray(PANDA_LOWER_RAD) - 1e-9) or np.any(upper > np.asarray(PANDA_UPPER_RAD) + 1e-9):
+            raise ValueError(
+                "FrankaConfig.joint_lower_rad / joint_upper_rad must lie within the Panda's joint range "
+                f"(datasheet: {PANDA_LOWER_RAD} .. {PANDA_UPPER_RAD})"
+            )
+        if not (math.isfinite(self.joint_margin_rad) and self.joint_margin_rad >= 0):
+            raise ValueError(f"FrankaConfig.joint_margin_rad must be finite and >= 0, got {self.joint_margin_rad!r}")
+        check_host(self.fci_ip, "FrankaConfig.fci_ip")
         if np.any(np.asarray(self.workspace_min_m) >= np.asarray(self.workspace_max_m)):
             raise ValueError("FrankaConfig.workspace_min_m must be below workspace_max_m on every axis")
         for name in ("relative_dynamics_factor", "max_joint_step_rad", "max_ee_step_m", "max_ee_step_rad"):

@@ -30,6 +30,7 @@ import time
 import numpy as np
 
 from primpc_drake.core.config_checks import Config
+from primpc_drake.hardware.addresses import check_host
 from primpc_drake.hardware.arm_backend import PANDA_DOF, FakeArmBackend
 from primpc_drake.hardware.driver_status import DriverState
 from primpc_drake.hardware.franka_adapter import FrankaAdapter, FrankaConfig
@@ -56,12 +57,16 @@ class FrankaLcmDriverConfig(Config):
         if self.backend not in BACKENDS:
             raise ValueError(f"FrankaLcmDriverConfig.backend must be one of {list(BACKENDS)}, got {self.backend!r}")
         check_lcm_url(self)
+        check_host(self.fci_ip, "FrankaLcmDriverConfig.fci_ip")
         for name in ("status_period_s", "duration_s"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"FrankaLcmDriverConfig.{name} must be >= 0, got {value!r}")
-        if self.status_period_s <= 0:
-            raise ValueError(f"FrankaLcmDriverConfig.status_period_s must be > 0, got {self.status_period_s!r}")
+        if not 0.001 <= self.status_period_s <= 1.0:  # libfranka's 1 kHz loop .. a status a second
+            raise ValueError(
+                f"FrankaLcmDriverConfig.status_period_s must be in [0.001, 1] s (the arm's 1 kHz loop at most), "
+                f"got {self.status_period_s!r}"
+            )
 
 
 def make_backend(config: FrankaLcmDriverConfig):

@@ -13,12 +13,12 @@ Default URL = Drake's: ``udpm://239.255.76.67:7667?ttl=0`` (ttl 0: this host onl
 
 from __future__ import annotations
 
-import dataclasses
 import select
 import socket
 import struct
-import urllib.parse
 from collections.abc import Callable
+
+from primpc_drake.hardware.addresses import LcmUrl, parse_lcm_url
 
 DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
 _MAGIC_SHORT = 0x4C433032
@@ -26,35 +26,12 @@ _HEADER = struct.Struct(">II")
 MAX_SHORT_MESSAGE_BYTES = 65_499  # lcm_udpm.c: a UDP datagram minus IP/UDP headers
 
 
-@dataclasses.dataclass
-class LcmUrl:
-    group: str
-    port: int
-    ttl: int
-
-
-def parse_lcm_url(url: str) -> LcmUrl:
-    """``udpm://GROUP:PORT?ttl=N`` -> its parts; a one-line error naming the URL otherwise."""
-    parsed = urllib.parse.urlparse(url)
-    if parsed.scheme != "udpm" or not parsed.hostname or parsed.port is None:
-        raise ValueError(f"LCM URL must look like udpm://239.255.76.67:7667?ttl=0, got {url!r}")
-    query = urllib.parse.parse_qs(parsed.query)
-    try:
-        ttl = int(query.get("ttl", ["0"])[0])
-    except ValueError:
-        raise ValueError(f"LCM URL {url!r}: ttl must be an integer") from None
-    first_octet = int(parsed.hostname.split(".")[0]) if parsed.hostname.split(".")[0].isdigit() else -1
-    if not 224 <= first_octet <= 239 or not 0 <= ttl <= 255:
-        raise ValueError(f"LCM URL {url!r}: need an IPv4 multicast group (224-239.x.x.x) and ttl 0..255")
-    return LcmUrl(parsed.hostname, parsed.port, ttl)
-
-
 def check_lcm_url(owner: object, name: str = "lcm_url") -> None:
     """A config's LCM URL field parses (one-line error naming ``Class.field`` otherwise)."""
-    try:
-        parse_lcm_url(getattr(owner, name))
-    except ValueError as exc:
-        raise ValueError(f"{type(owner).__name__}.{name}: {exc}") from None
+    parse_lcm_url(getattr(owner, name), f"{type(owner).__name__}.{name}")
+
+
+__all__ = ["DEFAULT_LCM_URL", "LcmUdp", "LcmUrl", "check_lcm_url", "parse_lcm_url"]
 
 
 class LcmUdp:

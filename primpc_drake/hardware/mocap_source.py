@@ -18,6 +18,7 @@ import numpy as np
 
 from primpc_drake.core.config_checks import Config
 from primpc_drake.core.quaternions import normalize_quat, quat_mul, quat_to_matrix
+from primpc_drake.hardware.addresses import check_bind_address, check_multicast_group, check_port
 from primpc_drake.hardware.clock import Clock, monotonic_clock
 from primpc_drake.hardware.natnet_packet import NatNetParseError, check_version, parse_natnet_packet
 from primpc_drake.hardware.pose_udp_packet import PoseParseError, parse_pose_datagram
@@ -42,8 +43,10 @@ class MocapConfig(Config):
     def check(self) -> None:
         if self.protocol not in ("natnet", "pose_udp"):
             raise ValueError(f"MocapConfig.protocol must be 'natnet' or 'pose_udp', got {self.protocol!r}")
-        if not 0 <= self.port <= 65535:
-            raise ValueError(f"MocapConfig.port must be 0..65535, got {self.port}")
+        check_port(self.port, "MocapConfig.port", allow_zero=True)  # 0: a free port (tests)
+        check_bind_address(self.bind_address, "MocapConfig.bind_address")
+        if self.multicast_group:  # None or "": unicast
+            check_multicast_group(self.multicast_group, "MocapConfig.multicast_group")
         if self.protocol == "natnet":
             check_version(self.natnet_version)
         for name in ("stale_after_s", "recv_timeout_s"):

@@ -28,6 +28,8 @@ import math
 
 import mujoco
 
+from primpc_drake.models.scene_checks import FINGER_KP_NM_PER_RAD, check_number
+
 
 @dataclasses.dataclass(frozen=True)
 class PdGains:
@@ -39,10 +41,9 @@ class PdGains:
     armature_kgm2: float = 0.001
 
     def __post_init__(self) -> None:
-        for name in ("kp_nm_per_rad", "torque_limit_nm"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"PdGains.{name} must be finite and > 0, got {value!r}")
+        check_number("PdGains.kp_nm_per_rad", self.kp_nm_per_rad, *FINGER_KP_NM_PER_RAD, "N m/rad")
+        if not (math.isfinite(self.torque_limit_nm) and self.torque_limit_nm > 0):
+            raise ValueError(f"PdGains.torque_limit_nm must be finite and > 0, got {self.torque_limit_nm!r}")
         for name in ("kv_nms_per_rad", "armature_kgm2"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):

@@ -14,16 +14,25 @@ end effector by moving the mocap body, and the arm's joints follow through the w
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import mujoco
 import numpy as np
 
 from primpc_drake.models.actuation import PdGains, apply_position_gains
 from primpc_drake.models.hand_scene import _INTEGRATORS, _TIP_OFFSETS_M, FINGERS, HAND_PREFIX, _set_options
-from primpc_drake.models.hex_prism import add_prism_body, check_positive
+from primpc_drake.models.hex_prism import add_prism_body
 from primpc_drake.models.menagerie import ALLEGRO, PANDA, load_spec
+from primpc_drake.models.scene_checks import (
+    PANDA_REACH_M,
+    TABLE_TOP_Z_M,
+    check_number,
+    check_scene_ranges,
+    check_vector,
+)
 
 ARM_PREFIX = "arm/"
+_TABLE_HALF_M = (0.2, 0.3)  # the table top's half-size in x and y
 PANDA_HOME_RAD = (0.0, 0.0, 0.0, -1.57079, 0.0, 1.57079, -0.7853)
 
 
@@ -45,15 +54,24 @@ class ArmHandSceneConfig:
     ee_weld_active: bool = False
 
     def __post_init__(self) -> None:
-        for name in (
-            "object_af_m",
-            "object_length_m",
-            "object_mass_kg",
-            "object_friction",
-            "timestep_s",
-            "table_top_z_m",
-        ):
-            check_positive(f"ArmHandSceneConfig.{name}", getattr(self, name))
+        owner = "ArmHandSceneConfig"
+        check_scene_ranges(owner, self)
+        check_number(f"{owner}.table_top_z_m", self.table_top_z_m, *TABLE_TOP_Z_M, "m")
+        check_number(f"{owner}.flange_offset_m", self.flange_offset_m, 0.0, 0.1, "m")  # an adapter plate, not a pole
+        table = check_vector(f"{owner}.table_center_m", self.table_center_m, 2)
+        xy = check_vector(f"{owner}.object_xy_m", self.object_xy_m, 2)
+        if np.any(np.abs(xy - table) > np.asarray(_TABLE_HALF_M[:2]) - self.object_af_m / 2):
+            raise ValueError(
+                f"{owner}.object_xy_m must put the prism on the table (centre {list(table)}, "
+                f"half-size {list(_TABLE_HALF_M[:2])} m), got {self.object_xy_m!r}"
+            )
+        if math.hypot(*xy) > PANDA_REACH_M:
+            raise ValueError(
+                f"{owner}.object_xy_m must lie within the Panda's reach ({PANDA_REACH_M} m from its base), "
+                f"got {self.object_xy_m!r}"
+            )
+        if not isinstance(self.ee_weld_active, bool):
+            raise ValueError(f"{owner}.ee_weld_active must be true or false, got {self.ee_weld_active!r}")
         if self.integrator not in _INTEGRATORS:
             raise ValueError(
                 f"ArmHandSceneConfig.integrator must be one of {sorted(_INTEGRATORS)}, got {self.integrator!r}"
@@ -66,7 +84,7 @@ def build_arm_hand_spec(config: ArmHandSceneConfig) -> mujoco.MjSpec:
     _set_options(spec, config.timestep_s, config.integrator)
     spec.compiler.autolimits = True
     spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=(2, 2, 0.05))
-    half = (0.2, 0.3, config.table_top_z_m / 2)
+    half = (*_TABLE_HALF_M[:2], config.table_top_z_m / 2)
     spec.worldbody.add_geom(
         name="table",
         type=mujoco.mjtGeom.mjGEOM_BOX,

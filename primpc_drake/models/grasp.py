@@ -113,7 +113,10 @@ def find_grasp(config: HandSceneConfig, procedure: GraspProcedure = GraspProcedu
     if "th" not in touching or len(touching) < 3:
         problems.append(f"fingertips touching the object: {touching or 'none'} (need the thumb and two fingers)")
     if problems:
-        raise GraspNotFound(f"grasp procedure failed for {config}: " + "; ".join(problems))
+        raise GraspNotFound(
+            f"no fingertip grasp of a {config.object_af_m * 1e3:g} x {config.object_length_m * 1e3:g} mm prism at "
+            f"object_offset_m={list(config.object_offset_m)} (palm mount frame, m): " + "; ".join(problems)
+        )
     qpos = data.qpos.copy()
     return GraspKeyframe(qpos=qpos, ctrl=hold, touching_tips=touching)
 

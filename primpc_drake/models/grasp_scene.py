@@ -36,7 +36,7 @@ import numpy as np
 
 from primpc_drake.models.actuation import PdGains
 from primpc_drake.models.hand_scene import HAND_PREFIX, HandSceneConfig, build_hand_spec
-from primpc_drake.models.hex_prism import check_positive
+from primpc_drake.models.scene_checks import MAX_OFFSET_M, check_number, check_offset, check_scene_ranges, check_vector
 
 # Actuator order (ff, mf, rf: joints 0-3; thumb 0-3), rad.
 OPEN_POSTURE = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.1, 0.65, 0.0, 0.0)
@@ -60,30 +60,21 @@ class GraspSceneConfig:
     gains: PdGains = dataclasses.field(default_factory=PdGains)
 
     def __post_init__(self) -> None:
-        for name in (
-            "object_af_m",
-            "object_length_m",
-            "object_mass_kg",
-            "object_friction",
-            "hand_height_m",
-            "settle_s",
-            "timestep_s",
-        ):
-            check_positive(f"GraspSceneConfig.{name}", getattr(self, name))
-        xy = np.asarray(self.object_xy_in_mount_m, dtype=float)
-        if xy.shape != (2,) or not np.all(np.isfinite(xy)):
+        owner = "GraspSceneConfig"
+        check_scene_ranges(owner, self)
+        check_number(f"{owner}.settle_s", self.settle_s, 0.01, 10.0, "s")  # a prism settles in well under 1 s
+        check_offset(f"{owner}.object_xy_in_mount_m", self.object_xy_in_mount_m, 2)
+        posture = check_vector(f"{owner}.open_posture_rad", self.open_posture_rad, 16)
+        if np.any(np.abs(posture) > np.pi):
             raise ValueError(
-                f"GraspSceneConfig.object_xy_in_mount_m must be 2 finite numbers, got {self.object_xy_in_mount_m!r}"
+                f"{owner}.open_posture_rad must be 16 joint angles within +-pi rad, got {posture.tolist()}"
             )
-        posture = np.asarray(self.open_posture_rad, dtype=float)
-        if posture.shape != (16,) or not np.all(np.isfinite(posture)):
+        # The prism's centre sits hand_height - L/2 below the mount: within the hand's reach.
+        low, high = self.object_length_m + _DROP_M, MAX_OFFSET_M + self.object_length_m / 2
+        if not (isinstance(self.hand_height_m, int | float) and low < self.hand_height_m <= high):
             raise ValueError(
-                f"GraspSceneConfig.open_posture_rad must be 16 finite joint angles, got {self.open_posture_rad!r}"
-            )
-        if self.object_length_m + _DROP_M >= self.hand_height_m:
-            raise ValueError(
-                f"GraspSceneConfig.hand_height_m={self.hand_height_m} leaves no room above a "
-                f"{self.object_length_m} m prism"
+                f"{owner}.hand_height_m must be in ({low:g}, {high:g}] m for a {self.object_length_m} m prism "
+                f"(above its top, within the hand's reach of its centre), got {self.hand_height_m!r}"
             )
 
     def hand_config(self) -> HandSceneConfig:

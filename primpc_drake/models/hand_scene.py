@@ -21,36 +21,14 @@ import mujoco
 import numpy as np
 
 from primpc_drake.models.actuation import PdGains, apply_position_gains
-from primpc_drake.models.hex_prism import add_prism_body, check_positive
+from primpc_drake.models.hex_prism import add_prism_body
 from primpc_drake.models.menagerie import ALLEGRO, load_spec
+from primpc_drake.models.scene_checks import check_number, check_scene_ranges, check_vector
 
 HAND_PREFIX = "hand/"
 FINGERS = ("ff", "mf", "rf", "th")
 # Fingertip capsule centres in each tip body's frame (menagerie collision classes).
 _TIP_OFFSETS_M = {"ff": 0.019, "mf": 0.019, "rf": 0.019, "th": 0.035}
-
-
-# What a hand-sized scene can hold: outside these the grasp search, the mesh hull or the
-# integrator fail in ways that do not name the setting. (field: (low, high), units in names)
-SCENE_RANGES = {
-    "object_af_m": (0.01, 0.15),
-    "object_length_m": (0.01, 0.3),
-    "object_mass_kg": (1e-3, 5.0),
-    "timestep_s": (1e-5, 0.05),
-}
-MAX_OFFSET_M = 0.3
-
-
-def check_scene_ranges(owner: str, config: object) -> None:
-    """The fields of ``config`` named in :data:`SCENE_RANGES` (and its ``object_offset_m``)
-    lie in their ranges; ValueError naming ``owner.field`` otherwise."""
-    for name, (low, high) in SCENE_RANGES.items():
-        value = getattr(config, name, None)
-        if value is not None and not low <= value <= high:
-            raise ValueError(f"{owner}.{name} must be in [{low:g}, {high:g}], got {value!r}")
-    offset = getattr(config, "object_offset_m", None)
-    if offset is not None and np.any(np.abs(np.asarray(offset, dtype=float)) > MAX_OFFSET_M):
-        raise ValueError(f"{owner}.object_offset_m must lie within +-{MAX_OFFSET_M} m of the palm, got {offset!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,13 +52,16 @@ class HandSceneConfig:
     gains: PdGains = dataclasses.field(default_factory=PdGains)
 
     def __post_init__(self) -> None:
-        for name in ("object_af_m", "object_length_m", "object_mass_kg", "object_friction", "timestep_s"):
-            check_positive(f"HandSceneConfig.{name}", getattr(self, name))
         check_scene_ranges("HandSceneConfig", self)
-        for name, size in (("object_offset_m", 3), ("hand_pos_m", 3), ("hand_quat_wxyz", 4)):
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.shape != (size,) or not np.all(np.isfinite(value)):
-                raise ValueError(f"HandSceneConfig.{name} must be {size} finite numbers, got {getattr(self, name)!r}")
+        for name, size in (("hand_pos_m", 3), ("hand_quat_wxyz", 4)):
+            check_vector(f"HandSceneConfig.{name}", getattr(self, name), size)
+        # The table is a 0.5 m square slab (build_hand_spec): the hand mounts above it, within reach.
+        check_number("HandSceneConfig.table_top_z_m", self.table_top_z_m, -1.0, 1.0, "m")
+        if not 0.0 < self.hand_pos_m[2] - self.table_top_z_m <= 1.0:
+            raise ValueError(
+                f"HandSceneConfig.hand_pos_m must put the palm mount 0-1 m above the table top "
+                f"({self.table_top_z_m} m), got {self.hand_pos_m!r}"
+            )
         if np.linalg.norm(self.hand_quat_wxyz) < 1e-9:
             raise ValueError("HandSceneConfig.hand_quat_wxyz must be a nonzero quaternion")
         if self.integrator not in _INTEGRATORS:

@@ -26,6 +26,8 @@ import math
 import mujoco
 import numpy as np
 
+from primpc_drake.models.scene_checks import FRICTION, PRISM_MASS_KG
+
 
 def check_factor(name: str, value: float) -> float:
     """Return ``value`` if it is a finite factor > 0, else raise ValueError naming it."""
@@ -51,6 +53,17 @@ def perturb_object(
     perturbed = copy.copy(model)  # MjModel copies are deep
     geom_id = perturbed.geom(geom).id
     body_id = perturbed.body(body).id
+    # A factor describes another object, not no object: the result stays in the scene's ranges.
+    for name, factor, value, (low, high) in (
+        ("friction_scale", friction_scale, perturbed.geom_friction[geom_id, 0] * friction_scale, FRICTION),
+        ("mass_scale", mass_scale, perturbed.body_mass[body_id] * mass_scale, PRISM_MASS_KG),
+    ):
+        if not low <= value <= high:
+            what = "friction coefficient" if name == "friction_scale" else "mass (kg)"
+            raise ValueError(
+                f"{name}={factor!r} makes the object's {what} {value:.3g}, outside [{low:g}, {high:g}] "
+                "(models.scene_checks)"
+            )
     perturbed.geom_friction[geom_id, 0] *= friction_scale
     perturbed.body_mass[body_id] *= mass_scale
     perturbed.body_inertia[body_id] *= mass_scale

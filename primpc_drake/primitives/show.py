@@ -31,10 +31,9 @@ def primitive_summary(primitive: Primitive) -> str:
 
 def plot_primitive(primitive: Primitive, path: str | pathlib.Path) -> pathlib.Path:
     """Bar chart of each component's joint loadings plus the explained variance."""
-    import matplotlib
+    from primpc_drake.core.headless_plots import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     d = primitive.basis.shape[1]
     fig, axes = plt.subplots(d + 1, 1, figsize=(9, 1.6 * (d + 1)), sharex=False)

@@ -32,8 +32,8 @@ After the run it prints (and with ``--json`` writes) what the loop achieved:
   ramp;
 * planner updates, estimate validity, real-time lag, the driver's final state.
 
-Exit status: 0 completed, 1 the hand faulted (the driver's message is printed), 130
-interrupted.
+Exit status: 0 completed, 1 the hand faulted (the driver's message is printed) or the
+run failed (the state estimate was never valid: no object pose arrived), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ from primpc_drake.sim.live_meshcat import add_live_tuning, stopped_by_view
 
 @dataclasses.dataclass
 class HardwareRunResult:
-    status: str  # "completed" | "faulted" | "interrupted"
+    status: str  # "completed" | "stopped" | "faulted" | "failed" (estimate never valid) | "interrupted"
     error: str | None
     metrics: dict
 
@@ -222,10 +222,28 @@ def run_hardware(
         if emulator is not None:
             time.sleep(0.02)  # let the emulator thread take the driver's last frames
         metrics = hardware_metrics(hw, simulator.get_context(), wall, emulator)
+    valid = metrics.get("planner", {}).get("estimate_valid_fraction")
+    status, error = estimate_check(status, error, valid, config.object_pose.source)
     metrics["status"], metrics["error"] = status, error
     if hw.live_view is not None:
         add_live_tuning(hw.live_view, config, metrics)
     return HardwareRunResult(status, error, metrics)
+
+
+# ``primpc hardware``'s exit status per run status (cli/hardware.py).
+EXIT_CODES = {"completed": 0, "stopped": 0, "faulted": 1, "failed": 1, "interrupted": 130}
+
+
+def estimate_check(status: str, error: str | None, valid_fraction, pose_source: str) -> tuple[str, str | None]:
+    """A run that went to its end with the state estimate never valid (no object pose
+    ever arrived, or never with the joints) controlled nothing: status ``failed``, saying
+    why. Other endings keep their status."""
+    if status not in ("completed", "stopped") or valid_fraction is None or valid_fraction > 0:
+        return status, error
+    return "failed", (
+        f"the state estimate was never valid (0% of estimator updates): no object pose arrived from the "
+        f"'{pose_source}' pose source (is the mocap or `primpc driver mocap` running and tracking the object?)"
+    )
 
 
 def _ms(value) -> str:
@@ -291,10 +309,49 @@ def format_report(metrics: dict, emulate: bool) -> str:
     lines.append(f"driver: {d['state']} ({d['message']}); {d['holding_updates']} updates found it holding")
     if metrics.get("status") == "faulted":
         lines.append(f"FAULT: {metrics['error']}")
+    elif metrics.get("status") == "failed":
+        lines.append(f"FAILED: {metrics['error']}")
     return "\n".join(lines)
 
 
 # -- the process layout: emulator, driver and controller as separate processes ----------
+
+
+DRIVER_CONFIG_FILE = "driver_config.yaml"
+
+
+def check_driver_block_reaches_driver(config) -> None:
+    """Without ``--emulate`` the Allegro driver is a process started by hand (``primpc
+    driver allegro``): this controller cannot hand it ``config.driver``, so a driver block
+    other than the defaults is refused rather than dropped."""
+    from primpc_drake.hardware.allegro_config import AllegroDriverConfig
+
+    if config.driver != AllegroDriverConfig():
+        raise ValueError(
+            "HardwareConfig.driver (or --position-timeout-ms): without --emulate the controller does not start the "
+            "driver; put these settings in the YAML of `primpc driver allegro --config FILE` (AllegroLcmDriverConfig."
+            "driver) or run --in-process"
+        )
+
+
+def driver_process_argv(config, port: int, lcm_url: str, log_dir, rt_priority: int) -> list[str]:
+    """``primpc driver allegro`` for the emulated rig: the whole ``config.driver`` (gains,
+    safety, timing) goes to it as ``--config`` (written to ``log_dir``), its bus replaced by
+    the emulator's on ``port``; nothing of the driver block is left behind."""
+    import pathlib
+
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from primpc_drake.hardware.allegro_lcm_driver import AllegroLcmDriverConfig
+    from primpc_drake.hardware.emulator_process import emulator_bus
+    from primpc_drake.hardware.processes import primpc_command
+
+    driver = dataclasses.replace(config.driver, bus=emulator_bus(port))
+    path = pathlib.Path(log_dir) / DRIVER_CONFIG_FILE
+    path.write_text(yaml_dump_typed(AllegroLcmDriverConfig(driver=driver, lcm_url=lcm_url, rt_priority=rt_priority)))
+    return primpc_command(
+        "driver", "allegro", "--config", str(path), "--json", str(pathlib.Path(log_dir) / "driver.json")
+    )  # fmt: skip
 
 
 def run_hardware_processes(
@@ -323,12 +380,17 @@ def run_hardware_processes(
     import tempfile
 
     from primpc_drake.diagrams.hardware_lcm import build_lcm_hardware_diagram, lcm_run_metrics
+    from primpc_drake.hardware.addresses import parse_lcm_url
     from primpc_drake.hardware.driver_status import AllegroHandFault
     from primpc_drake.hardware.emulator_process import EMULATOR_READY
     from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL
     from primpc_drake.hardware.mocap_lcm_driver import MOCAP_READY
     from primpc_drake.hardware.processes import ProcessGroup, primpc_command
 
+    if lcm_url is not None:
+        parse_lcm_url(lcm_url, "lcm_url")
+    if not emulate:
+        check_driver_block_reaches_driver(config)
     log_dir = pathlib.Path(log_dir or tempfile.mkdtemp(prefix="primpc-hw-"))
     log_dir.mkdir(parents=True, exist_ok=True)
     port = 43200 + random.Random(os.getpid()).randrange(700)  # private bus and LCM per run
@@ -350,16 +412,7 @@ def run_hardware_processes(
             pin = (lambda cpu: {"PRIMPC_RT_CPU": str(cpu)}) if rt_priority > 0 and cpus >= 2 else (lambda cpu: None)
             emulator = group.spawn("emulator", primpc_command(*emulator_argv), env=pin(cpus - 1))
             group.wait_for_line(emulator, EMULATOR_READY, 60.0)
-            timeout_ms = config.driver.safety.position_timeout_s * 1e3
-            group.spawn(
-                "driver",
-                primpc_command(
-                    "driver", "allegro", "--emulated", "--can-port", str(port), "--lcm-url", lcm_url,
-                    "--position-timeout-ms", repr(timeout_ms), "--json", str(log_dir / "driver.json"),
-                    "--rt-priority", str(rt_priority),
-                ),
-                env=pin(cpus - 2),
-            )  # fmt: skip
+            group.spawn("driver", driver_process_argv(config, port, lcm_url, log_dir, rt_priority), env=pin(cpus - 2))
         hw = build_lcm_hardware_diagram(config, lcm_url=lcm_url, planner_factory=planner_factory)
         if emulate and config.object_pose.source == "lcm":
             # The mocap process streams the fixed pose through the real receive -> LCM path.
@@ -408,6 +461,8 @@ def run_hardware_processes(
     message = driver.get("fault", {}).get("message")
     if status == "faulted" and message and message not in (error or ""):
         error = f"{error}; driver: {message}"
+    if "estimate_valid_fraction" in metrics:
+        status, error = estimate_check(status, error, metrics["estimate_valid_fraction"], config.object_pose.source)
     metrics["status"], metrics["error"] = status, error
     return HardwareRunResult(status, error, metrics)
 
@@ -443,7 +498,7 @@ def format_process_report(metrics: dict) -> str:
         )
     lines.append(f"processes: exit codes {metrics.get('process_exit_codes')}; logs in {metrics.get('log_dir')}")
     if metrics.get("error"):
-        lines.append(f"FAULT: {metrics['error']}")
+        lines.append(f"{'FAILED' if metrics.get('status') == 'failed' else 'FAULT'}: {metrics['error']}")
     return "\n".join(lines)
 
 
@@ -474,17 +529,21 @@ def run_soak(
     position_timeout_ms: float = 10.0,
     task: str = "hold",
     rt_priority: int = 50,
+    info_timeout_ms: float | None = None,
 ) -> dict:
     """The soak: emulated hand, driver and controller as separate processes, the planner
     at ``num_samples`` on all cores (real-time MPC), the driver's ``position_timeout_ms``
-    watchdog, for ``seconds``; no fault injected, so any fault is spurious. The jitter is
-    the driver process's own measurement of its command (torque batch) period."""
+    watchdog (and ``info_timeout_ms`` HAND_INFO watchdog; None: the driver's default), for
+    ``seconds``; no fault injected, so any fault is spurious. The jitter is the driver
+    process's own measurement of its command (torque batch) period."""
     from primpc_drake.bench.machine import machine_line
     from primpc_drake.diagrams.hardware import HardwareConfig
 
     config = HardwareConfig(task=task, duration_s=seconds)
     planner = dataclasses.replace(config.controller.planner, num_samples=num_samples)
     safety = dataclasses.replace(config.driver.safety, position_timeout_s=position_timeout_ms / 1000.0)
+    if info_timeout_ms is not None:
+        safety = dataclasses.replace(safety, info_timeout_s=info_timeout_ms / 1000.0)
     config = dataclasses.replace(
         config,
         controller=dataclasses.replace(config.controller, planner=planner),

@@ -56,6 +56,35 @@ def object_trajectory(model: mujoco.MjModel, qpos: np.ndarray, joint: str = "obj
     }
 
 
+# How far above its resting height an object that starts on the table must rise, out of
+# contact, to count as having left it: fingers nudging or tipping a resting prism move it
+# by millimetres and make its table contacts flicker, which is no lift and no drop.
+LEFT_TABLE_M = 0.005
+
+
+def drop_index(table_contact: np.ndarray, height_m: np.ndarray) -> int | None:
+    """First sample at which the object is back on the table after having left it, or None.
+
+    A drop is a table contact of an object that was off the table: one held at the first
+    sample (no table contact there) is off it from the start, so its first contact is the
+    drop; one resting on the table at the first sample (a grasp from the table) leaves it
+    at the first sample out of contact and :data:`LEFT_TABLE_M` above its start height, so
+    its start pose and the time before the lift are no drop."""
+    contact = np.asarray(table_contact, dtype=float) > 0
+    height = np.asarray(height_m, dtype=float)
+    if contact.shape != height.shape or contact.ndim != 1:
+        raise ValueError(f"table_contact and height_m must be (T,) alike, got {contact.shape} and {height.shape}")
+    if contact.size == 0:
+        return None
+    if contact[0]:
+        left = np.flatnonzero(~contact & (height - height[0] >= LEFT_TABLE_M))
+        if left.size == 0:
+            return None
+        contact = contact.copy()
+        contact[: left[0]] = False
+    return int(np.argmax(contact)) if contact.any() else None
+
+
 def plan_updates(plan_info: tuple[np.ndarray, np.ndarray]) -> dict[str, np.ndarray]:
     """One entry per published plan (index >= 1) seen in the ``plan_info`` log:
     index, state time, release time, compute wall time, best cost."""
@@ -97,7 +126,7 @@ def compute_metrics(
     out["logged_until_s"] = float(t_state[-1]) if t_state.size else 0.0
     if t_state.size:
         obj = object_trajectory(plant_model, qpos, object_joint)
-        dropped = obj["table_contact"] > 0
+        drop = drop_index(obj["table_contact"], obj["pos"][:, 2])
         out["object"] = {
             "final_position_error_m": float(obj["pos_error"][-1]),
             "max_position_error_m": float(obj["pos_error"].max()),
@@ -105,8 +134,9 @@ def compute_metrics(
             "max_abs_twist_deg": float(np.degrees(np.abs(obj["twist"]).max())),
             "final_tilt_deg": float(np.degrees(obj["tilt"][-1])),
             "max_tilt_deg": float(np.degrees(obj["tilt"].max())),
-            "dropped": bool(dropped.any()),
-            "drop_time_s": float(t_state[np.argmax(dropped)]) if dropped.any() else None,
+            "started_on_table": bool(obj["table_contact"][0] > 0),
+            "dropped": drop is not None,
+            "drop_time_s": float(t_state[drop]) if drop is not None else None,
         }
 
     t_cmd, cmd = signals.get("command", (np.zeros(0), np.zeros((0, len(ctrl_low)))))
@@ -143,6 +173,39 @@ def compute_metrics(
             "mean_state_to_release_s": _stat(release - updates["state_time_s"], np.mean),
         }
     return out
+
+
+def object_summary(obj: dict) -> str:
+    """The generic metrics' ``object`` block in words: drift, twist and whether it dropped."""
+    if not obj:
+        return "no object samples logged"
+    drop = obj.get("drop_time_s")
+    dropped = f"dropped at {drop:.2f} s" if obj.get("dropped") and drop is not None else "no drop"
+    return (
+        f"object drift {1e3 * (obj.get('final_position_error_m') or 0.0):.1f} mm, "
+        f"twist {obj.get('final_twist_deg') or 0.0:.1f} deg, {dropped}"
+    )
+
+
+def run_summary(metrics: dict, task_summary=None) -> str:
+    """One line on how a run went: its status, time, planner updates, and what it achieved
+    -- in the task's own terms (``task_summary``: ``TaskEntry.summary`` of the
+    ``task_metrics``) where the task has them, else the object's drift and drop."""
+    planner = metrics.get("planner") or {}
+    head = (
+        f"{metrics.get('status', '?')}: simulated {metrics.get('simulated_s') or 0.0:.3f} s in "
+        f"{metrics.get('wall_s') or 0.0:.2f} s (real-time factor {metrics.get('real_time_factor') or 0:.3f}); "
+        f"{planner.get('plan_updates', 0)} plan updates"
+    )
+    task = metrics.get("task_metrics")
+    if task_summary is not None and isinstance(task, dict):
+        try:
+            return f"{head}; {task_summary(task)}"
+        except (KeyError, TypeError, ValueError) as exc:  # a damaged record still gets its generic line
+            return f"{head}; {object_summary(metrics.get('object') or {})} (task summary failed: {exc})"
+    if task_summary is not None and "metrics" in (metrics.get("artifact_errors") or {}):
+        return f"{head}; {object_summary(metrics.get('object') or {})} (task metrics failed: see metrics.json)"
+    return f"{head}; {object_summary(metrics.get('object') or {})}"
 
 
 def arm_speed_metrics(

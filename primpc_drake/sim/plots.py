@@ -1,4 +1,5 @@
-"""PNG plots of a run: object pose, commands, plan updates (matplotlib, Agg backend)."""
+"""PNG plots of a run: object pose, commands, plan updates (matplotlib on Agg,
+``core.headless_plots``: written whatever ``MPLBACKEND`` says)."""
 
 from __future__ import annotations
 
@@ -7,16 +8,8 @@ import pathlib
 import mujoco
 import numpy as np
 
+from primpc_drake.core.headless_plots import pyplot
 from primpc_drake.sim.metrics import Signals, object_trajectory, plan_updates
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def write_plots(
@@ -29,7 +22,7 @@ def write_plots(
     object_joint: str = "object_free",
 ) -> list[pathlib.Path]:
     """Write object.png, commands.png and plan_updates.png into ``out_dir``."""
-    plt = _pyplot()
+    plt = pyplot()
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []

@@ -31,6 +31,10 @@ def write_replay_html(
     """
     from pydrake.geometry import Meshcat
 
+    from primpc_drake.diagrams.config import MAX_REPLAY_FPS
+
+    if isinstance(fps, bool) or not isinstance(fps, int | float) or not 1.0 <= fps <= MAX_REPLAY_FPS:
+        raise ValueError(f"replay fps must be in [1, {MAX_REPLAY_FPS:g}] frames/s, got {fps!r}")
     times_s = np.asarray(times_s, dtype=float)
     qpos = np.asarray(qpos, dtype=float)
     if times_s.ndim != 1 or qpos.shape != (times_s.size, model.nq):

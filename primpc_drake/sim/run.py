@@ -20,13 +20,13 @@ import traceback
 
 import numpy as np
 
-from primpc_drake.core.paths import check_output_dir
+from primpc_drake.core.paths import check_output_dir, own_output_dir
 from primpc_drake.diagrams.config import SimulationConfig, config_as_dict, config_to_yaml
 from primpc_drake.diagrams.simulation import SimulationDiagram, build_simulation_diagram, with_stated_twin
 from primpc_drake.sim.live_meshcat import record_live_tuning, stopped_by_view
 from primpc_drake.sim.metrics import Signals, arm_speed_metrics, compute_metrics
 from primpc_drake.sim.progress import SimProgress
-from primpc_drake.sim.run_folder import write_metrics, write_signals
+from primpc_drake.sim.run_folder import RUN_FOLDER_ENTRIES, write_metrics, write_signals
 
 
 @dataclasses.dataclass
@@ -70,6 +70,8 @@ def run_simulation(
     planner_factory=None,
     chunk_s: float = 0.05,
     meshcat=None,
+    folder_kind: str = "run",
+    extra_entries: tuple[str, ...] = (),
 ) -> RunResult:
     """Simulate ``config`` and write the run folder ``out_dir`` (created if needed, once
     the diagram is built; an unwritable path fails before any work).
@@ -78,16 +80,20 @@ def run_simulation(
     between progress-bar updates (and chances to notice Ctrl-C); ``meshcat``: show the
     run live there (``sim.live_meshcat``): its Stop button ends it with status
     ``"stopped"``, and the run folder's ``config.yaml`` gets the sliders' final values.
+    The folder must be new, empty or an earlier run folder of ours (``core.paths.
+    own_output_dir``; ``folder_kind`` "trial" with ``extra_entries`` for a campaign's
+    trial); it is locked while the run writes it, and an earlier run's files are removed.
     """
     from pydrake.systems.analysis import Simulator
 
-    out = check_output_dir(out_dir, "run folder")
+    entries = RUN_FOLDER_ENTRIES + tuple(extra_entries)
+    out = check_output_dir(out_dir, "run folder", folder_kind, entries=entries)
     config = with_stated_twin(config)
     # Built before the folder exists: a config the task rejects leaves nothing behind.
     sim = build_simulation_diagram(config, planner_factory=planner_factory, meshcat=meshcat)
     try:
         config_text = config_to_yaml(config)  # before the folder: a config that cannot be written leaves none
-        out.mkdir(parents=True, exist_ok=True)
+        owned = own_output_dir(out, "run folder", folder_kind, entries=entries, clear=RUN_FOLDER_ENTRIES)
         (out / "config.yaml").write_text(config_text)
     except BaseException:
         sim.close()
@@ -186,6 +192,7 @@ def run_simulation(
         if artifact_errors:
             metrics["artifact_errors"] = artifact_errors
         write_metrics(out, metrics)
+        owned.release()
     if failure is not None:
         raise failure
     return RunResult(out, status, simulated, wall, metrics, signals)

@@ -24,6 +24,7 @@ Reading::
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import pathlib
 
@@ -33,6 +34,19 @@ import numpy as np
 from primpc_drake.sim.metrics import Signals, json_safe, object_trajectory
 
 FORMAT = "primpc-run/1"
+# Everything a run writes into its folder (besides core.folders' marker and lock): a run
+# folder holding anything else is not written over, and a rerun removes these first.
+RUN_FOLDER_ENTRIES = (
+    "config.yaml",
+    "config_initial.yaml",
+    "signals.npz",
+    "main_signals.csv",
+    "schema.json",
+    "metrics.json",
+    "plots",
+    "replay.html",
+    "README.md",
+)
 
 SIGNAL_DESCRIPTIONS = {
     "true_state": "plant ground truth [mujoco_time_s, qpos, qvel] (rad, m, quaternion wxyz; "
@@ -147,27 +161,134 @@ def write_metrics(out_dir: pathlib.Path, metrics: dict) -> None:
     (out_dir / "metrics.json").write_text(json.dumps(json_safe(metrics), indent=2))
 
 
-def read_signals(run_dir: str | pathlib.Path) -> Signals:
-    """The signals of a run folder, as written by :func:`write_signals`."""
-    with np.load(pathlib.Path(run_dir) / "signals.npz") as z:
-        names = sorted({key.rsplit(".", 1)[0] for key in z.files})
-        return {name: (z[f"{name}.time_s"], z[f"{name}.data"]) for name in names}
+FINITE_SIGNALS = ("true_state", "command")  # the plant's state and input: numbers on every row
+# Others hold NaN by design: no plan yet (plan_info), no motion-capture frame yet (mocap).
+
+
+def _signals_error(path: pathlib.Path, message: str) -> ValueError:
+    return ValueError(f"{path}: {message}")
+
+
+def read_signals(run_dir: str | pathlib.Path, required: tuple[str, ...] = ()) -> Signals:
+    """The signals of a run folder, as written by :func:`write_signals`, checked: the file
+    a readable ``.npz`` of real-number arrays (no pickles), every signal a ``time_s`` (T,)
+    and a ``data`` (T, n) with finite, non-decreasing times, :data:`FINITE_SIGNALS` finite,
+    the ``required`` ones there with a row at least. Errors name the file."""
+    import zipfile
+    import zlib
+
+    path = pathlib.Path(run_dir) / "signals.npz"
+    if not path.is_file():
+        raise _signals_error(path, "missing (not a run folder of primpc sim, or a run that never started)")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {key: z[key] for key in z.files}
+    except (zipfile.BadZipFile, zlib.error, EOFError, ValueError, OSError, KeyError) as exc:
+        raise _signals_error(path, f"not a readable signals archive (damaged or truncated: {exc})") from None
+    signals = {}
+    for key in arrays:
+        name, _, part = key.rpartition(".")
+        if not name or part not in ("time_s", "data"):
+            raise _signals_error(path, f"unexpected array {key!r} (expected '<signal>.time_s' and '<signal>.data')")
+        for other in ("time_s", "data"):
+            if f"{name}.{other}" not in arrays:
+                raise _signals_error(path, f"signal {name!r} has no {other!r} array")
+        signals[name] = (arrays[f"{name}.time_s"], arrays[f"{name}.data"])
+    for name, (t, data) in signals.items():
+        for array in (t, data):
+            if not (np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)):
+                raise _signals_error(path, f"signal {name!r} holds {array.dtype} values, not numbers")
+        if t.ndim != 1 or data.ndim != 2 or data.shape[0] != t.size:
+            raise _signals_error(
+                path, f"signal {name!r}: expected time_s (T,) and data (T, n), got {t.shape} and {data.shape}"
+            )
+        if not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
+            raise _signals_error(path, f"signal {name!r}: times must be finite and non-decreasing")
+        if name in FINITE_SIGNALS and not np.all(np.isfinite(data)):
+            raise _signals_error(path, f"signal {name!r} holds NaN or infinite values")
+    for name in required:
+        if name not in signals or signals[name][0].size == 0:
+            raise _signals_error(path, f"no {name!r} samples (a run folder of primpc sim logs them from t = 0)")
+    return {name: (t.astype(float), data.astype(float)) for name, (t, data) in sorted(signals.items())}
+
+
+@dataclasses.dataclass(frozen=True)
+class RunFolder:
+    """A run folder as its readers need it: the config that ran, its checked signals and
+    (where the run got that far) its metrics."""
+
+    path: pathlib.Path
+    config: object  # diagrams.config.SimulationConfig
+    signals: Signals
+    metrics: dict | None
+
+
+def read_run_folder(run_dir: str | pathlib.Path, required: tuple[str, ...] = ("true_state", "command")) -> RunFolder:
+    """The run folder ``run_dir`` of ``primpc sim``, checked before anything reads it: a
+    folder, not a campaign's; its ``config.yaml`` a SimulationConfig; ``metrics.json``
+    (when there) a JSON object of the same task; the signals by :func:`read_signals`.
+    Every reader of one run folder (``primpc bench twin``, the twin gap, probes) uses it;
+    :func:`check_logged_widths` then checks them against the model the reader built."""
+    from primpc_drake.diagrams.config import config_as_dict, load_simulation_config
+
+    run = pathlib.Path(run_dir)
+    if not run.is_dir():
+        raise ValueError(f"{run}: not a run folder ({'no such folder' if not run.exists() else 'not a folder'})")
+    if (run / "campaign.yaml").exists():
+        raise ValueError(f"{run}: a campaign folder, not a run folder; give one of its trial folders")
+    if not (run / "config.yaml").is_file():
+        raise ValueError(f"{run / 'config.yaml'}: missing (not a run folder of primpc sim)")
+    config = load_simulation_config(run / "config.yaml")
+    metrics = None
+    metrics_path = run / "metrics.json"
+    if metrics_path.exists():  # written last: a run killed hard has signals but no metrics
+        try:
+            metrics = json.loads(metrics_path.read_text())
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise ValueError(f"{metrics_path}: not readable JSON ({exc})") from None
+        if not isinstance(metrics, dict):
+            raise ValueError(f"{metrics_path}: expected a JSON object, got {type(metrics).__name__}")
+        # What the signals were logged with (the live view's sliders change neither).
+        ran = metrics.get("config") if isinstance(metrics.get("config"), dict) else {}
+        stated = config_as_dict(config)
+        for key in ("task", "scene", "plant"):
+            logged = metrics.get(key, ran.get(key)) if key == "task" else ran.get(key)
+            if logged is not None and logged != stated[key]:
+                raise ValueError(
+                    f"{run / 'config.yaml'}: its {key} is not the one metrics.json says the run had "
+                    "(a config.yaml from another run, or edited since)"
+                )
+    return RunFolder(run, config, read_signals(run, required), metrics)
+
+
+def check_logged_widths(run: RunFolder, widths: dict[str, int]) -> None:
+    """Each named signal has the width the reader's model gives it (``true_state``: 1 + nq
+    + nv of the plant, ``estimate`` of the twin, ``command``: the task's controls): else
+    the signals were logged by another scene or task than its ``config.yaml`` builds."""
+    for name, width in widths.items():
+        if name in run.signals and run.signals[name][1].shape[1] != width:
+            raise ValueError(
+                f"{run.path / 'signals.npz'}: signal {name!r} has {run.signals[name][1].shape[1]} columns, but the "
+                f"{run.config.task!r} scene of its config.yaml gives {width} (signals of another scene or task)"
+            )
 
 
 def load_run_twin(run_dir: str | pathlib.Path, task_options: dict | None = None):
     """(config, task entry, twin model, task, action space, signals) of a run folder: the
     planner's twin and task as the run built them, ``task_options`` replacing the run's;
     for probes that replay a logged run through the planner's model."""
-    from primpc_drake.diagrams.config import load_simulation_config
     from primpc_drake.diagrams.simulation import scene_model
     from primpc_drake.tasks.registry import get_task
 
-    run_dir = pathlib.Path(run_dir)
-    config = load_simulation_config(run_dir / "config.yaml")
+    run = read_run_folder(run_dir, ("true_state", "command", "estimate"))
+    config = run.config
     entry = get_task(config.task)
     twin = scene_model(entry, config, config.twin)
     task, space = entry.make(twin, config.task_options if task_options is None else task_options)
-    return config, entry, twin, task, space, read_signals(run_dir)
+    check_logged_widths(run, {"estimate": 1 + twin.nq + twin.nv})
+    if run.signals["command"][1].shape[1] < twin.nu:
+        raise ValueError(f"{run.path / 'signals.npz'}: 'command' has fewer columns than the twin's {twin.nu} actuators")
+    return config, entry, twin, task, space, run.signals
 
 
 def logged_twin_state(twin: mujoco.MjModel, signals: Signals, time_s: float) -> tuple[np.ndarray, np.ndarray]:

@@ -28,9 +28,9 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
-from primpc_drake.diagrams.config import SimulationConfig, TwinConfig, load_simulation_config
+from primpc_drake.diagrams.config import SimulationConfig, TwinConfig
 from primpc_drake.diagrams.simulation import scene_model
-from primpc_drake.sim.run_folder import read_signals
+from primpc_drake.sim.run_folder import RunFolder, check_logged_widths, read_run_folder
 from primpc_drake.systems.mujoco_plant import free_joint_addresses
 from primpc_drake.tasks.registry import get_task
 from primpc_drake.tasks.reorientation import unwrapped_heading
@@ -81,6 +81,7 @@ class TwinGap:
 class _Replay:
     """A run folder's logged data, and the twin-independent part of its windows."""
 
+    run: RunFolder
     config: SimulationConfig
     times: np.ndarray
     states: np.ndarray
@@ -92,11 +93,17 @@ class _Replay:
 def _load(run_dir: pathlib.Path, window_s: float, every_s: float, start_s: float) -> _Replay:
     if not (window_s > 0 and every_s > 0 and start_s >= 0):
         raise ValueError(f"window_s and every_s must be > 0 and start_s >= 0, got {window_s}, {every_s}, {start_s}")
-    config = load_simulation_config(run_dir / "config.yaml")
-    signals = read_signals(run_dir)
+    run = read_run_folder(run_dir, ("true_state", "command"))
+    config, signals = run.config, run.signals
     times, states = signals["true_state"]
     command_times, commands = signals["command"]
     mujoco_time = states[:, 0]  # a logged state's own time (MuJoCo runs up to a step ahead of Drake)
+    step = max(config.plant.timestep_s, config.plant.arm_impedance.period_s)
+    if np.any(np.diff(mujoco_time) < 0) or np.any(np.abs(mujoco_time - times) > step + 1e-6):
+        raise ValueError(
+            f"{run.path / 'signals.npz'}: 'true_state' column 0 (MuJoCo time) must rise with the log's time, "
+            f"within one plant step ({step:g} s) of it"
+        )
     windows = []
     for start in np.arange(start_s, times[-1] - window_s + 1e-9, every_s):
         i0 = int(np.searchsorted(times, start))
@@ -104,15 +111,19 @@ def _load(run_dir: pathlib.Path, window_s: float, every_s: float, start_s: float
         if i1 >= times.size:
             break
         windows.append((i0, i1))
-    return _Replay(config, times, states, command_times, commands, windows)
+    if not windows:
+        raise ValueError(
+            f"{run.path / 'signals.npz'}: the run logs {times[-1]:g} s of state, too short for one "
+            f"{window_s:g} s window from {start_s:g} s"
+        )
+    return _Replay(run, config, times, states, command_times, commands, windows)
 
 
 def _twin_model(replay: _Replay, twin: TwinConfig):
     entry = get_task(replay.config.task)
     model = scene_model(entry, replay.config, twin)
     _, space = entry.make(model, replay.config.task_options)
-    if replay.states.shape[1] != 1 + model.nq + model.nv or replay.commands.shape[1] != space.ncontrol:
-        raise ValueError("the run folder was logged with another scene than its config.yaml builds")
+    check_logged_widths(replay.run, {"true_state": 1 + model.nq + model.nv, "command": space.ncontrol})
     return model, space.control_spec
 
 

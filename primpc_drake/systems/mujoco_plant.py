@@ -174,6 +174,23 @@ class PlantSensorsConfig(checks.Config):
             "mocap_orientation_noise_rad",
         )
         checks.probability(self, "encoder_dropout_probability", "mocap_dropout_probability")
+        for name, high in SENSOR_BOUNDS.items():
+            if float(getattr(self, name)) > high:
+                raise ValueError(f"PlantSensorsConfig.{name} must be <= {high:g}, got {getattr(self, name)!r}")
+
+
+# Upper bounds of the sensor models (units in the names). Latency: a pose a second old
+# steers nothing (the OptiTrack's is ~8 ms, the hand's status ~2 ms), and each sample in
+# flight holds a ring row. Noise std: 0.1 rad of encoder noise is 6 deg on joints that
+# span ~1.6 rad; 1 cm of mocap noise is a quarter of the 40 mm prism, 0.5 rad (29 deg)
+# half the 60 deg between its faces -- beyond these a sensor measures nothing.
+SENSOR_BOUNDS = {
+    "encoder_latency_s": 1.0,
+    "mocap_latency_s": 1.0,
+    "encoder_noise_rad": 0.1,
+    "mocap_position_noise_m": 0.01,
+    "mocap_orientation_noise_rad": 0.5,
+}
 
 
 # Sensors as the simulation knows them: no latency, noise or lost frames (the default).

@@ -80,6 +80,7 @@ from primpc_drake.models.arm_hand_task_scene import designed_contacts_in_object,
 from primpc_drake.models.cartesian_impedance import CartesianImpedanceConfig, follow_targets
 from primpc_drake.models.grasp_scene import OPEN_POSTURE
 from primpc_drake.models.hand_scene import FINGERS, HAND_PREFIX
+from primpc_drake.models.scene_checks import PANDA_REACH_M
 from primpc_drake.planning.action_spaces import ActuatorSubsetSpace, ArmHandSpace
 from primpc_drake.planning.rollout import state_slices
 from primpc_drake.planning.task import Task
@@ -477,6 +478,18 @@ class ArmHandOptions(HandSpaceOptions):
                 or not (math.isfinite(value) and value > 0)
             ):
                 raise ValueError(f"ArmHandOptions.{name} must be a finite number > 0, got {value!r}")
+        # Metric thresholds that mean something: a radius around the target that holds the
+        # start counts every run as a success; a lift beyond the Panda's reach never happens.
+        distance = float(np.linalg.norm(self.task_config().target_offset_m))
+        if self.success_radius_m >= distance:
+            raise ValueError(
+                f"ArmHandOptions.success_radius_m must be below the target's distance from the prism's start "
+                f"({distance:.3f} m), got {self.success_radius_m!r}"
+            )
+        if self.lift_m > PANDA_REACH_M:
+            raise ValueError(
+                f"ArmHandOptions.lift_m must be <= {PANDA_REACH_M} m (the Panda's reach), got {self.lift_m!r}"
+            )
         rho = self.ee_knot_correlation
         if isinstance(rho, bool) or not isinstance(rho, int | float) or not 0.0 <= rho < 1.0:
             raise ValueError(f"ArmHandOptions.ee_knot_correlation must be a number in [0, 1), got {rho!r}")
@@ -684,22 +697,36 @@ def arm_hand_run_metrics(
 def arm_hand_plant_scene(scene, timestep_s: float) -> mujoco.MjModel:
     """The plant's arm-hand scene: the twin's (``tasks.scenes.arm_hand_scene``) with a
     joint-level Panda (torque motors, no weld) for the Cartesian impedance law."""
-    from primpc_drake.models.arm_hand_scene import ArmHandSceneConfig
     from primpc_drake.models.arm_hand_task_scene import ArmHandTaskSceneConfig, build_arm_hand_task_scene
+    from primpc_drake.tasks.scenes import arm_hand_base_config
 
-    base = ArmHandSceneConfig(
-        object_af_m=scene.object_af_m,
-        object_length_m=scene.object_length_m,
-        object_mass_kg=scene.object_mass_kg,
-        timestep_s=timestep_s,
+    return build_arm_hand_task_scene(
+        ArmHandTaskSceneConfig(arm_hand_base_config(scene, timestep_s), joint_level_arm=True)
     )
-    return build_arm_hand_task_scene(ArmHandTaskSceneConfig(base, joint_level_arm=True))
 
 
 def _initial_command(model: mujoco.MjModel, keyframe: str) -> np.ndarray:
     from primpc_drake.models.arm_hand_task_scene import initial_command
 
     return initial_command(model, keyframe)
+
+
+def arm_hand_summary(task: Mapping[str, object]) -> str:
+    """A reach-grasp-carry in words: at the target (and held there), lifted, dropped."""
+    if task["success"]:
+        reach = f"at the target at {task['success_time_s']:.2f} s" + (", held to the end" if task["completed"] else "")
+    else:
+        reach = f"not at the target (closest {1e3 * task['min_distance_m']:.0f} mm)"
+    lifted = f"lifted at {task['lift_time_s']:.2f} s" if task["lifted"] else "not lifted"
+    floor = task.get("floor_time_s")
+    dropped = (
+        f"on the floor at {floor:.2f} s"
+        if floor is not None
+        else "dropped after the lift"
+        if task["dropped_after_lift"]
+        else "no drop"
+    )
+    return f"{reach}; {lifted}, {dropped}"
 
 
 # Its control vector is [ctrl (23), mocap_pos (3), mocap_quat (4)] (ArmHandSpace.control_spec):
@@ -715,4 +742,5 @@ TASK = TaskEntry(
     initial_command=_initial_command,
     options=ArmHandOptions,
     build_arm_plant=arm_hand_plant_scene,
+    summary=arm_hand_summary,
 )

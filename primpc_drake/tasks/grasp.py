@@ -43,6 +43,7 @@ from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, quat_to_rotvec
 from primpc_drake.core.time_series import checked_log, unique_times
+from primpc_drake.models.scene_checks import MAX_OFFSET_M, check_number
 from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.primitives.io import load_primitive
@@ -131,6 +132,8 @@ class GraspOptions(HandSpaceOptions):
         _check_weights("GraspOptions", self, ("w_height", "w_rot", "lift_target_m", "success_lift_m"))
         if not self.success_lift_m > 0:
             raise ValueError(f"GraspOptions.success_lift_m must be > 0, got {self.success_lift_m!r}")
+        for name in ("lift_target_m", "success_lift_m"):  # the fingers lift no higher than they reach
+            check_number(f"GraspOptions.{name}", getattr(self, name), 0.0, MAX_OFFSET_M, "m (the hand's reach)")
 
     def task_config(self) -> GraspConfig:
         return GraspConfig(w_height=self.w_height, w_rot=self.w_rot, lift_target_m=self.lift_target_m)
@@ -243,6 +246,14 @@ def grasp_run_metrics(
     return metrics
 
 
+def grasp_summary(task: Mapping[str, object]) -> str:
+    """A grasp in words: lifted (and when), how long held up, the lift height."""
+    lift = f"max clearance {round(1e3 * task['max_clearance_m'])} mm, final {round(1e3 * task['final_clearance_m'])} mm"
+    if not task["success"]:
+        return f"not lifted ({lift})"
+    return f"lifted at {task['lift_time_s']:.2f} s, held up {task['longest_lift_s']:.2f} s ({lift})"
+
+
 TASK = TaskEntry(
     "grasp",
     grasp_scene,
@@ -251,4 +262,5 @@ TASK = TaskEntry(
     "lift the prism off the table from an open hand (grasp primitive + residual; paper Sec. III-C)",
     metrics=grasp_run_metrics,
     options=GraspOptions,
+    summary=grasp_summary,
 )

@@ -291,10 +291,9 @@ def plot_heading(
     title: str = "",
 ) -> pathlib.Path:
     """Desired and measured heading (deg) against time, hold phases shaded, the drop marked."""
-    import matplotlib
+    from primpc_drake.core.headless_plots import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     t = np.asarray(time_s, dtype=float)
     fig, ax = plt.subplots(figsize=(9, 3.5))
@@ -356,6 +355,25 @@ def plot_heading_from_run(run_dir: str | pathlib.Path, path: str | pathlib.Path 
     )
 
 
+def reorientation_summary(task: Mapping[str, object]) -> str:
+    """A reorientation in words: the sequence completed or dropped, and the heading errors."""
+    drop = task.get("drop_time_s")
+    if task["completed"]:
+        state = "heading sequence completed"
+    elif drop is not None:
+        state = f"dropped at {drop:.2f} s"
+    else:
+        state = f"sequence not finished ({task['active_duration_s']:.2f} of {task['sequence_end_s']:.2f} s)"
+
+    def deg(value: object) -> str:
+        return f"{value:.1f} deg" if isinstance(value, int | float) and math.isfinite(value) else "n/a"
+
+    return (
+        f"{state}; heading RMSE in transitions {deg(task['heading_rmse_transitions_deg'])}, "
+        f"mean hold error {deg(task['mean_hold_error_deg'])}"
+    )
+
+
 TASK = TaskEntry(
     "reorientation",
     hand_scene,
@@ -363,5 +381,6 @@ TASK = TaskEntry(
     make_reorientation,
     "track a 60 deg back-and-forth heading profile (joint-space CEM, drop constraint; Sec. III-D)",
     metrics=reorientation_run_metrics,
+    summary=reorientation_summary,
     options=ReorientationConfig,
 )

@@ -406,6 +406,13 @@ def rotation_run_metrics(
     return metrics
 
 
+def rotation_summary(task: Mapping[str, object]) -> str:
+    """A rotation in words: revolutions, the angle turned, and the drop."""
+    drop = task.get("drop_time_s")
+    dropped = f"dropped at {drop:.2f} s" if task["drops"] and drop is not None else "no drop"
+    return f"{task['revolutions']} revolution(s), turned {task['accumulated_rotation_deg']:.0f} deg, {dropped}"
+
+
 TASK = TaskEntry(
     "rotation",
     hand_scene,
@@ -414,6 +421,7 @@ TASK = TaskEntry(
     "turn the prism about its axis, palm down (primitive + residual CEM, drop constraint)",
     metrics=rotation_run_metrics,
     options=RotationOptions,
+    summary=rotation_summary,
     # A twin at the lowest friction the rotation must survive (x0.5): the nominal one did
     # not see a slippery prism's slip coming and dropped it 3 of 3 times; at x0.5 no drop
     # in 15 trials over five worlds, no measurable loss of speed (docs/robustness.md).

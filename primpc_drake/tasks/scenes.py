@@ -8,7 +8,8 @@ import math
 import mujoco
 
 from primpc_drake.core.config_checks import Config
-from primpc_drake.models.hand_scene import HandSceneConfig, check_scene_ranges
+from primpc_drake.models.hand_scene import HandSceneConfig
+from primpc_drake.models.scene_checks import FINGER_KP_NM_PER_RAD, check_number, check_scene_ranges
 
 
 @dataclasses.dataclass
@@ -24,14 +25,7 @@ class SceneConfig(Config):
     finger_kp_nm_per_rad: float = 3.0  # hand position-actuator stiffness (models.actuation)
 
     def check(self) -> None:
-        for name in ("object_af_m", "object_length_m", "object_mass_kg", "finger_kp_nm_per_rad"):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, int | float)
-                or not (math.isfinite(value) and value > 0)
-            ):
-                raise ValueError(f"SceneConfig.{name} must be a finite number > 0, got {value!r}")
+        check_number("SceneConfig.finger_kp_nm_per_rad", self.finger_kp_nm_per_rad, *FINGER_KP_NM_PER_RAD, "N m/rad")
         offset = list(self.object_offset_m) if isinstance(self.object_offset_m, tuple | list) else []
         if len(offset) != 3 or not all(
             isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in offset
@@ -59,7 +53,25 @@ def hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
     )
 
 
+def _gains(scene: SceneConfig):
+    from primpc_drake.models.actuation import PdGains
+
+    return PdGains(kp_nm_per_rad=scene.finger_kp_nm_per_rad)
+
+
+def _unused_offset(scene: SceneConfig, axes: tuple[int, ...], why: str) -> None:
+    """Refuse an ``object_offset_m`` a scene would ignore on ``axes`` (its default there is fine)."""
+    offset = getattr(scene, "object_offset_m", HandSceneConfig.object_offset_m)
+    if any(abs(float(offset[i]) - HandSceneConfig.object_offset_m[i]) > 1e-12 for i in axes):
+        names = "/".join("xyz"[i] for i in axes)
+        default = [HandSceneConfig.object_offset_m[i] for i in axes]
+        raise ValueError(
+            f"SceneConfig.object_offset_m: {why}, so its {names} must stay at the default {default}, got {offset!r}"
+        )
+
+
 def _object_xy(scene: SceneConfig) -> tuple[float, float]:
+    _unused_offset(scene, (2,), "the grasp scene stands the prism on the table below the hand")
     offset = getattr(scene, "object_offset_m", HandSceneConfig.object_offset_m)
     return float(offset[0]), float(offset[1])
 
@@ -75,25 +87,27 @@ def grasp_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
             object_mass_kg=scene.object_mass_kg,
             object_xy_in_mount_m=_object_xy(scene),
             timestep_s=timestep_s,
+            gains=_gains(scene),
         )
+    )
+
+
+def arm_hand_base_config(scene: SceneConfig, timestep_s: float):
+    """The ``ArmHandSceneConfig`` of ``scene`` (plant and twin alike)."""
+    from primpc_drake.models.arm_hand_scene import ArmHandSceneConfig
+
+    _unused_offset(scene, (0, 1, 2), "the arm-hand scene places the prism on its table (ArmHandSceneConfig)")
+    return ArmHandSceneConfig(
+        object_af_m=scene.object_af_m,
+        object_length_m=scene.object_length_m,
+        object_mass_kg=scene.object_mass_kg,
+        timestep_s=timestep_s,
+        gains=_gains(scene),
     )
 
 
 def arm_hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
     """The Panda + Allegro scene with the mocap weld active, keyframe ``home``."""
-    from primpc_drake.models.arm_hand_scene import ArmHandSceneConfig
-    from primpc_drake.models.arm_hand_task_scene import (
-        ArmHandTaskSceneConfig,
-        build_arm_hand_task_scene,
-    )
+    from primpc_drake.models.arm_hand_task_scene import ArmHandTaskSceneConfig, build_arm_hand_task_scene
 
-    return build_arm_hand_task_scene(
-        ArmHandTaskSceneConfig(
-            ArmHandSceneConfig(
-                object_af_m=scene.object_af_m,
-                object_length_m=scene.object_length_m,
-                object_mass_kg=scene.object_mass_kg,
-                timestep_s=timestep_s,
-            )
-        )
-    )
+    return build_arm_hand_task_scene(ArmHandTaskSceneConfig(arm_hand_base_config(scene, timestep_s)))

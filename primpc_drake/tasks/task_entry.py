@@ -21,6 +21,8 @@ SceneBuilder = Callable[[SceneConfig, float], mujoco.MjModel]
 TaskFactory = Callable[[mujoco.MjModel, object], tuple[Task, ActionSpace]]
 # (time_s (T,), plant qpos (T, nq), plant model, options) -> JSON-able dict
 TaskMetrics = Callable[[np.ndarray, np.ndarray, mujoco.MjModel, Mapping[str, object]], dict]
+# task_metrics (metrics.json["task_metrics"]) -> a few words of what the run achieved
+TaskSummary = Callable[[Mapping[str, object]], str]
 # (twin model, keyframe) -> (ncontrol,) the command the first plan holds
 InitialCommand = Callable[[mujoco.MjModel, str], np.ndarray]
 
@@ -39,6 +41,9 @@ class TaskEntry:
       description: one line for ``--help``.
       metrics: optional task metrics of a run from the logged plant trajectory, added
         to ``metrics.json`` as ``task_metrics``.
+      summary: optional ``task_metrics -> str``: what the run achieved in the task's own
+        terms, for the line ``primpc sim`` ends with (a grasp's lift, a rotation's
+        revolutions). None: the object's drift, twist and drop (``sim.metrics.run_summary``).
       initial_command: optional ``(twin_model, keyframe) -> (ncontrol,)``: the command
         the first plan holds, in the action space's control layout. None: the
         keyframe's ctrl (``diagrams.controller.initial_command``, which appends the
@@ -65,6 +70,7 @@ class TaskEntry:
     options: type | None = None
     build_arm_plant: SceneBuilder | None = None
     twin_friction_scale: float = 1.0
+    summary: TaskSummary | None = None
 
     def __post_init__(self) -> None:
         scale = self.twin_friction_scale
