@@ -34,7 +34,7 @@ def _campaign_folder(root, name, marker=True, text=CAMPAIGN_TEXT, plan=None):
 
 
 @pytest.fixture
-def ownership_files(bad_files):
+def ownership_files(bad_files):  # noqa: F811 -- the imported fixture
     d = bad_files
     user = d / "user_folder"  # a folder of the user's, as `primpc sim --config config.yaml --out .` finds it
     user.mkdir()

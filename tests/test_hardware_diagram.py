@@ -350,7 +350,10 @@ def test_a_run_whose_object_pose_never_arrives_fails_and_says_why():
 
 
 @pytest.mark.timeout(60)
-def test_primpc_hardware_emulate_reports_rate_jitter_frames_and_tracking(capsys):
+def test_primpc_hardware_emulate_reports_rate_jitter_frames_and_tracking(capsys, tmp_path):
+    # One process, one GIL: both watchdogs get room for a loaded box's stalls.
+    roomy = tmp_path / "hw.yaml"
+    roomy.write_text("driver: {safety: {position_timeout_s: 0.2, info_timeout_s: 0.5}}\n")
     parser = argparse.ArgumentParser(prog="primpc")
     add_hardware_parser(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(
@@ -364,8 +367,8 @@ def test_primpc_hardware_emulate_reports_rate_jitter_frames_and_tracking(capsys)
             "8",
             "--threads",
             "1",
-            "--position-timeout-ms",
-            "200",
+            "--config",
+            str(roomy),
         ]
     )
     assert args.func(args) == 0

@@ -74,3 +74,36 @@ def test_interoperates_with_drake_lcm_both_ways():
 def test_a_message_too_big_for_one_datagram_is_refused():
     with LcmUdp(_url()) as lcm, pytest.raises(ValueError, match="too big"):
         lcm.publish("BIG", bytes(70_000))
+
+
+@pytest.mark.parametrize(
+    ("check", "good", "bad"),
+    [
+        ("check_port", [1, 7667, 65535], [0, 65536, -1, "7667", True, 7.5]),
+        ("check_multicast_group", ["239.255.76.67", "224.0.0.1"], ["10.0.0.1", "239.1", "ff02::1", "", None]),
+        ("check_bind_address", ["0.0.0.0", "127.0.0.1"], ["239.1.1.1", "my-laptop", "1.2.3.4.5"]),
+        ("check_host", ["172.16.0.2"], ["0.0.0.0", "239.1.1.1", "255.255.255.255", "panda", "999.1.1.1"]),
+    ],
+)
+def test_each_address_kind_has_one_check_naming_the_flag(check, good, bad):
+    from primpc_drake.hardware import addresses
+
+    for value in good:
+        getattr(addresses, check)(value, "--flag")
+    for value in bad:
+        with pytest.raises(ValueError, match="^--flag"):
+            getattr(addresses, check)(value, "--flag")
+
+
+def test_lcm_urls_are_refused_naming_the_flag_for_every_part():
+    for bad, part in [
+        ("udpm://239.255.76.67:99999", "port"),
+        ("udpm://239.255.76.67:7667?ttl=256", "ttl"),
+        ("udpm://239.255.76.67:7667?ttl=0&ttl=1", "ttl"),
+        ("udpm://239.255.76.67:7667?tll=0", "tll"),
+        ("udpm://239.255.76.67:7667/x", "udpm://"),
+        ("udpm://lcm.lab:7667", "group"),
+    ]:
+        with pytest.raises(ValueError, match=f"^--lcm-url.*{part}"):
+            parse_lcm_url(bad, "--lcm-url")
+    assert parse_lcm_url("udpm://239.255.76.67:7667?ttl=1&recv_buf_size=2097152").ttl == 1

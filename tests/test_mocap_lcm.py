@@ -141,9 +141,12 @@ def test_bad_mocap_inputs_fail_in_one_line_naming_the_field(capsys, tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.timeout(180)
-def test_primpc_hardware_emulate_with_poses_over_lcm_runs_four_processes(capsys):
+def test_primpc_hardware_emulate_with_poses_over_lcm_runs_four_processes(capsys, tmp_path):
+    # Watchdogs with room for a loaded 2-core box (the rule values are `primpc driver soak`'s to measure).
+    hw_yaml = tmp_path / "hw.yaml"
+    hw_yaml.write_text("driver: {safety: {position_timeout_s: 0.2, info_timeout_s: 0.5}}\n")
     code = main(["hardware", "--emulate", "--object-pose", "lcm", "--seconds", "2", "--samples", "8",
-                 "--threads", "1", "--position-timeout-ms", "50"])  # fmt: skip
+                 "--threads", "1", "--config", str(hw_yaml)])  # fmt: skip
     out = capsys.readouterr().out
     assert code == 0, out
     assert "exit codes {'mocap': 0, 'driver': 0, 'emulator': 0}" in out

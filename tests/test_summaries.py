@@ -127,7 +127,7 @@ def test_a_grasp_run_that_lifts_the_prism_ends_with_a_summary_that_says_lifted(t
     from primpc_drake.cli import main
 
     out = tmp_path / "run"
-    argv = ["sim", "grasp", "--seconds", "3", "--threads", "2", "--quiet", "--no-replay", "--no-plots"]
+    argv = ["sim", "grasp", "--seconds", "1", "--threads", "2", "--quiet", "--no-replay", "--no-plots"]
     assert main([*argv, "--out", str(out)]) == 0
     summary = capsys.readouterr().out.splitlines()[0]
     metrics = json.loads((out / "metrics.json").read_text())

@@ -4,8 +4,10 @@ command line; ``sim.hardware_run`` runs it and reports.
 Default (the Drake way): this process is the controller and speaks LCM to the driver
 processes. With ``--emulate`` it first starts ``primpc driver emulator`` (``--fault
 KIND@TIME`` passed on) and ``primpc driver allegro`` as child processes and stops them
-all at the end, on Ctrl-C or on a fault; without it the drivers must already run
-(``primpc driver allegro`` on the rig). ``--in-process`` is the older single-process
+all at the end, on Ctrl-C or on a fault (the config's whole ``driver`` block goes to the
+driver child); without it the drivers must already run (``primpc driver allegro`` on the
+rig, with its own ``--config``) and a ``driver`` block here is refused. A run whose state
+estimate never became valid (no object pose arrived) exits 1. ``--in-process`` is the older single-process
 loop (driver thread and emulator in this process, 50 ms watchdog under ``--emulate``).
 """
 

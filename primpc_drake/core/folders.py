@@ -21,8 +21,13 @@ import pathlib
 MARKER_FILE = ".primpc-folder"
 LOCK_FILE = ".primpc.lock"
 MARKER_FORMAT = "primpc-folder/1"
-KINDS = ("run", "trial", "campaign")
-KIND_TEXT = {"run": "a run folder", "trial": "a campaign's trial folder", "campaign": "a campaign folder"}
+KINDS = ("run", "trial", "campaign", "hardware")
+KIND_TEXT = {
+    "run": "a run folder",
+    "trial": "a campaign's trial folder",
+    "campaign": "a campaign folder",
+    "hardware": "a hardware run's log folder",
+}
 
 
 def read_marker(folder: str | os.PathLike) -> dict | None:

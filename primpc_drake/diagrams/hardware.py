@@ -33,7 +33,12 @@ The fixed pose is ``object_pose.fixed_pose`` ``[x, y, z, qw, qx, qy, qz]`` (worl
 of the twin), or -- left empty -- the object's pose in the twin's task keyframe (the
 grasp), so the twin sees a held object when the hand is at the grasp posture.
 
-Example YAML (``primpc hardware --config hw.yaml``)::
+The ``driver`` block reaches the Allegro driver whenever this run starts it (``--emulate``
+hands all of it to the ``primpc driver allegro`` child as its ``--config``; ``--in-process``
+runs it here); without ``--emulate`` the driver is started by hand on the rig, so a driver
+block other than the defaults is refused: give it to ``primpc driver allegro --config``.
+
+Example YAML (``primpc hardware --in-process --config hw.yaml``)::
 
     task: hold
     duration_s: 5.0

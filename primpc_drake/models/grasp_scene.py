@@ -131,7 +131,11 @@ def find_open_keyframe(config: GraspSceneConfig) -> OpenKeyframe:
     if np.linalg.norm(data.qvel[0:6]) > 1e-2:
         problems.append(f"the object has not settled (|qvel| = {np.linalg.norm(data.qvel[0:6]):.3g})")
     if problems:
-        raise GraspSceneError(f"grasp start pose invalid for {config}: " + "; ".join(problems))
+        raise GraspSceneError(
+            f"no grasp start pose for a {config.object_af_m * 1e3:g} x {config.object_length_m * 1e3:g} mm prism at "
+            f"object_xy_in_mount_m={list(config.object_xy_in_mount_m)} under a hand {config.hand_height_m} m up: "
+            + "; ".join(problems)
+        )
     return OpenKeyframe(qpos=data.qpos.copy(), ctrl=ctrl)
 
 

@@ -375,10 +375,10 @@ def run_hardware_processes(
     (``diagrams.hardware_lcm.lcm_run_metrics``) plus, when it started them, the driver's
     and emulator's own reports (``driver``: command-period jitter measured in the driver)."""
     import json
-    import pathlib
     import random
     import tempfile
 
+    from primpc_drake.core.paths import own_output_dir
     from primpc_drake.diagrams.hardware_lcm import build_lcm_hardware_diagram, lcm_run_metrics
     from primpc_drake.hardware.addresses import parse_lcm_url
     from primpc_drake.hardware.driver_status import AllegroHandFault
@@ -391,8 +391,10 @@ def run_hardware_processes(
         parse_lcm_url(lcm_url, "lcm_url")
     if not emulate:
         check_driver_block_reaches_driver(config)
-    log_dir = pathlib.Path(log_dir or tempfile.mkdtemp(prefix="primpc-hw-"))
-    log_dir.mkdir(parents=True, exist_ok=True)
+    # Ours (new, empty or an earlier hardware log folder) and locked: two runs never mix their
+    # logs; the lock goes when this function returns and ``owned`` with it (OwnedFolder.__del__).
+    owned = own_output_dir(log_dir or tempfile.mkdtemp(prefix="primpc-hw-"), "hardware log folder", "hardware")
+    log_dir = owned.path
     port = 43200 + random.Random(os.getpid()).randrange(700)  # private bus and LCM per run
     if lcm_url is None:
         lcm_url = f"udpm://239.255.76.67:{port + 1000}?ttl=0" if emulate else DEFAULT_LCM_URL
@@ -537,9 +539,10 @@ def run_soak(
     ``seconds``; no fault injected, so any fault is spurious. The jitter is the driver
     process's own measurement of its command (torque batch) period."""
     from primpc_drake.bench.machine import machine_line
-    from primpc_drake.diagrams.hardware import HardwareConfig
+    from primpc_drake.diagrams.hardware import HardwareConfig, emulation_config
 
-    config = HardwareConfig(task=task, duration_s=seconds)
+    # The emulated rig's object pose (the fake mocap stream), as `primpc hardware --emulate`.
+    config = emulation_config(HardwareConfig(task=task, duration_s=seconds))
     planner = dataclasses.replace(config.controller.planner, num_samples=num_samples)
     safety = dataclasses.replace(config.driver.safety, position_timeout_s=position_timeout_ms / 1000.0)
     if info_timeout_ms is not None:

@@ -10,6 +10,7 @@ Layout (``schema.json`` says the same, machine-readably)::
     plots/*.png        object.png, commands.png, plan_updates.png
     replay.html        Meshcat replay of the plant (self-contained, open in a browser)
     README.md          this description
+    .primpc-folder     marks the folder as made by primpc (core.folders; never remove it)
 
 Times are simulated seconds. A row logged at t holds the value before the updates due
 at t (Drake publishes first): a signal that changes at t shows its new value from the
