@@ -4,6 +4,8 @@ and leaves the folder as it was (``test_bad_inputs``'s check)."""
 
 from __future__ import annotations
 
+import pathlib
+
 import pytest
 from test_bad_inputs import FILES, assert_clean_failure, bad, bad_files, run_bad, tree  # noqa: F401
 
@@ -33,6 +35,7 @@ FILES_SCENES = {
     "grasp_long_prism.yaml": "scene: {object_length_m: 0.3}\n",
 }
 
+PRIMITIVE = str(pathlib.Path(__file__).resolve().parents[1] / "primpc_drake" / "data" / "grasp_primitive_sim.npz")
 S = "--seconds 0.05 --samples 8 --no-plots --no-replay --quiet"
 
 CATALOGUE_SCENES = [
@@ -76,6 +79,10 @@ CATALOGUE_SCENES = [
     bad("sim-plant-mass-huge", f"sim hold --config {{d}}/plant_mass_huge.yaml {S}", "mass_scale"),
     bad("sim-twin-mass-tiny", f"sim hold --config {{d}}/twin_mass_tiny.yaml {S}", "mass_scale"),
     bad("sim-ensemble-friction-huge", f"sim hold --config {{d}}/ensemble_friction_huge.yaml {S}", "friction_scale"),
+    # -- primpc primitives show: the plot goes where it can be written -----------------------
+    bad("primitives-show-png-as-text", f"primitives show {PRIMITIVE} --png {{d}}/plot.txt", "plot.txt", "cannot write"),
+    bad("primitives-show-png-no-suffix", f"primitives show {PRIMITIVE} --png {{d}}/plot", "plot", "suffix"),
+    bad("primitives-show-png-missing-dir", f"primitives show {PRIMITIVE} --png {{d}}/nodir/p.png", "nodir/p.png"),
     # -- task options that make a metric meaningless --------------------------------------
     bad("sim-grasp-lift-100-m", f"sim grasp --option success_lift_m=100 {S}", "success_lift_m"),
     bad("sim-grasp-lift-target-far", f"sim grasp --option lift_target_m=5 {S}", "lift_target_m"),

@@ -38,7 +38,7 @@ SMALL = {
     ],
 }
 TRIALS = ["joint/trial_000", "joint/trial_001", "ours/trial_000", "ours/trial_001"]
-WALL_CLOCK_RECORD_KEYS = {"host", "started_at", "finished_at", "wall_s"}
+WALL_CLOCK_RECORD_KEYS = {"host", "started_at", "finished_at", "wall_s", "metrics_sha256"}  # digest of wall times
 
 
 def without_wall_clock(value):

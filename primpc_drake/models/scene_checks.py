@@ -15,9 +15,10 @@ Where the bounds come from:
   three orders lighter than a finger link and the contact solver chatters.
 * offset from the palm mount within 0.3 m: the palm plus an extended finger of the
   menagerie model (about 0.1 m + 0.15 m) reach no further.
-* timestep 10 us - 50 ms: below 10 us a 2 s run is 200 000 MuJoCo steps and a planner
-  rollout thousands (nothing finishes); above 50 ms a prism falling at 1 m/s moves 5 cm
-  per step, past the 1 cm face of the smallest prism (contacts tunnel).
+* timestep 0.1 ms - 50 ms (``core.config_checks``'s, the plant's and twin's bound): a
+  finer step makes every planner rollout tens of thousands of MuJoCo steps (nothing
+  finishes); above 50 ms a prism falling at 1 m/s moves 5 cm per step, past the 1 cm
+  face of the smallest prism (contacts tunnel).
 * friction coefficient 0.01-10: real pairs lie in 0.1-2 (MuJoCo's default is 1); beyond
   10 nothing slips, below 0.01 nothing holds.
 * finger stiffness 0.1-100 N m/rad (``models.actuation.PdGains``): below 0.1 the hand
@@ -34,10 +35,12 @@ import math
 
 import numpy as np
 
+from primpc_drake.core.config_checks import MAX_TIMESTEP_S, MIN_TIMESTEP_S
+
 PRISM_AF_M = (0.01, 0.15)
 PRISM_LENGTH_M = (0.01, 0.3)
 PRISM_MASS_KG = (1e-3, 5.0)
-TIMESTEP_S = (1e-5, 0.05)
+TIMESTEP_S = (MIN_TIMESTEP_S, MAX_TIMESTEP_S)  # one bound for scenes and configs alike
 FRICTION = (0.01, 10.0)
 MAX_OFFSET_M = 0.3
 PANDA_REACH_M = 0.855

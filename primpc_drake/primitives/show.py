@@ -30,10 +30,17 @@ def primitive_summary(primitive: Primitive) -> str:
 
 
 def plot_primitive(primitive: Primitive, path: str | pathlib.Path) -> pathlib.Path:
-    """Bar chart of each component's joint loadings plus the explained variance."""
+    """Bar chart of each component's joint loadings plus the explained variance, in the
+    image format of ``path``'s suffix (ValueError naming ``path`` for one matplotlib cannot write)."""
     from primpc_drake.core.headless_plots import pyplot
 
     plt = pyplot()
+    path = pathlib.Path(path)
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    if path.suffix.lstrip(".").lower() not in FigureCanvasBase.get_supported_filetypes():
+        kind = repr(path.suffix) if path.suffix else "a file without a suffix"
+        raise ValueError(f"{path}: cannot write a plot as {kind}; use .png, .svg or .pdf")
 
     d = primitive.basis.shape[1]
     fig, axes = plt.subplots(d + 1, 1, figsize=(9, 1.6 * (d + 1)), sharex=False)
@@ -47,7 +54,10 @@ def plot_primitive(primitive: Primitive, path: str | pathlib.Path) -> pathlib.Pa
     axes[-1].set_xlabel("component")
     axes[-1].set_ylabel("explained var.")
     fig.tight_layout()
-    path = pathlib.Path(path)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    try:
+        fig.savefig(path, dpi=100)
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot write the plot ({exc.strerror or exc})") from None
+    finally:
+        plt.close(fig)
     return path
