@@ -88,6 +88,14 @@ CATALOGUE_SCENES = [
     bad("sim-grasp-lift-target-far", f"sim grasp --option lift_target_m=5 {S}", "lift_target_m"),
     bad("sim-arm-hand-radius-holds-start", f"sim arm-hand --option success_radius_m=1e8 {S}", "success_radius_m"),
     bad("sim-arm-hand-lift-50-m", f"sim arm-hand --option lift_m=50 {S}", "lift_m"),
+    # -- task options past what their unit can mean (one bound per unit suffix) -----------
+    bad("sim-hold-sigma-100-rad", f"sim hold --option sigma_explore_rad=100 {S}", "sigma_explore_rad", "rad"),
+    bad("sim-rotation-phase-1e8-rad", f"sim rotation --option phase_explore_rad=1e8 {S}", "phase_explore_rad"),
+    bad("sim-reorientation-sweep-1e8-s", f"sim reorientation --option sweep_s=1e8 {S}", "sweep_s"),
+    bad("sim-reorientation-amplitude", f"sim reorientation --option amplitude_deg=1e5 {S}", "amplitude_deg", "deg"),
+    bad("sim-arm-hand-target-1e8-m", f"sim arm-hand --option target_dx_m=-1e8 {S}", "target_dx_m"),
+    bad("sim-arm-hand-workspace-1e8-m", f"sim arm-hand --option workspace_top_m=1e8 {S}", "workspace_top_m"),
+    bad("sim-grasp-coef-scale-1e8", f"sim grasp --option coef_explore_scale=1e8 {S}", "coef_explore_scale"),
 ]
 
 

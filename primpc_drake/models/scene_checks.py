@@ -21,8 +21,8 @@ Where the bounds come from:
   face of the smallest prism (contacts tunnel).
 * friction coefficient 0.01-10: real pairs lie in 0.1-2 (MuJoCo's default is 1); beyond
   10 nothing slips, below 0.01 nothing holds.
-* finger stiffness 0.1-100 N m/rad (``models.actuation.PdGains``): below 0.1 the hand
-  cannot hold its own fingers up; at 100 the Allegro v4's 0.7 N m joint torque is
+* finger stiffness 0.1-100 N m/rad (``models.actuation.PdGains``): below 0.1 a finger sags
+  tenths of a radian under its own weight; at 100 the Allegro v4's 0.7 N m joint torque is
   reached at 7 mrad of error (stiffer only saturates), and from about 1000 (with the
   1e-3 kg m^2 armature, 2 ms steps) the joint oscillation outruns the integrator.
 * arm-hand table top 0.01-0.8 m high and the prism within 0.855 m of the Panda's base:
@@ -65,11 +65,6 @@ def check_number(label: str, value: object, low: float, high: float, unit: str =
     if not (math.isfinite(number) and low <= number <= high):
         raise ValueError(f"{label} must be in [{low:g}, {high:g}]{' ' + unit if unit else ''}, got {value!r}")
     return number
-
-
-def check_timestep(label: str, value: object) -> float:
-    """A MuJoCo timestep (s) a scene can run at: in :data:`TIMESTEP_S`."""
-    return check_number(label, value, *TIMESTEP_S, unit="s")
 
 
 def check_vector(label: str, value: object, size: int) -> np.ndarray:

@@ -391,8 +391,8 @@ def run_hardware_processes(
         parse_lcm_url(lcm_url, "lcm_url")
     if not emulate:
         check_driver_block_reaches_driver(config)
-    # Ours (new, empty or an earlier hardware log folder) and locked: two runs never mix their
-    # logs; the lock goes when this function returns and ``owned`` with it (OwnedFolder.__del__).
+    # Ours (new, empty or an earlier hardware log folder) and locked while the processes write
+    # it: two runs never mix their logs.
     owned = own_output_dir(log_dir or tempfile.mkdtemp(prefix="primpc-hw-"), "hardware log folder", "hardware")
     log_dir = owned.path
     port = 43200 + random.Random(os.getpid()).randrange(700)  # private bus and LCM per run
@@ -449,6 +449,7 @@ def run_hardware_processes(
         if hw is not None:
             hw.close()
         codes = group.stop_all()
+        owned.release()
     if hw is not None and simulator is not None:
         metrics.update(lcm_run_metrics(hw, simulator.get_context(), wall))
     metrics["process_exit_codes"] = codes
@@ -504,7 +505,7 @@ def format_process_report(metrics: dict) -> str:
     return "\n".join(lines)
 
 
-# -- the soak benchmark (issue 20) --------------------------------------------------------
+# -- the soak benchmark --------------------------------------------------------
 
 SOAK_TARGETS = {"spurious_faults": 0, "command_jitter_p99_s": 0.001, "command_jitter_max_s": 0.003}
 

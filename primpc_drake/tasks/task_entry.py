@@ -11,6 +11,7 @@ from collections.abc import Callable, Mapping
 import mujoco
 import numpy as np
 
+from primpc_drake.core.config_checks import MAX_RUN_DURATION_S
 from primpc_drake.core.typed_values import convert_value
 from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.task import Task
@@ -95,6 +96,13 @@ class TaskEntry:
 
 
 MIN_MAGNITUDE, MAX_MAGNITUDE = 1e-9, 1e9
+# Options carry their unit in their name (``lift_m``, ``sigma_explore_rad``, ``hold_s``);
+# beyond these magnitudes no option of that unit means anything: every length of these
+# tasks lies within 1 m (the Panda reaches 0.855 m, the hand 0.3 m: models.scene_checks),
+# an angle or angle spread past a full turn repeats itself, no task time outlasts the
+# longest run (core.config_checks.MAX_RUN_DURATION_S), and a factor on a default past
+# 100x leaves the range it scales.
+UNIT_BOUNDS = {"_m": 1.0, "_rad": 2 * math.pi, "_deg": 360.0, "_s": MAX_RUN_DURATION_S, "_scale": 100.0}
 
 
 def options_into(cls: type, options: Mapping[str, object], owner: str):
@@ -125,6 +133,9 @@ def options_into(cls: type, options: Mapping[str, object], owner: str):
             # No weight, floor, length or time of these tasks lies out there; such values only
             # overflow a cost or underflow a step.
             raise ValueError(f"{owner}.{key} = {value!r} is outside +-[{MIN_MAGNITUDE:g}, {MAX_MAGNITUDE:g}]")
+        unit = next((u for u in UNIT_BOUNDS if str(key).endswith(u)), None)
+        if unit is not None and isinstance(number, int | float) and abs(number) > UNIT_BOUNDS[unit]:
+            raise ValueError(f"{owner}.{key} = {value!r} is outside +-{UNIT_BOUNDS[unit]:g} (a {unit[1:]} option)")
     try:
         return cls(**coerced)
     except (TypeError, ValueError) as exc:
