@@ -24,4 +24,4 @@ def test_scene_show_prints_the_drop_pair(capsys):
 
 def test_scene_show_bad_size_is_a_clear_error(capsys):
     assert main(["scene", "show", "--size-mm", "0"]) == 2
-    assert "object_af_m must be a finite number > 0" in capsys.readouterr().err
+    assert "HandSceneConfig.object_af_m must be in [0.01, 0.15], got 0.0" in capsys.readouterr().err

@@ -139,7 +139,7 @@ task_options: {w_pos: 50, drop_constraint: false}
         ("plant: {timestep_s: fast}", r"plant.timestep_s: expected float"),
         ("seed: 1.5", r"seed: expected int"),
         ("logging: {plots: 3}", r"logging.plots: expected bool"),
-        ("plant: {timestep_s: -0.002}", r"PlantConfig.timestep_s must be > 0"),
+        ("plant: {timestep_s: -0.002}", r"PlantConfig.timestep_s must be in \[0.0001, 0.05\] s"),
         ("controller: {mpc: {timing: fast}}", r"SamplingMpcConfig.timing must be one of"),
         ("controller: {mpc: {latency_s: 0.05}}", r"SamplingMpcConfig.latency_s=0.05 must be <= update_period_s"),
         ("controller: {planner: {num_elites: 400}}", r"num_elites is now controller.planner.optimizer: !CemConfig"),

@@ -105,3 +105,21 @@ def test_an_interrupt_that_reaches_main_is_one_line_and_exit_130(monkeypatch, ca
     monkeypatch.setattr(scene_bench, "main", interrupted)
     assert main(["bench", "scene"]) == 130
     assert capsys.readouterr().err.strip() == "primpc: interrupted"
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_stop_while_the_record_is_written_is_noted_not_raised(sig):
+    """Inside ``stop_signals_deferred`` a stop signal does not cut the writing short; it is
+    remembered, and outside it (under ``stop_signals_interrupt``) it raises as Ctrl-C does."""
+    from primpc_drake.core import stop_signals
+
+    with stop_signals.stop_signals_interrupt():
+        with stop_signals.stop_signals_deferred():
+            os.kill(os.getpid(), sig)
+            time.sleep(0.05)  # the handler runs at the next bytecode boundary
+            written = True
+        assert written and stop_signals.received == [sig]
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), sig)
+            time.sleep(0.5)
+    assert stop_signals.received == [sig, sig]

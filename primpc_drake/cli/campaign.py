@@ -15,19 +15,6 @@ import sys
 RAY_ADDRESS = re.compile(r"^(auto|local|(ray://)?[A-Za-z0-9_.-]+:[0-9]{1,5})$")
 
 
-def _raise_interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt
-
-
-def _stop_signals_interrupt() -> None:
-    """Ctrl-C and SIGTERM stop the campaign as Ctrl-C does (the trial in flight writes its
-    partial log, finished trials are kept), however it was started: a campaign launched
-    in the background of a script or under nohup inherits SIGINT ignored, and a
-    supervisor stops it with SIGTERM."""
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, _raise_interrupt)
-
-
 def _warn(message: str) -> None:
     print(f"primpc: warning: {message}", file=sys.stderr)
 
@@ -57,7 +44,6 @@ def _run(args: argparse.Namespace) -> int:
         cores = min(workers * campaign.threads_per_trial, os.cpu_count() or 1)
         print(f"total: {estimate_campaign(specs).describe(cores)}; output {out}")
         return 0
-    _stop_signals_interrupt()
     summary = run_campaign(
         campaign,
         out,

@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
 import os
 import pathlib
-import signal
 import sys
-import threading
 import warnings
-from collections.abc import Iterator
 
+from primpc_drake.core import stop_signals
 from primpc_drake.core.arguments import OneLineArgumentParser
 
 
@@ -173,45 +170,15 @@ def build_parser() -> argparse.ArgumentParser:
 INTERRUPTED_EXIT = 130  # 128 + SIGINT, what a shell reports for a job stopped by Ctrl-C
 
 
-_SIGNALLED: list[int] = []  # the stop signals received while a command runs
-
-
-def _raise_interrupt(signum, frame) -> None:
-    _SIGNALLED.append(signum)
-    raise KeyboardInterrupt
-
-
-@contextlib.contextmanager
-def _stop_signals_interrupt() -> Iterator[None]:
-    """SIGINT and SIGTERM raise ``KeyboardInterrupt`` while the command runs, however it
-    was started: a job a script starts in the background inherits SIGINT ignored, and a
-    supervisor stops a job with SIGTERM. Every command's own Ctrl-C handling (a run writes
-    its folder with status ``interrupted``) then serves both. The previous handlers come
-    back when the command ends (``main`` also runs in-process, from tests and notebooks).
-    Only in the main thread, the one Python delivers signals to."""
-    _SIGNALLED.clear()
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
-    for sig in previous:
-        signal.signal(sig, _raise_interrupt)
-    try:
-        yield
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run ``primpc ARGV``; the exit status: 0 done, 2 refused input, 1 a bug or failed
     trials, 130 interrupted (one line ``primpc: interrupted``)."""
     try:
-        with _stop_signals_interrupt():
+        with stop_signals.stop_signals_interrupt():
             code = _main(argv)
     except KeyboardInterrupt:  # stopped outside a command's own handling (building, reading, writing)
         code = INTERRUPTED_EXIT
-    if _SIGNALLED:  # however the command ended once stopped (an import cut short fails as ImportError)
+    if stop_signals.received:  # however the command ended once stopped (an import cut short fails as ImportError)
         code = INTERRUPTED_EXIT
     if code == INTERRUPTED_EXIT:  # the same last line whichever part of the command was stopped
         print("primpc: interrupted", file=sys.stderr)
@@ -250,7 +217,7 @@ def _main(argv: list[str] | None) -> int:
         print(f"primpc: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # noqa: BLE001 -- a bug: one line for the user, the trace on request
-        if _SIGNALLED:  # not a bug: the interrupt, surfacing as another error (a C extension's import)
+        if stop_signals.received:  # not a bug: the interrupt, surfacing as another error (a C extension's import)
             return INTERRUPTED_EXIT
         if os.environ.get("PRIMPC_TRACEBACK"):
             raise

@@ -21,6 +21,7 @@ import traceback
 import numpy as np
 
 from primpc_drake.core.paths import check_output_dir, own_output_dir
+from primpc_drake.core.stop_signals import stop_signals_deferred
 from primpc_drake.diagrams.config import SimulationConfig, config_as_dict, config_to_yaml
 from primpc_drake.diagrams.simulation import SimulationDiagram, build_simulation_diagram, with_stated_twin
 from primpc_drake.sim.live_meshcat import record_live_tuning, stopped_by_view
@@ -124,75 +125,78 @@ def run_simulation(
     except BaseException as exc:  # noqa: BLE001 -- written to metrics, then re-raised
         status, error, failure = "error", f"{type(exc).__name__}: {exc}", exc
     finally:
-        wall = time.perf_counter() - started
-        if bar is not None:
-            bar.close()
-        sim.close()
-        simulated = context.get_time()
-        signals = collect_signals(sim, context)
-        metrics = {
-            "status": status,
-            "error": error,
-            "task": config.task,
-            "timing": config.controller.mpc.timing,
-            "num_samples": config.controller.planner.num_samples,
-            "seed": config.seed,
-            "requested_s": config.duration_s,
-            "simulated_s": simulated,
-            "wall_s": wall,
-            "real_time_factor": simulated / wall if wall > 0 else None,
-            "planner_updates_run": sim.controller.mpc.update_count,
-        }
-        artifact_errors = {}
-        command_names = sim.log_columns()["command"]
-        low, high = sim.action_space.ctrl_low, sim.action_space.ctrl_high
-        try:
-            metrics.update(compute_metrics(signals, sim.plant_model, low, high))
-            if sim.arm is not None and "true_state" in signals:
-                metrics["arm"] = arm_speed_metrics(sim.plant_model, *signals["true_state"], sim.arm)
-            if sim.entry.metrics is not None and "true_state" in signals and signals["true_state"][0].size:
-                t, state = signals["true_state"]
-                metrics["task_metrics"] = sim.entry.metrics(
-                    t, state[:, 1 : 1 + sim.plant_model.nq], sim.plant_model, config.task_options
-                )
-        except Exception as exc:  # noqa: BLE001 -- a broken metric must not lose the log
-            artifact_errors["metrics"] = traceback.format_exc(limit=3)
-            del exc
-        try:
-            write_signals(out, signals, sim.log_columns(), _log_periods(config), sim.plant_model, command_names)
-        except Exception:  # noqa: BLE001
-            artifact_errors["signals"] = traceback.format_exc(limit=3)
-        if config.logging.plots:
+        # A second Ctrl-C or SIGTERM while the record is written is noted, not raised: the
+        # folder is never left half-written.
+        with stop_signals_deferred():
+            wall = time.perf_counter() - started
+            if bar is not None:
+                bar.close()
+            sim.close()
+            simulated = context.get_time()
+            signals = collect_signals(sim, context)
+            metrics = {
+                "status": status,
+                "error": error,
+                "task": config.task,
+                "timing": config.controller.mpc.timing,
+                "num_samples": config.controller.planner.num_samples,
+                "seed": config.seed,
+                "requested_s": config.duration_s,
+                "simulated_s": simulated,
+                "wall_s": wall,
+                "real_time_factor": simulated / wall if wall > 0 else None,
+                "planner_updates_run": sim.controller.mpc.update_count,
+            }
+            artifact_errors = {}
+            command_names = sim.log_columns()["command"]
+            low, high = sim.action_space.ctrl_low, sim.action_space.ctrl_high
             try:
-                from primpc_drake.sim.plots import write_plots
+                metrics.update(compute_metrics(signals, sim.plant_model, low, high))
+                if sim.arm is not None and "true_state" in signals:
+                    metrics["arm"] = arm_speed_metrics(sim.plant_model, *signals["true_state"], sim.arm)
+                if sim.entry.metrics is not None and "true_state" in signals and signals["true_state"][0].size:
+                    t, state = signals["true_state"]
+                    metrics["task_metrics"] = sim.entry.metrics(
+                        t, state[:, 1 : 1 + sim.plant_model.nq], sim.plant_model, config.task_options
+                    )
+            except Exception as exc:  # noqa: BLE001 -- a broken metric must not lose the log
+                artifact_errors["metrics"] = traceback.format_exc(limit=3)
+                del exc
+            try:
+                write_signals(out, signals, sim.log_columns(), _log_periods(config), sim.plant_model, command_names)
+            except Exception:  # noqa: BLE001
+                artifact_errors["signals"] = traceback.format_exc(limit=3)
+            if config.logging.plots:
+                try:
+                    from primpc_drake.sim.plots import write_plots
 
-                write_plots(signals, sim.plant_model, out / "plots", low, high, command_names)
-            except Exception:  # noqa: BLE001
-                artifact_errors["plots"] = traceback.format_exc(limit=3)
-        if config.logging.replay and "true_state" in signals and signals["true_state"][0].size:
-            try:
-                from primpc_drake.sim.replay import write_replay_html
+                    write_plots(signals, sim.plant_model, out / "plots", low, high, command_names)
+                except Exception:  # noqa: BLE001
+                    artifact_errors["plots"] = traceback.format_exc(limit=3)
+            if config.logging.replay and "true_state" in signals and signals["true_state"][0].size:
+                try:
+                    from primpc_drake.sim.replay import write_replay_html
 
-                t, state = signals["true_state"]
-                write_replay_html(
-                    sim.plant_model,
-                    t,
-                    state[:, 1 : 1 + sim.plant_model.nq],
-                    out / "replay.html",
-                    config.logging.replay_fps,
-                )
-            except Exception:  # noqa: BLE001
-                artifact_errors["replay"] = traceback.format_exc(limit=3)
-        metrics["config"] = config_as_dict(config)
-        if sim.live_view is not None:  # config.yaml and metrics say what the sliders ended at
-            try:
-                record_live_tuning(sim.live_view, config, out, metrics)
-            except Exception:  # noqa: BLE001
-                artifact_errors["live_tuning"] = traceback.format_exc(limit=3)
-        if artifact_errors:
-            metrics["artifact_errors"] = artifact_errors
-        write_metrics(out, metrics)
-        owned.release()
+                    t, state = signals["true_state"]
+                    write_replay_html(
+                        sim.plant_model,
+                        t,
+                        state[:, 1 : 1 + sim.plant_model.nq],
+                        out / "replay.html",
+                        config.logging.replay_fps,
+                    )
+                except Exception:  # noqa: BLE001
+                    artifact_errors["replay"] = traceback.format_exc(limit=3)
+            metrics["config"] = config_as_dict(config)
+            if sim.live_view is not None:  # config.yaml and metrics say what the sliders ended at
+                try:
+                    record_live_tuning(sim.live_view, config, out, metrics)
+                except Exception:  # noqa: BLE001
+                    artifact_errors["live_tuning"] = traceback.format_exc(limit=3)
+            if artifact_errors:
+                metrics["artifact_errors"] = artifact_errors
+            write_metrics(out, metrics)
+            owned.release()
     if failure is not None:
         raise failure
     return RunResult(out, status, simulated, wall, metrics, signals)
