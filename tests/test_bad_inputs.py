@@ -116,6 +116,12 @@ FILES = {
     "campaign_duplicate.yaml": "name: bad\nconditions:\n  - {name: a, task: hold, task: rotation}\n",
     "campaign_huge_n.yaml": campaign([{"name": "a", "num_samples": 1000000000000}]),
     "campaign_huge_prism.yaml": campaign([{"name": "a", "object_af_m": 10.0}]),
+    "solver_iterations.yaml": "plant: {solver_iterations: 1000000000}\n",
+    "twin_ls_iterations.yaml": "twin: {ls_iterations: 1000000000}\n",
+    "twin_impratio.yaml": "twin: {impratio: 1.0e+12}\n",
+    "plant_friction_huge.yaml": "plant: {friction_scale: 1.0e+9}\n",
+    "twin_mass_tiny.yaml": "twin: {mass_scale: 1.0e-9}\n",
+    "ensemble_range_huge.yaml": "twin: {ensemble: {num_twins: 2, friction_scale_range: [0.5, 1.0e+9]}}\n",
 }
 
 
@@ -365,6 +371,13 @@ CATALOGUE = [
         "--out",
         "holds other",
     ),
+    # -- solver settings and mismatch factors: bounded where every other number is ------
+    bad("config-solver-iterations-huge", "sim hold --config {d}/solver_iterations.yaml", "solver_iterations"),
+    bad("config-twin-ls-iterations-huge", "sim hold --config {d}/twin_ls_iterations.yaml", "ls_iterations"),
+    bad("config-twin-impratio-huge", "sim hold --config {d}/twin_impratio.yaml", "impratio"),
+    bad("config-plant-friction-huge", "sim hold --config {d}/plant_friction_huge.yaml", "friction_scale"),
+    bad("config-twin-mass-tiny", "sim hold --config {d}/twin_mass_tiny.yaml", "mass_scale"),
+    bad("config-ensemble-range-huge", "sim hold --config {d}/ensemble_range_huge.yaml", "friction_scale_range"),
 ]
 
 
@@ -415,11 +428,24 @@ def test_bad_input_fails_cleanly_and_leaves_nothing(case: Bad, bad_files, capsys
     assert not pathlib.Path("/proc/primpc-run").exists()
 
 
+def whole_catalogue() -> list[Bad]:
+    """This file's cases and those of each area's catalogue file (``test_bad_inputs_*.py``:
+    ownership of folders, hardware settings, stopping and readers, scenes), each area
+    with the fixture that writes its bad files."""
+    from test_bad_inputs_hardware import CATALOGUE_HARDWARE
+    from test_bad_inputs_ownership import CATALOGUE_OWNERSHIP
+    from test_bad_inputs_scenes import CATALOGUE_SCENES
+    from test_bad_inputs_stopping import CATALOGUE_STOPPING
+
+    return CATALOGUE + CATALOGUE_OWNERSHIP + CATALOGUE_HARDWARE + CATALOGUE_STOPPING + CATALOGUE_SCENES
+
+
 def test_the_catalogue_covers_every_command_and_is_large():
-    commands = {c.argv[0] for c in CATALOGUE if c.argv}
-    assert commands == {"sim", "diagram", "hardware", "primitives", "campaign", "scene", "bench"}
-    assert len(CATALOGUE) >= 170
-    assert len({c.id for c in CATALOGUE}) == len(CATALOGUE)
+    cases = whole_catalogue()
+    commands = {c.argv[0] for c in cases if c.argv}
+    assert commands == {"sim", "diagram", "hardware", "driver", "primitives", "campaign", "scene", "bench"}
+    assert len(CATALOGUE) >= 180 and len(cases) >= 370
+    assert len({c.id for c in cases}) == len(cases), "a case id is used twice across the catalogue files"
 
 
 def test_a_campaign_with_failed_trials_exits_nonzero_and_says_how_many(bad_files, capsys, monkeypatch):

@@ -37,6 +37,24 @@ from primpc_drake.systems.spline_trajectory_source import SplineTrajectorySource
 from primpc_drake.systems.state_estimator import StateEstimatorConfig
 from primpc_drake.tasks.scenes import SceneConfig
 
+# MuJoCo's defaults are 100 (solver), 50 (line search) and 50 (CCD) iterations; a step
+# that needs more than 1000 has not converged and only costs time.
+MAX_SOLVER_ITERATIONS = 1000
+MAX_IMPRATIO = 100.0
+# An object factor (friction, mass) beyond x0.01..x100 is another object, not a mismatch;
+# the scene checks refuse the scaled value itself (``models.scene_checks``).
+MISMATCH_FACTOR_RANGE = (0.01, 100.0)
+
+
+def check_mismatch_factors(owner: object, *names: str) -> None:
+    """Each named field is an object factor within :data:`MISMATCH_FACTOR_RANGE`."""
+    low, high = MISMATCH_FACTOR_RANGE
+    for name in names:
+        checks.positive(owner, name)
+        value = getattr(owner, name)
+        if not low <= value <= high:
+            raise ValueError(f"{type(owner).__name__}.{name} must be in [{low:g}, {high:g}], got {value!r}")
+
 
 @dataclasses.dataclass
 class PlantConfig(checks.Config):
@@ -56,8 +74,8 @@ class PlantConfig(checks.Config):
 
     def check(self) -> None:
         checks.timestep(self, "timestep_s")
-        checks.positive(self, "friction_scale", "mass_scale")
-        checks.integer(self, "solver_iterations", 0)
+        check_mismatch_factors(self, "friction_scale", "mass_scale")
+        checks.integer(self, "solver_iterations", 0, MAX_SOLVER_ITERATIONS)
         checks.one_of(self, "arm", ("impedance", "mocap_weld"))
 
 
@@ -83,9 +101,10 @@ class TwinEnsembleConfig(checks.Config):
         for name in ("friction_scale_range", "mass_scale_range"):
             checks.length(self, name, 2)
             low, high = getattr(self, name)
-            if not 0.0 < low <= high:
+            if not MISMATCH_FACTOR_RANGE[0] <= low <= high <= MISMATCH_FACTOR_RANGE[1]:
                 raise ValueError(
-                    f"TwinEnsembleConfig.{name} must be [low, high] with 0 < low <= high, got {[low, high]}"
+                    f"TwinEnsembleConfig.{name} must be [low, high] with {MISMATCH_FACTOR_RANGE[0]:g} <= low <= high "
+                    f"<= {MISMATCH_FACTOR_RANGE[1]:g}, got {[low, high]}"
                 )
         if not (isinstance(self.object_af_spread_m, int | float) and 0.0 <= self.object_af_spread_m <= 0.005):
             raise ValueError(
@@ -119,14 +138,18 @@ class TwinConfig(checks.Config):
 
     def check(self) -> None:
         checks.timestep(self, "timestep_s")
-        checks.positive(self, "mass_scale", "impratio")
-        if self.friction_scale is not None:
-            checks.positive(self, "friction_scale")
-        checks.integer(self, "solver_iterations", 0)
+        check_mismatch_factors(self, "mass_scale", *(() if self.friction_scale is None else ("friction_scale",)))
+        checks.positive(self, "impratio")
+        if self.impratio > MAX_IMPRATIO:
+            raise ValueError(
+                f"TwinConfig.impratio must be <= {MAX_IMPRATIO:g} (MuJoCo's default is 1; a larger one "
+                f"makes the solver stiff, not the contact truer), got {self.impratio!r}"
+            )
+        checks.integer(self, "solver_iterations", 0, MAX_SOLVER_ITERATIONS)
         checks.one_of(self, "collisions", COLLISION_FILTERS)
         checks.one_of(self, "cone", tuple(CONES))
-        checks.integer(self, "ls_iterations", 0)
-        checks.integer(self, "ccd_iterations", 0)
+        checks.integer(self, "ls_iterations", 0, MAX_SOLVER_ITERATIONS)
+        checks.integer(self, "ccd_iterations", 0, MAX_SOLVER_ITERATIONS)
         checks.one_of(self, "integrator", tuple(INTEGRATORS))
         if not (isinstance(self.solver_tolerance, int | float) and 0.0 <= self.solver_tolerance < 1.0):
             raise ValueError(

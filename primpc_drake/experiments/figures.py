@@ -21,12 +21,9 @@ _MARKERS = ("o", "s", "^", "D", "v", "P")
 
 
 def _plt():
-    import matplotlib
+    from primpc_drake.core.headless_plots import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return pyplot()
 
 
 def _save(fig, path: pathlib.Path) -> pathlib.Path:
