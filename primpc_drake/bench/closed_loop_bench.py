@@ -3,7 +3,7 @@
 Run: ``primpc bench closed-loop [--seconds 2] [--samples 350] [--repeats 1] [--twin ...]``.
 The rotation task (defaults, simulated 38 ms latency, loggers on, no run folder) for
 ``--seconds`` simulated seconds with each twin, round robin over ``--repeats``, in one
-process: ``baseline`` (the settings every twin had before issue 17,
+process: ``baseline`` (the scene's own settings,
 ``models.perturb.BASELINE_TWIN_SETTINGS``), ``default`` (``TwinConfig()``) and any
 ``--twin NAME=field:value,...`` (as ``primpc bench twin``). Prints wall and process CPU
 seconds, the real-time factor (simulated s / wall s; and per CPU s, steadier on a shared

@@ -35,7 +35,7 @@ from the start, summed over the horizon.
 
 Scene: ``primpc_drake.models.grasp.hand_scene_with_grasp`` at dt = 10 ms, from the
 ``grasp`` keyframe, with the default twin's settings (``--twin-settings baseline``: the
-scene's own, as before issue 17).
+scene's own).
 """
 
 from __future__ import annotations
@@ -350,7 +350,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--twin-settings",
         choices=["default", "baseline"],
         default="default",
-        help="the twin's settings: TwinConfig()'s, or the scene's own (before issue 17)",
+        help="the twin's settings: TwinConfig()'s, or the scene's own",
     )
     args = parser.parse_args(argv)
 

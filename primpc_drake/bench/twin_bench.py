@@ -5,7 +5,7 @@ For each run folder, each twin replays the logged windows (round robin, ``--repe
 times): the median and 90th percentile of the error in the object's turn (deg) and end
 position (mm), and what one twin step costs per MuJoCo timer stage (us, one thread,
 median over the repeats), also per simulated second (a twin at twice the timestep takes
-half the steps). Twins: ``baseline`` (the settings every twin had before issue 17,
+half the steps). Twins: ``baseline`` (the scene's own settings,
 ``models.perturb.BASELINE_TWIN_SETTINGS``) and ``default`` (``TwinConfig()``), plus any
 ``--twin`` given (fields of ``TwinConfig`` over the defaults, e.g.
 ``--twin dt15=timestep_s:0.015,impratio:3``), or the run's own with ``--run-twin``.

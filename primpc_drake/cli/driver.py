@@ -6,7 +6,7 @@
 * ``primpc driver franka``: the Panda over the franky backend <-> LCM (``hardware.franka_lcm_driver``);
 * ``primpc driver mocap``: motion capture -> ``OBJECT_POSE`` (``hardware.mocap_lcm_driver``);
 * ``primpc driver fault-table`` / ``primpc driver soak`` / ``primpc driver floor``: the
-  measurements of issue 20 (``hardware.fault_table``, ``sim.hardware_run.run_soak``,
+  driver's timing measurements (``hardware.fault_table``, ``sim.hardware_run.run_soak``,
   ``hardware.processes.measure_wakeup_floor``: this machine's own real-time floor).
 
 None of the driver processes imports pydrake beyond Drake's ``lcmt_*`` message classes
@@ -402,7 +402,7 @@ def add_driver_parser(subparsers) -> argparse.ArgumentParser:
     floor.add_argument("--json", default=None, help="write the result as JSON to this file")
     floor.set_defaults(func=_floor)
 
-    soak = commands.add_parser("soak", help="soak benchmark: emulated hand, planner, 10 ms watchdog (issue 20)")
+    soak = commands.add_parser("soak", help="soak benchmark: emulated hand, planner, 10 ms watchdog")
     soak.add_argument("--seconds", type=float, default=600.0, help="duration (default 600 = 10 min)")
     soak.add_argument("--samples", type=int, default=350, help="planner samples N (default 350)")
     soak.add_argument("--position-timeout-ms", type=float, default=10.0, help="driver watchdog (default 10)")

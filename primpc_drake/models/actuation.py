@@ -6,7 +6,7 @@ motor torque, saturating at the motors' limit. We model it with MuJoCo position
 actuators (gain kp, bias -kp q - kv qdot) and a force range:
 
 * ``kp = 3.0`` N m/rad: the stiffness at which a probe palm-down fingertip grasp of a
-  40 mm prism held in 46/48 placements (issue 5's notes), and the value at which our
+  40 mm prism held in nearly every placement tried, and the value at which our
   own grasp keyframe holds for all three prism sizes (tests/test_grasp.py).
 * ``kv = 0.1`` N m s/rad: damps finger oscillation on contact without slowing
   commanded motion (finger time constant kv/kp ~ 30 ms, well under a 0.1 s knot
