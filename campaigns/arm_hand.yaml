@@ -5,18 +5,18 @@
 # Success as the paper counts it (the prism within 3 cm of its target) and as the issue
 # does (then held to the end: never back on the table or on the floor); in the same report,
 # grasp and lift at the paper's protocol, Ours against No primitive (10 trials each).
-# Seeds 130-139: none of them was used to choose a setting (docs/arm_hand.md lists the
+# Seeds 130-139: none of them was used to choose a setting (docs/log/2026-12-22-arm-hand-defaults.md lists the
 # seeds that were; 100-109 ran the variant before the drop constraint,
-# results/arm_hand_without_drop_constraint, 110-119 the one before the height term and the
-# contact fingertip term, results/arm_hand_without_height_term, 120-129 the one with the
-# drop rule as a hard constraint, results/arm_hand_hard_drop_constraint).
+# results/arm_hand_without_drop_constraint in git history at 6b88709, 110-119 the one before the height term and the
+# contact fingertip term, results/arm_hand_without_height_term in git history at 6b88709, 120-129 the one with the
+# drop rule as a hard constraint, results/arm_hand_hard_drop_constraint in git history at 6b88709).
 # Run and report:
 #
-#   scripts/run_campaign_committing.sh campaigns/arm_hand.yaml results/arm_hand --workers 2
+#   tools/run_campaign_committing.sh campaigns/arm_hand.yaml results/arm_hand --workers 2
 #   primpc campaign report results/arm_hand
 #
 # Budget: measured 77-96 s wall per simulated s at N = 500 on 1 thread (a shared 2-core
-# AMD EPYC, docs/arm_hand.md), so an 8 s trial is 10-13 min and the campaign 2-2.2 h on
+# AMD EPYC, docs/log/2026-12-22-arm-hand-defaults.md), so an 8 s trial is 10-13 min and the campaign 2-2.2 h on
 # one worker, half that with --workers 2 on two cores; `--dry-run` prints less because
 # its rate comes from the N = 350 hand tasks. The 20 grasp trials (4 s, N = 350) add
 # about 1.2 trial-hours (results/grasp_floors).
@@ -39,7 +39,7 @@ base:
     planner: {num_samples: 500}
   plant:
     arm: impedance
-    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/robustness.md)
+    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/results.md)
       encoder_period_s: 0.003
       encoder_latency_s: 0.002
       encoder_noise_rad: 0.002
@@ -52,7 +52,7 @@ base:
   logging: {plots: false, replay: false}
 
 conditions:
-  # Each setting with its measurement in docs/arm_hand.md: the fingertip term, a 2 cm
+  # Each setting with its measurement in docs/log/2026-12-22-arm-hand-defaults.md: the fingertip term, a 2 cm
   # end-effector refine floor, the twin's palm shaped as the plant's law shapes its
   # desired pose, the grasp task's hand floors, palm noise correlated over the knots
   # (rho 0.8), the drop rule (without it the planner set the carried prism down to grasp

@@ -1,6 +1,6 @@
 # Which residual floors should the rotation default have? The paper's 1.0 / 0.1 rad
 # (tuned for its plain knot on hardware) against 0.3 / 0.03 rad (15 revolutions in 60 s
-# at 40 mm in two earlier seeds, docs/experiments.md), decided at the sizes the default
+# at 40 mm in two earlier seeds, docs/log/2026-12-15-rotation-gait-phase.md), decided at the sizes the default
 # was not tuned on (35 / 45 mm) and on new seeds, realistic sensing, 30 s, N = 350.
 #
 #   primpc campaign run campaigns/defaults.yaml --out results/defaults --workers 1

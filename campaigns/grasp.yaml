@@ -5,7 +5,7 @@
 # Ours at the paper's weights (w_height 10, w_rot 1) to measure what the weights change.
 # Realistic sensing, N = 350, seeds 200-209 (nothing was tuned on them). Run and report:
 #
-#   scripts/run_campaign_committing.sh campaigns/grasp.yaml results/grasp --workers 1
+#   tools/run_campaign_committing.sh campaigns/grasp.yaml results/grasp --workers 1
 #   primpc campaign report results/grasp
 #
 # The grasp primitive is the shipped data/grasp_primitive_sim.npz (scripted simulated
@@ -24,7 +24,7 @@ base:
   controller:
     planner: {num_samples: 350}
   plant:
-    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/robustness.md)
+    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/results.md)
       encoder_period_s: 0.003
       encoder_latency_s: 0.002
       encoder_noise_rad: 0.002

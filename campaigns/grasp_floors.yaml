@@ -6,7 +6,7 @@
 # 31-143 deg, no lift). The 2 x 2 tells whether smaller floors help the primitive only
 # or any sampler.
 #
-#   scripts/run_campaign_committing.sh campaigns/grasp_floors.yaml results/grasp_floors --workers 1
+#   tools/run_campaign_committing.sh campaigns/grasp_floors.yaml results/grasp_floors --workers 1
 #   primpc campaign report results/grasp_floors
 name: grasp_floors
 description: >-
@@ -20,7 +20,7 @@ base:
   controller:
     planner: {num_samples: 350}
   plant:
-    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/robustness.md)
+    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/results.md)
       encoder_period_s: 0.003
       encoder_latency_s: 0.002
       encoder_noise_rad: 0.002

@@ -1,13 +1,13 @@
 # Where should the rotation cost hold the prism? At the start (the paper's p0: wherever
 # it was placed) or at a point in the hand where all four fingers gait (task option
 # hold=point, (10, -3) mm in the palm mount frame: inside the band where every fingertip
-# reaches the gait, docs/robustness.md, and ~7 mm to +y of where the cycle was made, where
+# reaches the gait, docs/log/2026-12-24-robustness-at-the-defaults.md, and ~7 mm to +y of where the cycle was made, where
 # the ring finger presses into the prism instead of meeting the middle finger). Paired
 # by seed (the same placement, sensor noise and planner seed in both arms); 20 s, the
 # hardest world of campaigns/robustness.yaml (plant friction x1.5) and the two other
 # sizes, realistic sensing as there, seeds 5000+ (no default was tuned on them).
 #
-#   scripts/run_campaign_committing.sh campaigns/hold_point.yaml results/hold_point --workers 2
+#   tools/run_campaign_committing.sh campaigns/hold_point.yaml results/hold_point --workers 2
 #   primpc campaign report results/hold_point
 name: hold_point
 description: >-

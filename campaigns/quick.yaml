@@ -30,7 +30,7 @@ base:
   controller:
     planner: {num_samples: 350}
   plant:
-    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/robustness.md)
+    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/results.md)
       encoder_period_s: 0.003
       encoder_latency_s: 0.002
       encoder_noise_rad: 0.002

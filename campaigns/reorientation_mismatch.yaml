@@ -3,7 +3,7 @@
 # and heavier than the twin believes (friction x0.5, mass x1.5: the hardest pair of the
 # paper's +-50 % and of campaigns/robustness.yaml), with and without the constraint,
 # realistic sensing. With a perfect twin the constraint has nothing to prevent
-# (results/quick_before_gait_phase: 3/3 vs 3/3).
+# (results/quick_before_gait_phase in git history at 6b88709: 3/3 vs 3/3).
 # - mild_*: one 30 deg cycle at the paper's 6 deg/s (5 s sweeps, 1.5 s holds: 13 s). One
 #   trial each: bit-identical runs (no rollout the constraint rejects ever mattered), so
 #   more trials of it measure nothing.
@@ -16,7 +16,7 @@
 #   happen.
 # The paper's 60 deg x 2 cycles at 6 deg/s (52 s per trial) does not fit 2 cores.
 #
-#   scripts/run_campaign_committing.sh campaigns/reorientation_mismatch.yaml results/reorientation_mismatch --workers 1
+#   tools/run_campaign_committing.sh campaigns/reorientation_mismatch.yaml results/reorientation_mismatch --workers 1
 #   primpc campaign report results/reorientation_mismatch
 name: reorientation_mismatch
 description: >-
@@ -32,7 +32,7 @@ base:
   controller:
     planner: {num_samples: 350}
   plant:
-    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/robustness.md)
+    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/results.md)
       encoder_period_s: 0.003
       encoder_latency_s: 0.002
       encoder_noise_rad: 0.002

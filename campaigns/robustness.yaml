@@ -5,15 +5,15 @@
 # RotationOptions.hold), N = 350, seeds 1000-1004 (no default
 # was tuned on them). Run, resume and report:
 #
-#   scripts/run_campaign_committing.sh campaigns/robustness.yaml results/robustness --workers 2
+#   tools/run_campaign_committing.sh campaigns/robustness.yaml results/robustness --workers 2
 #   primpc campaign report results/robustness
 #
 # The same conditions against a nominal twin, and robust rollouts (4 twins), ran before
-# that default (21 of 50 trials): results/robustness_nominal_twin (its own report); with
+# that default (21 of 50 trials): results/robustness_nominal_twin in git history at 6b88709 (its own report); with
 # placements around (10, 0) mm and a cycle per placement, tried and reverted (5 trials):
-# results/robustness_centre_placement; with the prism held where it was placed (the
+# results/robustness_centre_placement in git history at 6b88709; with the prism held where it was placed (the
 # rotation option hold=start, the default before hold=point; 25 of 40 trials):
-# results/robustness_hold_at_start (each with its own report; docs/robustness.md).
+# results/robustness_hold_at_start in git history at 6b88709 (each with its own report; docs/log/2026-12-24-robustness-at-the-defaults.md).
 #
 # Rerunning the first command continues where it stopped (finished trials are kept by
 # their config hash); each finished trial's trial.json / metrics.json are small and
@@ -43,7 +43,7 @@ base:
   controller:
     planner: {num_samples: 350}
   plant:
-    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/robustness.md)
+    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/results.md)
       encoder_period_s: 0.003
       encoder_latency_s: 0.002
       encoder_noise_rad: 0.002

@@ -4,7 +4,7 @@
 # (no default was tuned on them; trial k of every condition is placed alike). The bar is
 # the robustness campaign's 30 s one: >= 1 revolution without a drop. Run and report:
 #
-#   scripts/run_campaign_committing.sh campaigns/robustness_unseen.yaml results/robustness_unseen --workers 2
+#   tools/run_campaign_committing.sh campaigns/robustness_unseen.yaml results/robustness_unseen --workers 2
 #   primpc campaign report results/robustness_unseen
 name: robustness_unseen
 description: >-
@@ -20,7 +20,7 @@ base:
   controller:
     planner: {num_samples: 350}
   plant:
-    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/robustness.md)
+    sensors:   # realistic sensing: systems.mujoco_plant.REALISTIC_SENSING (docs/results.md)
       encoder_period_s: 0.003
       encoder_latency_s: 0.002
       encoder_noise_rad: 0.002

@@ -7,7 +7,7 @@
 # (10 s: both robustness drops came before 4 s; grasp 4 s), 40 mm, realistic sensing as
 # campaigns/robustness.yaml, seeds 4000+ (no default was tuned on them).
 #
-#   scripts/run_campaign_committing.sh campaigns/twin_friction.yaml results/twin_friction --workers 2
+#   tools/run_campaign_committing.sh campaigns/twin_friction.yaml results/twin_friction --workers 2
 #   primpc campaign report results/twin_friction --campaign campaigns/twin_friction.yaml
 name: twin_friction
 description: >-

@@ -16,19 +16,20 @@ from collections.abc import Mapping
 import mujoco
 import numpy as np
 
+from primpc_drake.core.config_checks import increasing, non_negative, positive, within
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, quat_to_rotvec
 from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.tasks.scenes import hand_scene
-from primpc_drake.tasks.task_entry import TaskEntry, options_into
+from primpc_drake.tasks.task_entry import TaskEntry, TaskOptions, options_into
 
 
 @dataclasses.dataclass(frozen=True)
-class NudgeOptions:
-    """What ``--option`` can set; every field is checked by type before anything is built,
-    ranges here."""
+class NudgeOptions(TaskOptions):
+    """What ``--option`` can set, read by the task as its ``config``; every field is checked
+    by type when it is built, ranges here."""
 
     distance_m: float = 0.01
     w_pos: float = 1000.0
@@ -36,20 +37,19 @@ class NudgeOptions:
     sigma_explore_rad: float = 0.3
     sigma_refine_rad: float = 0.03
 
-    def __post_init__(self) -> None:
-        if not abs(self.distance_m) <= 0.03:
-            raise ValueError(f"NudgeOptions.distance_m must be within +-0.03 m, got {self.distance_m!r}")
-        if not (self.w_pos >= 0 and self.w_rot >= 0):
-            raise ValueError("NudgeOptions weights must be >= 0")
-        if not 0 < self.sigma_refine_rad < self.sigma_explore_rad:
-            raise ValueError("NudgeOptions needs 0 < sigma_refine_rad < sigma_explore_rad")
+    def check(self) -> None:
+        super().check()
+        within(self, "distance_m", -0.03, 0.03, "m")
+        non_negative(self, "w_pos", "w_rot")
+        positive(self, "sigma_refine_rad")
+        increasing(self, "sigma_refine_rad", "sigma_explore_rad")
 
 
 class NudgeTask(Task):
     """Vectorised over rollouts: every array is (N, T, ...)."""
 
     def __init__(self, model: mujoco.MjModel, options: NudgeOptions, start_qpos: np.ndarray) -> None:
-        self.options = options
+        self.config = options  # what the cost reads; a live retune replaces it
         self._pos = sensor_slice(model, "object_pos")
         self._quat = sensor_slice(model, "object_quat")
         self.violating_contacts = (sensor_slice(model, "object_table_contact"),)  # a drop
@@ -59,7 +59,7 @@ class NudgeTask(Task):
     def running_cost(self, state: np.ndarray, sensordata: np.ndarray, control: np.ndarray) -> np.ndarray:
         pos, quat = read(sensordata, self._pos), read(sensordata, self._quat)
         error = quat_to_rotvec(quat_mul(quat_conj(self.q0), quat))
-        per_step = self.options.w_pos * np.sum((pos - self.goal) ** 2, axis=-1) + self.options.w_rot * np.sum(
+        per_step = self.config.w_pos * np.sum((pos - self.goal) ** 2, axis=-1) + self.config.w_rot * np.sum(
             error**2, axis=-1
         )
         return per_step.sum(axis=-1)

@@ -11,10 +11,10 @@ import sys
 import numpy as np
 import pytest
 
-from primpc_drake.diagrams.config import ControllerConfig, LoggingConfig, PlannerSettings, SimulationConfig
+from primpc_drake.config.simulation import ControllerConfig, LoggingConfig, PlannerSettings, SimulationConfig
 from primpc_drake.planning.optimizers import CemConfig
-from primpc_drake.sim.run import run_simulation
-from primpc_drake.sim.run_folder import read_signals
+from primpc_drake.run.run_folder import read_signals
+from primpc_drake.run.simulation_run import run_simulation
 from primpc_drake.tasks import registry
 
 pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'

@@ -18,16 +18,16 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
+from primpc_drake.config.simulation import ControllerConfig, PlannerSettings, SimulationConfig
 from primpc_drake.core.quaternions import quat_from_rotvec, quat_mul
-from primpc_drake.diagrams.config import ControllerConfig, PlannerSettings, SimulationConfig
 from primpc_drake.diagrams.controller import build_controller_diagram, initial_command
 from primpc_drake.diagrams.simulation import build_simulation_diagram, plant_scene_model
-from primpc_drake.models import arm_hand_task_scene
-from primpc_drake.models.cartesian_impedance import PANDA_JOINT_VELOCITY_LIMITS_RAD_S
 from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.planning.plan import Plan
-from primpc_drake.sim.metrics import arm_speed_metrics
+from primpc_drake.run.metrics import arm_speed_metrics
+from primpc_drake.scenes import arm_hand_task_scene
+from primpc_drake.scenes.cartesian_impedance import PANDA_JOINT_VELOCITY_LIMITS_RAD_S
 from primpc_drake.systems.mujoco_plant import CTRL, MujocoPlant, MujocoPlantConfig, command_layout
 from primpc_drake.systems.plan_message import PlanMessage
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
@@ -320,7 +320,7 @@ def test_short_arm_hand_closed_loop_sends_safe_commands_and_the_plant_follows(cl
         angles.append(orientation_error(target[-4:], quat, None))
     # The target moves at up to the source's 1.7 m/s at plan switches (N = 8), the plant's
     # impedance law lets its desired pose follow at 0.5 m/s, 10 m/s^2 (the twin's weld
-    # does not lag like that: docs/arm_hand.md); the tight checks are the law's own tests
+    # does not lag like that: docs/log/2026-12-22-arm-hand-defaults.md); the tight checks are the law's own tests
     # (tests/test_cartesian_impedance.py). Here: bounded, and the palm goes where it is sent.
     # The default fingertip term pulls the hand towards the prism from the first plan, so
     # the target runs further ahead of the palm: median 7.3 cm here, 5.1 cm with w_tips 0.

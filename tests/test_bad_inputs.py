@@ -449,7 +449,7 @@ def test_the_catalogue_covers_every_command_and_is_large():
 
 
 def test_a_campaign_with_failed_trials_exits_nonzero_and_says_how_many(bad_files, capsys, monkeypatch):
-    import primpc_drake.sim.run as sim_run
+    import primpc_drake.run.simulation_run as sim_run
 
     def broken(*args, **kwargs):
         raise RuntimeError("the diagram cannot drive this task yet")
@@ -499,7 +499,7 @@ def test_a_task_entry_refuses_a_twin_friction_that_is_not_a_positive_number(scal
     "text", ["twin: {friction_scale: 0}", "twin: {friction_scale: -0.5}", "twin: {friction_scale: .nan}"]
 )
 def test_a_twin_friction_that_is_not_positive_is_refused_naming_the_field(text):
-    from primpc_drake.diagrams.config import config_from_yaml
+    from primpc_drake.config.simulation import config_from_yaml
 
     with pytest.raises(ValueError, match="TwinConfig.friction_scale"):
         config_from_yaml(data=text)
@@ -554,8 +554,8 @@ def _accepted_float(text: str) -> bool:
 def test_any_option_text_is_parsed_to_the_typed_option_or_refused_by_name(text):
     """Whatever text follows ``w_pos=``, the command line either configures a finite
     weight >= 0 or refuses naming ``w_pos``; never a traceback, never a non-number."""
+    from primpc_drake.cli.arguments import OneLineArgumentParser
     from primpc_drake.cli.sim import _config_from_args, add_sim_parser
-    from primpc_drake.core.arguments import OneLineArgumentParser
     from primpc_drake.tasks.registry import check_task_options
 
     parser = OneLineArgumentParser(prog="primpc")
@@ -589,7 +589,7 @@ def test_any_option_text_is_parsed_to_the_typed_option_or_refused_by_name(text):
 def test_any_yaml_scalar_for_a_typed_option_is_taken_by_its_type_or_refused(value):
     """A campaign condition's option value of any YAML type: a bool option takes only a
     bool, an int option only an integer +-1, a float option only a finite number >= 0."""
-    from primpc_drake.experiments.config import campaign_from_mapping
+    from primpc_drake.config.campaign import campaign_from_mapping
 
     for option, ok in (
         (BOOL_OPTION, isinstance(value, bool)),
@@ -645,9 +645,9 @@ def test_a_campaign_base_takes_the_tagged_optimizer_of_config_files(tmp_path):
     and survives the campaign folder's copy (what ``campaign report`` reads)."""
     from pydrake.common.yaml import yaml_dump
 
-    from primpc_drake.experiments.config import campaign_from_text
-    from primpc_drake.experiments.runner import campaign_to_dict
-    from primpc_drake.experiments.trials import trial_config
+    from primpc_drake.campaigns.runner import campaign_to_dict
+    from primpc_drake.campaigns.trials import trial_config
+    from primpc_drake.config.campaign import campaign_from_text
     from primpc_drake.planning.optimizers import MppiConfig
 
     text = (

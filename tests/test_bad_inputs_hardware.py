@@ -1,6 +1,6 @@
 """Bad hardware inputs through the real ``primpc`` entry point: driver settings out of the
-hand's bounds (``hardware/allegro_limits.py``), addresses, ports and LCM URLs
-(``hardware/addresses.py``), and a driver block the controller cannot hand on.
+hand's bounds (``hardware/allegro/limits.py``), addresses, ports and LCM URLs
+(``hardware/transport/addresses.py``), and a driver block the controller cannot hand on.
 
 Same check as ``test_bad_inputs``: non-zero exit, one stderr line naming the flag, field
 or file, no traceback, the folder unchanged; and here also no process started (every
@@ -13,7 +13,7 @@ import pytest
 import yaml
 from test_bad_inputs import FILES, assert_clean_failure, bad, bad_files, run_bad, tree  # noqa: F401
 
-from primpc_drake.hardware import processes
+from primpc_drake.hardware.transport import processes
 
 
 def _driver(**block) -> str:
@@ -123,7 +123,7 @@ CATALOGUE_HARDWARE = [
     bad("hw-watchdog-1e9-ms", "hardware --emulate --position-timeout-ms 1e9", "position_timeout_s"),
     bad("hw-config-kp-1e300", "hardware --emulate --config {d}/hw_kp.yaml", "hw_kp.yaml", "kp_nm_per_rad"),
     bad("hw-config-limits-100rad", "hardware --emulate --config {d}/hw_limits.yaml", "joint_lower_rad"),
-    bad("hw-config-limits-in-process", "hardware --in-process --config {d}/hw_limits.yaml", "joint_lower_rad"),
+    bad("hw-config-limits-real-hand", "hardware --config {d}/hw_limits.yaml", "joint_lower_rad"),
     bad("hw-config-startup-1e9", "hardware --emulate --config {d}/hw_startup.yaml", "startup_timeout_s"),
     bad("hw-config-poll-10s", "hardware --emulate --config {d}/hw_poll.yaml", "recv_poll_s"),
     bad("hw-config-mocap-port", "hardware --config {d}/hw_mocap_port.yaml", "MocapConfig.port"),

@@ -17,8 +17,8 @@ CAMPAIGN_TEXT = campaign([{"name": "a"}])
 
 
 def _plan(text: str = CAMPAIGN_TEXT) -> list[dict]:
-    from primpc_drake.experiments.config import campaign_from_text
-    from primpc_drake.experiments.trials import plan_trials
+    from primpc_drake.campaigns.trials import plan_trials
+    from primpc_drake.config.campaign import campaign_from_text
 
     return [s.as_dict() for s in plan_trials(campaign_from_text(text, "campaign"))]
 

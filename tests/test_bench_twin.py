@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from primpc_drake.bench.twin_bench import parse_twin
-from primpc_drake.diagrams.config import TwinConfig
+from primpc_drake.cli.bench import parse_twin
+from primpc_drake.config.simulation import TwinConfig
 
 
 def test_a_twin_is_the_defaults_with_the_named_fields_replaced_and_typed():
@@ -28,9 +28,10 @@ def test_bad_twins_are_refused_naming_the_problem():
 
 @pytest.mark.slow
 def test_closed_loop_bench_prints_one_row_per_twin_with_its_turn(capsys):
-    from primpc_drake.bench.closed_loop_bench import main
+    from primpc_drake.cli import main
 
-    assert main(["--seconds", "0.1", "--samples", "8", "--threads", "1", "--twin", "imp3=impratio:3"]) == 0
+    argv = ["--seconds", "0.1", "--samples", "8", "--threads", "1", "--twin", "imp3=impratio:3"]
+    assert main(["bench", "closed-loop", *argv]) == 0
     rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| ")][1:]
     assert [row.split(" | ")[0] for row in rows] == ["| baseline", "| default", "| imp3"]
     assert rows[0].split(" | ")[5] == "1.00"  # the first twin is the reference

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from primpc_drake.experiments.aggregate import compare, ratio_text, summarize
-from primpc_drake.experiments.outcomes import TrialRow, trial_row
-from primpc_drake.experiments.statistics import fisher_test, rank_sum_test
+from primpc_drake.campaigns.aggregate import compare, ratio_text, summarize
+from primpc_drake.campaigns.outcomes import TrialRow, trial_row
+from primpc_drake.campaigns.statistics import fisher_test, rank_sum_test
 
 
 def rot(index, attempts, successes, speeds, drops=0, update=0.04, per_attempt=()):

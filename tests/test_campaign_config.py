@@ -9,7 +9,8 @@ import pathlib
 import numpy as np
 import pytest
 
-from primpc_drake.experiments.config import (
+from primpc_drake.campaigns.trials import estimate_campaign, placement_offset, plan_trials, run_order, trial_config
+from primpc_drake.config.campaign import (
     CampaignConfig,
     ConditionConfig,
     ExperimentConfig,
@@ -17,7 +18,6 @@ from primpc_drake.experiments.config import (
     campaign_from_text,
     load_campaign,
 )
-from primpc_drake.experiments.trials import estimate_campaign, placement_offset, plan_trials, run_order, trial_config
 from primpc_drake.systems.mujoco_plant import PERFECT_SENSING, REALISTIC_SENSING
 from primpc_drake.tasks.registry import resolved_task_options
 from primpc_drake.tasks.rotation import RotationOptions
@@ -159,7 +159,7 @@ def test_placements_vary_within_the_disc_and_pair_trials_across_conditions():
 
 
 def test_scene_default_placement_is_the_hand_scene_default():
-    from primpc_drake.models.hand_scene import HandSceneConfig
+    from primpc_drake.scenes.hand_scene import HandSceneConfig
     from primpc_drake.tasks.scenes import SceneConfig
 
     assert tuple(SceneConfig().object_offset_m) == HandSceneConfig().object_offset_m

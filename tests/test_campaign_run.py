@@ -8,10 +8,10 @@ import pathlib
 
 import pytest
 
-from primpc_drake.experiments import trial_exec
-from primpc_drake.experiments.config import campaign_from_mapping
-from primpc_drake.experiments.runner import run_campaign
-from primpc_drake.experiments.trials import plan_trials
+from primpc_drake.campaigns import trial_exec
+from primpc_drake.campaigns.runner import run_campaign
+from primpc_drake.campaigns.trials import plan_trials
+from primpc_drake.config.campaign import campaign_from_mapping
 
 pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
 
@@ -64,6 +64,16 @@ def test_a_campaign_writes_one_run_folder_per_trial(tiny_campaign):
     assert (out / "campaign.yaml").is_file() and len(json.loads((out / "plan.json").read_text())) == 4
 
 
+def test_the_campaign_folder_describes_its_trials_once_and_no_trial_has_its_own(tiny_campaign):
+    _, out, _ = tiny_campaign
+    schema = json.loads((out / "schema.json").read_text())
+    assert schema["campaign"] == "tiny" and "signals.npz" in schema["trial_files"]
+    assert (out / "README.md").read_text().startswith("# Campaign `tiny`")
+    for trial in sorted(out.glob("*/trial_*")):
+        assert (trial / "signals.npz").is_file() and (trial / "main_signals.csv").is_file()
+        assert not (trial / "README.md").exists() and not (trial / "schema.json").exists(), trial
+
+
 def test_rerunning_resumes_without_redoing_finished_trials(tiny_campaign, tmp_path):
     campaign, out, _ = tiny_campaign
     before = {k: v["finished_at"] for k, v in records(out).items()}
@@ -114,7 +124,7 @@ def test_a_placement_without_a_grasp_is_a_recorded_failure_not_a_crash(tmp_path)
 
 
 def test_ctrl_c_leaves_the_trial_unfinished_and_stops_the_campaign(tmp_path, monkeypatch):
-    import primpc_drake.sim.run as sim_run
+    import primpc_drake.run.simulation_run as sim_run
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
@@ -147,7 +157,7 @@ def test_ray_runs_the_same_trials_into_the_same_folders(tiny_campaign, tmp_path)
 def test_ray_path_without_ray_says_how_to_install_it(monkeypatch):
     import builtins
 
-    from primpc_drake.experiments import ray_backend
+    from primpc_drake.campaigns import ray_backend
 
     real_import = builtins.__import__
 
@@ -184,7 +194,7 @@ def test_cli_dry_run_and_report(tiny_campaign, tmp_path, capsys):
 
 
 def test_one_run_per_campaign_folder_at_a_time(tmp_path, monkeypatch):
-    import primpc_drake.sim.run as sim_run
+    import primpc_drake.run.simulation_run as sim_run
     from primpc_drake.core.folders import LOCK_FILE, folder_lock
 
     def broken(*args, **kwargs):
@@ -201,7 +211,7 @@ def test_one_run_per_campaign_folder_at_a_time(tmp_path, monkeypatch):
 
 
 def test_an_exception_in_the_loop_is_recorded_as_an_error_and_rerun_next_time(tmp_path, monkeypatch):
-    import primpc_drake.sim.run as sim_run
+    import primpc_drake.run.simulation_run as sim_run
 
     def broken(*args, **kwargs):
         raise RuntimeError("the diagram cannot drive this task yet")

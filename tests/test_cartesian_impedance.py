@@ -7,9 +7,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from primpc_drake.models.arm_hand_scene import ArmHandSceneConfig
-from primpc_drake.models.arm_hand_task_scene import ArmHandTaskSceneConfig, build_arm_hand_task_scene, panda_impedance
-from primpc_drake.models.cartesian_impedance import (
+from primpc_drake.scenes.arm_hand_scene import ArmHandSceneConfig
+from primpc_drake.scenes.arm_hand_task_scene import ArmHandTaskSceneConfig, build_arm_hand_task_scene, panda_impedance
+from primpc_drake.scenes.cartesian_impedance import (
     PANDA_CARTESIAN_ANGULAR_SPEED_LIMIT_RAD_S,
     PANDA_CARTESIAN_SPEED_LIMIT_M_S,
     PANDA_JOINT_VELOCITY_LIMITS_RAD_S,
@@ -149,7 +149,7 @@ def test_the_plant_runs_the_law_every_1_ms_step_bit_identical_to_bare_mujoco(pla
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
-    from primpc_drake.models.arm_hand_task_scene import initial_command
+    from primpc_drake.scenes.arm_hand_task_scene import initial_command
     from primpc_drake.systems.mujoco_plant import CTRL, MOCAP_POS, MOCAP_QUAT, MujocoPlant, MujocoPlantConfig
 
     spec = CTRL | MOCAP_POS | MOCAP_QUAT
@@ -218,7 +218,7 @@ def test_a_target_moving_at_0_3_m_s_lags_by_d_v_over_k_unless_fed_forward(plant_
 
 def test_follow_targets_is_the_plants_desired_pose_update_for_many_trajectories_at_once():
     from primpc_drake.core.quaternions import quat_from_rotvec
-    from primpc_drake.models.cartesian_impedance import STATE_SIZE, advance_desired, follow_targets
+    from primpc_drake.scenes.cartesian_impedance import STATE_SIZE, advance_desired, follow_targets
 
     rng = np.random.default_rng(3)
     config = CartesianImpedanceConfig()

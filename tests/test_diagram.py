@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from primpc_drake.diagrams.config import (
+from primpc_drake.config.simulation import (
     ControllerConfig,
     PlannerSettings,
     SimulationConfig,
@@ -162,7 +162,7 @@ def test_cli_integer_options_reach_float_and_int_task_fields():
     """``--option w_pos=100000`` (a YAML int) must configure a float weight, and an integral
     value an int field; a fractional value for an int field is refused by name."""
     from primpc_drake.core.typed_values import parse_key_values as _parse_options
-    from primpc_drake.tasks.reorientation import ReorientationConfig
+    from primpc_drake.tasks.reorientation import ReorientationOptions
     from primpc_drake.tasks.rotation import RotationOptions
     from primpc_drake.tasks.task_entry import options_into
 
@@ -176,6 +176,6 @@ def test_cli_integer_options_reach_float_and_int_task_fields():
         options.absorb_clamp is True
         and options_into(RotationOptions, {"absorb_clamp": False}, "rotation").absorb_clamp is False
     )
-    assert options_into(ReorientationConfig, {"cycles": 3.0}, "reorientation").cycles == 3
+    assert options_into(ReorientationOptions, {"cycles": 3.0}, "reorientation").cycles == 3
     with pytest.raises(ValueError, match=r"reorientation\.cycles must be an integer"):
-        options_into(ReorientationConfig, {"cycles": 2.5}, "reorientation")
+        options_into(ReorientationOptions, {"cycles": 2.5}, "reorientation")

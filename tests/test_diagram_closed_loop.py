@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from primpc_drake.diagrams.config import ControllerConfig, PlannerSettings, PlantConfig, SimulationConfig
+from primpc_drake.config.simulation import ControllerConfig, PlannerSettings, PlantConfig, SimulationConfig
 from primpc_drake.diagrams.simulation import build_simulation_diagram
 from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.systems.mujoco_plant import PERFECT_SENSING

@@ -1,4 +1,4 @@
-"""``primpc driver allegro``'s loop (``hardware.allegro_lcm_driver``): LCM commands in,
+"""``primpc driver allegro``'s loop (``hardware.allegro.lcm_driver``): LCM commands in,
 ``lcmt_allegro_status`` out, position and torque modes, refusals, a fault ending the run.
 Driver and emulator share this process here (python-can ``virtual`` bus; watchdog
 loosened for the shared GIL); the process layout itself is tested in test_driver_processes."""
@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from drake import lcmt_allegro_command, lcmt_allegro_status
 
-from primpc_drake.hardware.allegro_config import AllegroDriverConfig, CanBusConfig, SafetyConfig
-from primpc_drake.hardware.allegro_emulator import AllegroHandEmulator, EmulatorConfig
-from primpc_drake.hardware.allegro_lcm_driver import AllegroLcmDriver, AllegroLcmDriverConfig, decode_allegro_command
-from primpc_drake.hardware.allegro_limits import JOINT_LOWER_RAD, JOINT_UPPER_RAD
-from primpc_drake.hardware.allegro_protocol import StatusBit
-from primpc_drake.hardware.lcm_udp import LcmUdp
+from primpc_drake.hardware.allegro.config import AllegroDriverConfig, CanBusConfig, SafetyConfig
+from primpc_drake.hardware.allegro.emulator import AllegroHandEmulator, EmulatorConfig
+from primpc_drake.hardware.allegro.lcm_driver import AllegroLcmDriver, AllegroLcmDriverConfig, decode_allegro_command
+from primpc_drake.hardware.allegro.limits import JOINT_LOWER_RAD, JOINT_UPPER_RAD
+from primpc_drake.hardware.allegro.protocol import StatusBit
+from primpc_drake.hardware.transport.lcm_udp import LcmUdp
 
 _PORTS = itertools.count(7850)
 MID = 0.5 * (JOINT_LOWER_RAD + JOINT_UPPER_RAD)

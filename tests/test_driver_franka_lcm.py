@@ -1,4 +1,4 @@
-"""``primpc driver franka``'s loop (``hardware.franka_lcm_driver``) on the fake arm backend:
+"""``primpc driver franka``'s loop (``hardware.franka.lcm_driver``) on the fake arm backend:
 position commands of drake-franka-driver's ``lcmt_panda_command`` move the arm within the
 adapter's rules, other modes are refused, ``lcmt_panda_status`` streams back."""
 
@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from drake import lcmt_panda_command, lcmt_panda_status
 
-from primpc_drake.hardware.arm_backend import FakeArmBackend
-from primpc_drake.hardware.franka_lcm_driver import FrankaLcmDriver, FrankaLcmDriverConfig
-from primpc_drake.hardware.lcm_udp import LcmUdp
+from primpc_drake.hardware.franka.arm_backend import FakeArmBackend
+from primpc_drake.hardware.franka.lcm_driver import FrankaLcmDriver, FrankaLcmDriverConfig
+from primpc_drake.hardware.transport.lcm_udp import LcmUdp
 
 _PORTS = itertools.count(7900)
 

@@ -14,10 +14,10 @@ import yaml
 from drake import lcmt_allegro_command, lcmt_allegro_status
 
 from primpc_drake.cli import main
-from primpc_drake.hardware.emulator_faults import FAULT_KIND_NAMES
-from primpc_drake.hardware.emulator_process import EMULATOR_READY
-from primpc_drake.hardware.lcm_udp import LcmUdp
-from primpc_drake.hardware.processes import ProcessGroup, primpc_command
+from primpc_drake.hardware.allegro.emulator_faults import FAULT_KIND_NAMES
+from primpc_drake.hardware.allegro.emulator_process import EMULATOR_READY
+from primpc_drake.hardware.transport.lcm_udp import LcmUdp
+from primpc_drake.hardware.transport.processes import ProcessGroup, primpc_command
 
 _PORTS = itertools.count(43600 + 20 * (os.getpid() % 10), 2)
 # Watchdogs with room for a loaded shared 2-core box's stalls (a 100 ms scheduling gap
@@ -97,14 +97,14 @@ def test_bad_command_lines_fail_in_one_line_before_anything_starts(capsys, tmp_p
     _one_line_error(capsys, ["hardware", "--emulate", "--fault", "melt@1"], "--fault")
     _one_line_error(capsys, ["hardware", "--emulate", "--json", "/proc/hw.json"], "--json")
     _one_line_error(capsys, ["hardware", "--emulate", "--rt-priority", "150"], "--rt-priority")
-    _one_line_error(capsys, ["hardware", "--emulate", "--meshcat"], "--meshcat", "--in-process")
+    _one_line_error(capsys, ["hardware", "--emulate", "--meshcat-port", "70000"], "--meshcat-port")
     assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.slow
 @pytest.mark.timeout(600)
 def test_fault_table_every_kind_detected_and_torque_off_within_its_bound(tmp_path):
-    from primpc_drake.hardware.fault_table import format_fault_table, measure_fault_table, within_bounds
+    from primpc_drake.hardware.allegro.fault_table import format_fault_table, measure_fault_table, within_bounds
 
     rows = measure_fault_table(log_dir=tmp_path, base_port=next(_PORTS) + 300)
     assert [row["kind"] for row in rows] == FAULT_KIND_NAMES
@@ -125,7 +125,7 @@ def test_fault_table_every_kind_detected_and_torque_off_within_its_bound(tmp_pat
 def test_a_soak_fault_is_the_hands_silence_only_on_the_watchdog_past_its_limit(
     fault_kind, send_gap_s, arrival_gap_s, silent
 ):
-    from primpc_drake.sim.hardware_run import hand_silence_faulted
+    from primpc_drake.run.hardware_run import hand_silence_faulted
 
     driver = {"fault": {"kind": fault_kind, "message": "..."}, "position_arrival_gap_max_s": arrival_gap_s}
     assert hand_silence_faulted(driver, {"stream_gap_max_s": send_gap_s}, position_timeout_ms=10.0) is silent
@@ -142,7 +142,7 @@ def test_a_soak_fault_is_the_hands_silence_only_on_the_watchdog_past_its_limit(
     ],
 )
 def test_a_run_ends_failed_when_its_estimate_was_never_valid(status, valid, ends):
-    from primpc_drake.sim.hardware_run import EXIT_CODES, estimate_check
+    from primpc_drake.run.hardware_run import EXIT_CODES, estimate_check
 
     got, error = estimate_check(status, "driver: x" if status == "faulted" else None, valid, "lcm")
     assert got == ends
@@ -156,10 +156,10 @@ def test_every_driver_setting_reaches_the_driver_process(tmp_path):
     import argparse
 
     from primpc_drake.cli.driver import add_driver_parser, allegro_config_from_args
-    from primpc_drake.diagrams.hardware import HardwareConfig
-    from primpc_drake.hardware.allegro_config import AllegroDriverConfig, PdGainsConfig, SafetyConfig
-    from primpc_drake.hardware.emulator_process import emulator_bus
-    from primpc_drake.sim.hardware_run import driver_process_argv
+    from primpc_drake.config.hardware import HardwareConfig
+    from primpc_drake.hardware.allegro.config import AllegroDriverConfig, PdGainsConfig, SafetyConfig
+    from primpc_drake.hardware.allegro.emulator_process import emulator_bus
+    from primpc_drake.run.hardware_run import driver_process_argv
 
     driver = AllegroDriverConfig(
         gains=PdGainsConfig(kp_nm_per_rad=[1.0 + 0.1 * j for j in range(16)], kd_nms_per_rad=[0.05] * 16),
@@ -178,8 +178,8 @@ def test_every_driver_setting_reaches_the_driver_process(tmp_path):
 
 
 def test_a_second_emulator_on_one_can_port_is_refused(capsys):
-    from primpc_drake.hardware.can_buses import claim_emulated_bus
-    from primpc_drake.hardware.emulator_process import EMULATOR_GROUP
+    from primpc_drake.hardware.allegro.emulator_process import EMULATOR_GROUP
+    from primpc_drake.hardware.transport.can_buses import claim_emulated_bus
 
     port = next(_PORTS)
     first = claim_emulated_bus(EMULATOR_GROUP, port)  # what a running `primpc driver emulator` holds
@@ -199,7 +199,7 @@ def test_soak_runs_planner_driver_and_hand_as_processes_without_a_fault():
     own processes, roomy watchdogs (200 ms position, 500 ms HAND_INFO): no fault, and the
     driver measured its command period throughout. Whether this machine holds the 10 ms
     rule is `primpc driver soak`'s measurement (docs/hardware.md), not this test's."""
-    from primpc_drake.sim.hardware_run import format_soak_report, run_soak
+    from primpc_drake.run.hardware_run import format_soak_report, run_soak
 
     report = run_soak(seconds=10.0, num_samples=350, position_timeout_ms=200.0, info_timeout_ms=500.0)
     print(format_soak_report(report))
@@ -210,7 +210,7 @@ def test_soak_runs_planner_driver_and_hand_as_processes_without_a_fault():
 
 @pytest.mark.slow
 @pytest.mark.timeout(180)
-def test_primpc_hardware_emulate_runs_the_three_processes_with_the_configs_driver_block(capsys, tmp_path):
+def test_primpc_hardware_emulate_runs_the_three_processes_with_the_configs_driver_block_and_reports(capsys, tmp_path):
     kp = [2.0 + 0.1 * j for j in range(16)]  # none of them the default
     hw_yaml = tmp_path / "hw.yaml"
     hw_yaml.write_text(yaml.safe_dump({"driver": {"safety": ROOMY_SAFETY, "gains": {"kp_nm_per_rad": kp}}}))
@@ -223,6 +223,17 @@ def test_primpc_hardware_emulate_runs_the_three_processes_with_the_configs_drive
     ran_with = json.loads(metrics_json.read_text())["driver"]["driver_config"]  # the driver process's own report
     assert ran_with["gains"]["kp_nm_per_rad"] == pytest.approx(kp)
     assert ran_with["safety"]["info_timeout_s"] == ROOMY_SAFETY["info_timeout_s"]
+    # The report: the status link, the tracking, the pose source, the driver's own jitter.
+    for text in (
+        "tracking error |q_measured - q_sent|",
+        "object pose: fake mocap: fixed pose streamed over loopback UDP",
+        "command period jitter",
+    ):
+        assert text in out, out
+    # The controller ran: a valid estimate from the fake mocap stream, plans from the real-time worker.
+    metrics = json.loads(metrics_json.read_text())
+    assert metrics["estimate_valid_fraction"] > 0.5 and metrics["plans_published"] >= 1
+    assert metrics["object_pose"]["poses_received"] > 20
 
 
 @pytest.mark.slow

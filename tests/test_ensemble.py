@@ -81,7 +81,7 @@ def test_too_few_samples_for_the_twins_is_refused():
 
 
 def test_the_ensemble_twins_are_drawn_within_their_ranges_the_same_every_time():
-    from primpc_drake.diagrams.config import SimulationConfig, TwinConfig, TwinEnsembleConfig
+    from primpc_drake.config.simulation import SimulationConfig, TwinConfig, TwinEnsembleConfig
     from primpc_drake.diagrams.simulation import scene_model, twin_ensemble
     from primpc_drake.tasks.registry import get_task
 

@@ -3,7 +3,7 @@ second stands, naming the first; a real regression fails both times."""
 
 import pytest
 
-from primpc_drake.hardware import fault_table
+from primpc_drake.hardware.allegro import fault_table
 
 
 def _row(kind, fault_kind, detection_s, torque_off_s=None):

@@ -178,8 +178,8 @@ def test_a_plan_goes_on_with_the_gait_beyond_its_last_knot_where_others_hold():
 
 @pytest.fixture(scope="module")
 def hand_model():
-    from primpc_drake.models.grasp import hand_scene_with_grasp
-    from primpc_drake.models.hand_scene import HandSceneConfig
+    from primpc_drake.scenes.grasp import hand_scene_with_grasp
+    from primpc_drake.scenes.hand_scene import HandSceneConfig
 
     return hand_scene_with_grasp(HandSceneConfig(timestep_s=0.01))
 

@@ -7,8 +7,6 @@ import runpy
 import numpy as np
 import pytest
 
-from primpc_drake.models.grasp import hand_scene_with_grasp
-from primpc_drake.models.hand_scene import HandSceneConfig
 from primpc_drake.primitives.finger_gait import GaitConfig, gait_cycle
 from primpc_drake.primitives.gait_search import (
     SearchConfig,
@@ -19,13 +17,15 @@ from primpc_drake.primitives.gait_search import (
     search_gaits,
 )
 from primpc_drake.primitives.rotation_primitive import PRIMITIVE_OFFSET_M
+from primpc_drake.scenes.grasp import hand_scene_with_grasp
+from primpc_drake.scenes.hand_scene import HandSceneConfig
 
 pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
 
 # Where the search ran and the shipped primitives were traced, whatever the scene's default.
 SCENE = HandSceneConfig(object_af_m=0.040, object_offset_m=PRIMITIVE_OFFSET_M)
-SCRIPT = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"
-# The search's best gait (scripts/search_rotation_gaits.py), 4 s instead of 12.
+SCRIPT = pathlib.Path(__file__).resolve().parents[1] / "tools" / "make_rotation_primitive.py"
+# The search's best gait (tools/search_rotation_gaits.py), 4 s instead of 12.
 FAST = dataclasses.replace(runpy.run_path(str(SCRIPT))["SEARCHED_GAITS"][0], duration_s=4.0)
 
 

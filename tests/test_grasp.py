@@ -4,8 +4,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from primpc_drake.models.grasp import hand_scene_with_grasp, sensor, touching_fingertips
-from primpc_drake.models.hand_scene import HandSceneConfig
+from primpc_drake.scenes.grasp import hand_scene_with_grasp, sensor, touching_fingertips
+from primpc_drake.scenes.hand_scene import HandSceneConfig
 
 
 @pytest.mark.parametrize("af_m", [0.035, 0.040, 0.045])

@@ -13,12 +13,12 @@ import uuid
 import numpy as np
 import pytest
 
-from primpc_drake.hardware.allegro_config import AllegroDriverConfig, CanBusConfig, SafetyConfig
-from primpc_drake.hardware.allegro_driver import AllegroHandDriver
-from primpc_drake.hardware.allegro_emulator import AllegroHandEmulator, EmulatorConfig
-from primpc_drake.hardware.allegro_limits import JOINT_LOWER_RAD, JOINT_UPPER_RAD
-from primpc_drake.hardware.allegro_protocol import Cmd
-from primpc_drake.hardware.driver_status import DriverState
+from primpc_drake.hardware.allegro.config import AllegroDriverConfig, CanBusConfig, SafetyConfig
+from primpc_drake.hardware.allegro.driver import AllegroHandDriver
+from primpc_drake.hardware.allegro.driver_status import DriverState
+from primpc_drake.hardware.allegro.emulator import AllegroHandEmulator, EmulatorConfig
+from primpc_drake.hardware.allegro.limits import JOINT_LOWER_RAD, JOINT_UPPER_RAD
+from primpc_drake.hardware.allegro.protocol import Cmd
 
 pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
 

@@ -6,10 +6,10 @@ import can
 import numpy as np
 import pytest
 
-from primpc_drake.hardware import allegro_protocol as p
-from primpc_drake.hardware.allegro_config import CanBusConfig
-from primpc_drake.hardware.allegro_emulator import AllegroHandEmulator, EmulatorConfig
-from primpc_drake.hardware.emulator_model import EmulatorModelConfig
+from primpc_drake.hardware.allegro import protocol as p
+from primpc_drake.hardware.allegro.config import CanBusConfig
+from primpc_drake.hardware.allegro.emulator import AllegroHandEmulator, EmulatorConfig
+from primpc_drake.hardware.allegro.emulator_model import EmulatorModelConfig
 
 
 @pytest.fixture

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from primpc_drake.hardware.arm_backend import FakeArmBackend
-from primpc_drake.hardware.driver_status import DriverState
-from primpc_drake.hardware.franka_adapter import PANDA_LOWER_RAD, PANDA_UPPER_RAD, FrankaAdapter, FrankaConfig
+from primpc_drake.hardware.allegro.driver_status import DriverState
+from primpc_drake.hardware.franka.adapter import PANDA_LOWER_RAD, PANDA_UPPER_RAD, FrankaAdapter, FrankaConfig
+from primpc_drake.hardware.franka.arm_backend import FakeArmBackend
 
 
 def _adapter(mode: str) -> tuple[FrankaAdapter, FakeArmBackend]:

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from primpc_drake.hardware.allegro_limits import JOINT_LOWER_RAD, JOINT_UPPER_RAD, PWM_LIMIT, TORQUE_LIMIT_NM
-from primpc_drake.models.hand_scene import HAND_PREFIX, HandSceneConfig, build_hand_model
+from primpc_drake.hardware.allegro.limits import JOINT_LOWER_RAD, JOINT_UPPER_RAD, PWM_LIMIT, TORQUE_LIMIT_NM
+from primpc_drake.scenes.hand_scene import HAND_PREFIX, HandSceneConfig, build_hand_model
 
 
 def test_joint_limits_match_the_menagerie_hand():

@@ -9,21 +9,21 @@ import time
 import numpy as np
 import pytest
 
-from primpc_drake.hardware.clock import ManualClock
-from primpc_drake.hardware.mocap_source import MocapConfig, MocapSource
-from primpc_drake.hardware.natnet_packet import (
+from primpc_drake.hardware.mocap.natnet_packet import (
     NatNetParseError,
     NatNetRigidBody,
     NatNetVersionError,
     build_natnet_frame,
     parse_natnet_packet,
 )
-from primpc_drake.hardware.pose_udp_packet import (
+from primpc_drake.hardware.mocap.pose_udp_packet import (
     PoseDatagram,
     PoseParseError,
     encode_pose_datagram,
     parse_pose_datagram,
 )
+from primpc_drake.hardware.mocap.source import MocapConfig, MocapSource
+from primpc_drake.hardware.transport.clock import ManualClock
 
 S = math.sqrt(0.5)
 

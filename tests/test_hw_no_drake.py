@@ -12,18 +12,27 @@ import sys
 import primpc_drake.hardware as hardware
 
 HARDWARE_DIR = pathlib.Path(hardware.__file__).parent
+SUBPACKAGES = {"allegro", "franka", "mocap", "transport"}
 
 
 def test_no_pydrake_import_in_hardware_sources():
     pydrake = re.compile(r"^\s*(import|from)\s+pydrake\b", re.MULTILINE)
     other_drake = re.compile(r"^\s*(import drake\b|from drake import (?!lcmt_))", re.MULTILINE)
-    offenders = [p.name for p in HARDWARE_DIR.glob("*.py") if pydrake.search(p.read_text())]
-    offenders += [p.name for p in HARDWARE_DIR.glob("*.py") if other_drake.search(p.read_text())]
+    sources = sorted(HARDWARE_DIR.rglob("*.py"))
+    # Every subpackage's modules, not only the top level.
+    assert {p.relative_to(HARDWARE_DIR).parts[0] for p in sources if p.parent != HARDWARE_DIR} == SUBPACKAGES
+    offenders = [str(p.relative_to(HARDWARE_DIR)) for p in sources if pydrake.search(p.read_text())]
+    offenders += [str(p.relative_to(HARDWARE_DIR)) for p in sources if other_drake.search(p.read_text())]
     assert offenders == []
 
 
 def test_importing_every_hardware_module_loads_no_drake():
-    modules = sorted(f"primpc_drake.hardware.{p.stem}" for p in HARDWARE_DIR.glob("*.py") if p.stem != "__init__")
+    modules = sorted(
+        "primpc_drake.hardware." + ".".join(p.relative_to(HARDWARE_DIR).with_suffix("").parts)
+        for p in HARDWARE_DIR.rglob("*.py")
+        if p.stem != "__init__"
+    )
+    assert {m.split(".")[2] for m in modules} == SUBPACKAGES
     code = (
         "import sys\n"
         + "".join(f"import {m}\n" for m in modules)
@@ -37,7 +46,7 @@ def test_importing_every_hardware_module_loads_no_drake():
 def test_the_allegro_driver_process_path_loads_no_pydrake():
     code = (
         "import sys\n"
-        "from primpc_drake.hardware.allegro_lcm_driver import AllegroLcmDriverConfig, decode_allegro_command\n"
+        "from primpc_drake.hardware.allegro.lcm_driver import AllegroLcmDriverConfig, decode_allegro_command\n"
         "from drake import lcmt_allegro_command, lcmt_allegro_status\n"
         "m = lcmt_allegro_command(); m.num_joints = 16; m.joint_position = [0.0] * 16\n"
         "decode_allegro_command(lcmt_allegro_command.decode(m.encode()))\n"

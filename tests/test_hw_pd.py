@@ -3,16 +3,16 @@
 import numpy as np
 import pytest
 
-from primpc_drake.hardware.allegro_config import PdGainsConfig
-from primpc_drake.hardware.allegro_limits import (
+from primpc_drake.hardware.allegro.config import PdGainsConfig
+from primpc_drake.hardware.allegro.joint_pd import JointPd
+from primpc_drake.hardware.allegro.limits import (
     DEFAULT_KD_NMS_PER_RAD,
     DEFAULT_KP_NM_PER_RAD,
     PWM_LIMIT,
     TORQUE_LIMIT_NM,
 )
-from primpc_drake.hardware.allegro_protocol import decode_set_torque
-from primpc_drake.hardware.joint_pd import JointPd
-from primpc_drake.hardware.torque_gate import torque_frames, torque_to_pwm
+from primpc_drake.hardware.allegro.protocol import decode_set_torque
+from primpc_drake.hardware.allegro.torque_gate import torque_frames, torque_to_pwm
 
 
 def _pd() -> JointPd:

@@ -6,12 +6,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from primpc_drake.hardware.allegro_config import AllegroDriverConfig
-from primpc_drake.hardware.allegro_control_core import AllegroControlCore
-from primpc_drake.hardware.allegro_limits import PWM_LIMIT
-from primpc_drake.hardware.allegro_protocol import Cmd, decode_set_torque, split_wire_id, wire_id
-from primpc_drake.hardware.driver_status import DriverState
-from primpc_drake.hardware.torque_gate import torque_frames, torque_to_pwm
+from primpc_drake.hardware.allegro.config import AllegroDriverConfig
+from primpc_drake.hardware.allegro.control_core import AllegroControlCore
+from primpc_drake.hardware.allegro.driver_status import DriverState
+from primpc_drake.hardware.allegro.limits import PWM_LIMIT
+from primpc_drake.hardware.allegro.protocol import Cmd, decode_set_torque, split_wire_id, wire_id
+from primpc_drake.hardware.allegro.torque_gate import torque_frames, torque_to_pwm
 
 any_float = st.floats(allow_nan=True, allow_infinity=True, width=64)
 vec16 = hnp.arrays(np.float64, 16, elements=any_float)
@@ -118,7 +118,7 @@ def _shared_rig():
     # One rig for all examples (building the MuJoCo model per example would dominate).
     global _RIG
     if _RIG is None:
-        from primpc_drake.hardware.lockstep_rig import LockstepRig
+        from primpc_drake.hardware.allegro.lockstep_rig import LockstepRig
 
         _RIG = LockstepRig()
         _RIG.step(2)

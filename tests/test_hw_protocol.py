@@ -6,7 +6,7 @@ import can
 import numpy as np
 import pytest
 
-from primpc_drake.hardware import allegro_protocol as p
+from primpc_drake.hardware.allegro import protocol as p
 
 
 def _check(msg: can.Message, arbitration_id: int, data: bytes, remote: bool = False) -> None:

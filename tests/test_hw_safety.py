@@ -8,14 +8,14 @@ import can
 import numpy as np
 import pytest
 
-from primpc_drake.hardware.allegro_config import AllegroDriverConfig, CanBusConfig
-from primpc_drake.hardware.allegro_driver import AllegroHandDriver
-from primpc_drake.hardware.allegro_emulator import AllegroHandEmulator, EmulatorConfig
-from primpc_drake.hardware.allegro_limits import JOINT_LOWER_RAD, JOINT_UPPER_RAD
-from primpc_drake.hardware.allegro_protocol import Cmd, Req, StatusBit, encode_finger_pose
-from primpc_drake.hardware.clock import ManualClock
-from primpc_drake.hardware.driver_status import AllegroHandFault, DriverState
-from primpc_drake.hardware.lockstep_rig import LockstepRig
+from primpc_drake.hardware.allegro.config import AllegroDriverConfig, CanBusConfig
+from primpc_drake.hardware.allegro.driver import AllegroHandDriver
+from primpc_drake.hardware.allegro.driver_status import AllegroHandFault, DriverState
+from primpc_drake.hardware.allegro.emulator import AllegroHandEmulator, EmulatorConfig
+from primpc_drake.hardware.allegro.limits import JOINT_LOWER_RAD, JOINT_UPPER_RAD
+from primpc_drake.hardware.allegro.lockstep_rig import LockstepRig
+from primpc_drake.hardware.allegro.protocol import Cmd, Req, StatusBit, encode_finger_pose
+from primpc_drake.hardware.transport.clock import ManualClock
 
 MID = np.clip(np.full(16, 0.4), JOINT_LOWER_RAD, JOINT_UPPER_RAD)
 

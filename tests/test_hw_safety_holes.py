@@ -8,15 +8,15 @@ import can
 import numpy as np
 import pytest
 
-from primpc_drake.hardware.allegro_config import AllegroDriverConfig, SafetyConfig
-from primpc_drake.hardware.allegro_control_core import ENERGISED_HINT
-from primpc_drake.hardware.allegro_emulator import AllegroHandEmulator
-from primpc_drake.hardware.allegro_limits import JOINT_LOWER_RAD, JOINT_UPPER_RAD, TORQUE_LIMIT_NM
-from primpc_drake.hardware.allegro_protocol import Cmd, Req, StatusBit
-from primpc_drake.hardware.driver_status import DriverState
-from primpc_drake.hardware.emulator_faults import FAULT_KINDS
-from primpc_drake.hardware.emulator_process import parse_fault
-from primpc_drake.hardware.lockstep_rig import LockstepRig
+from primpc_drake.hardware.allegro.config import AllegroDriverConfig, SafetyConfig
+from primpc_drake.hardware.allegro.control_core import ENERGISED_HINT
+from primpc_drake.hardware.allegro.driver_status import DriverState
+from primpc_drake.hardware.allegro.emulator import AllegroHandEmulator
+from primpc_drake.hardware.allegro.emulator_faults import FAULT_KINDS
+from primpc_drake.hardware.allegro.emulator_process import parse_fault
+from primpc_drake.hardware.allegro.limits import JOINT_LOWER_RAD, JOINT_UPPER_RAD, TORQUE_LIMIT_NM
+from primpc_drake.hardware.allegro.lockstep_rig import LockstepRig
+from primpc_drake.hardware.allegro.protocol import Cmd, Req, StatusBit
 
 MID = np.clip(np.full(16, 0.4), JOINT_LOWER_RAD, JOINT_UPPER_RAD)
 PERIOD_S = 0.003
@@ -71,7 +71,7 @@ def test_live_encoders_at_rest_never_look_frozen(rig):
 
 
 def test_the_frozen_encoder_rule_can_be_switched_off():
-    from primpc_drake.hardware.allegro_emulator import EmulatorConfig
+    from primpc_drake.hardware.allegro.emulator import EmulatorConfig
 
     off = AllegroDriverConfig(safety=SafetyConfig(frozen_encoder_s=0.0))
     with LockstepRig(driver_config=off, emulator_config=EmulatorConfig(encoder_noise_counts=0)) as rig:
@@ -130,8 +130,8 @@ def test_a_driver_held_off_past_the_info_timeout_does_not_blame_the_hand(rig, ph
 
 
 def test_position_arrival_gaps_come_from_the_bus_stamps_and_count_the_silence_at_a_fault():
-    from primpc_drake.hardware.allegro_control_core import AllegroControlCore
-    from primpc_drake.hardware.allegro_protocol import encode_finger_pose
+    from primpc_drake.hardware.allegro.control_core import AllegroControlCore
+    from primpc_drake.hardware.allegro.protocol import encode_finger_pose
 
     core = AllegroControlCore(AllegroDriverConfig())
     core.begin(0.0)

@@ -1,4 +1,4 @@
-"""``hardware.lcm_udp``: LCM's udpm wire format in plain Python, interoperable with
+"""``hardware.transport.lcm_udp``: LCM's udpm wire format in plain Python, interoperable with
 Drake's ``DrakeLcm`` both ways (each test on its own port)."""
 
 import itertools
@@ -7,7 +7,7 @@ import time
 import pytest
 from drake import lcmt_allegro_command, lcmt_allegro_status
 
-from primpc_drake.hardware.lcm_udp import LcmUdp, parse_lcm_url
+from primpc_drake.hardware.transport.lcm_udp import LcmUdp, parse_lcm_url
 
 _PORTS = itertools.count(7810)
 
@@ -86,7 +86,7 @@ def test_a_message_too_big_for_one_datagram_is_refused():
     ],
 )
 def test_each_address_kind_has_one_check_naming_the_flag(check, good, bad):
-    from primpc_drake.hardware import addresses
+    from primpc_drake.hardware.transport import addresses
 
     for value in good:
         getattr(addresses, check)(value, "--flag")

@@ -6,9 +6,9 @@ import io
 
 import pytest
 
-from primpc_drake.diagrams.config import ControllerConfig, LoggingConfig, SimulationConfig
-from primpc_drake.sim.progress import SimProgress
-from primpc_drake.sim.run import run_simulation
+from primpc_drake.config.simulation import ControllerConfig, LoggingConfig, SimulationConfig
+from primpc_drake.run.progress import SimProgress
+from primpc_drake.run.simulation_run import run_simulation
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
 
 

@@ -1,5 +1,6 @@
 """The live Meshcat view: sliders retune the next planner update, Stop ends a run, and
-the run folder's config gets the final values (simulated and real-time timing, hardware)."""
+the run folder's config gets the final values (simulated and real-time timing; the hardware
+run's view is tested with the hardware diagram)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import pytest
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
-from primpc_drake.diagrams.config import (
+from primpc_drake.config.simulation import (
     ControllerConfig,
     LoggingConfig,
     PlannerSettings,
@@ -22,7 +23,7 @@ from primpc_drake.diagrams.config import (
 from primpc_drake.diagrams.simulation import build_simulation_diagram, with_stated_twin
 from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.planning.planner import SamplingPlanner
-from primpc_drake.sim.run import run_simulation
+from primpc_drake.run.simulation_run import run_simulation
 from primpc_drake.systems.live_view import RTF_SLIDER, SIM_TIME_SLIDER, STOP_BUTTON
 from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
 from primpc_drake.tasks.registry import get_task
@@ -212,38 +213,6 @@ def test_timing_off_shows_the_plant_without_sliders(meshcat):
     assert sorted(meshcat.GetSliderNames()) == sorted([SIM_TIME_SLIDER, RTF_SLIDER])
     assert meshcat.GetButtonNames() == [STOP_BUTTON]
     assert meshcat.GetSliderValue(SIM_TIME_SLIDER) == pytest.approx(0.1)
-
-
-def test_primpc_hardware_meshcat_shows_the_estimate_and_takes_sliders(meshcat):
-    from primpc_drake.diagrams.hardware import HardwareConfig, ObjectPoseConfig, emulation_config
-    from primpc_drake.hardware.allegro_config import SafetyConfig
-    from primpc_drake.sim.hardware_run import run_hardware
-    from primpc_drake.systems.allegro_hardware import AllegroHardwareConfig
-
-    # As tests/test_hardware_diagram.py: the emulated hand, watchdogs relaxed for a loaded machine.
-    config = emulation_config(
-        HardwareConfig(
-            duration_s=0.5,
-            controller=ControllerConfig(mpc=SamplingMpcConfig(timing="realtime"), planner=TINY),
-            interface=AllegroHardwareConfig(startup_wait_s=3.0, command_ramp_s=0.3),
-            object_pose=ObjectPoseConfig(source="fake_udp"),
-        )
-    )
-    safety = SafetyConfig(position_timeout_s=0.2, command_timeout_periods=50.0, startup_timeout_s=3.0)
-    config = dataclasses.replace(config, driver=dataclasses.replace(config.driver, safety=safety))
-
-    def move_slider(hw, emulator):  # once the hand streams, before the first planner update
-        meshcat.SetSliderValue("num_samples", 10)
-
-    result = run_hardware(config, emulate=True, meshcat=meshcat, on_started=move_slider)
-    assert result.status == "completed", result.error
-    tuning = result.metrics["live_tuning"]
-    assert tuning["initial"]["num_samples"] == 8 and tuning["final"]["num_samples"] == 10
-    assert [c["num_samples"] for c in tuning["changes"]] == [10.0]
-    assert result.metrics["config"]["controller"]["planner"]["num_samples"] == 10
-    # The view drew the estimate up to the end (its last drawing within 1/30 s of it).
-    assert meshcat.GetSliderValue(SIM_TIME_SLIDER) == pytest.approx(0.5, abs=0.034)
-    assert meshcat.HasPath("/primpc_live/scene")
 
 
 def test_primpc_sim_meshcat_runs_and_bad_ports_get_one_line_errors(tmp_path, capsys):

@@ -14,15 +14,16 @@ from pydrake.systems.analysis import Simulator
 
 from primpc_drake.cli import main
 from primpc_drake.cli.driver import add_driver_parser, allegro_config_from_args, mocap_config_from_args
+from primpc_drake.config.hardware import ObjectPoseConfig
 from primpc_drake.core.config_yaml import load_config
-from primpc_drake.diagrams.hardware import ObjectPoseConfig, make_pose_source
-from primpc_drake.hardware.lcm_udp import LcmUdp
-from primpc_drake.hardware.mocap_lcm_driver import (
+from primpc_drake.diagrams.hardware import make_pose_source
+from primpc_drake.hardware.mocap.lcm_driver import (
     MocapLcmDriverConfig,
     decode_pose_message,
     encode_pose_message,
     run_mocap_lcm_driver,
 )
+from primpc_drake.hardware.transport.lcm_udp import LcmUdp
 from primpc_drake.systems.allegro_lcm import HostClockMap
 from primpc_drake.systems.object_pose_lcm import ObjectPoseReceiver
 
@@ -135,7 +136,7 @@ def test_bad_mocap_inputs_fail_in_one_line_naming_the_field(capsys, tmp_path):
         assert len(err) == 1 and all(w in err[0] for w in words), (argv, err)
     with pytest.raises(ValueError, match="lcm_body_name"):
         load_config(ObjectPoseConfig, data="lcm_body_name: ''")
-    with pytest.raises(ValueError, match="source 'lcm'.*--in-process"):
+    with pytest.raises(ValueError, match="source 'lcm'.*subscribes to its channel itself"):
         make_pose_source(ObjectPoseConfig(source="lcm"), np.array(POSE))
 
 

@@ -8,22 +8,20 @@ import numpy as np
 import pytest
 import scipy.io
 
+from primpc_drake.cli.primitives import add_ninapro_arguments, ninapro_config_from_args
+from primpc_drake.core.allegro_hand import ACTUATOR_LIMITS_RAD, ACTUATORS
 from primpc_drake.primitives.io import load_primitive
 from primpc_drake.primitives.ninapro import (
-    ALLEGRO_ACTUATORS,
-    ALLEGRO_LIMITS_RAD,
     DEFAULT_MAPPING,
     FLEXION_ACTUATORS,
     NUM_SENSORS,
     GloveJoint,
     NinaproConfig,
-    add_ninapro_arguments,
     extract_ninapro_primitive,
     find_ninapro_files,
     glove_to_joints,
     load_ninapro_file,
     movement_segments,
-    ninapro_config_from_args,
     ninapro_trajectories,
     parse_file_name,
 )
@@ -103,7 +101,7 @@ def test_grasp_movements_and_repetitions_are_selected_rest_and_functional_skippe
 
 
 def test_mapping_takes_the_documented_channels_and_discards_the_rest():
-    assert FLEXION_ACTUATORS == tuple(a for a in ALLEGRO_ACTUATORS if a not in EXCLUDED)
+    assert FLEXION_ACTUATORS == tuple(a for a in ACTUATORS if a not in EXCLUDED)
     channels = {j.actuator: j.channel for j in DEFAULT_MAPPING}
     # index / middle / ring: MCP, PIP, DIP sensors; thumb: inner (MCP) and outer (IP).
     assert [channels[f"hand/ffa{i}"] for i in (1, 2, 3)] == [4, 5, 6]
@@ -147,17 +145,17 @@ def test_units_and_calibration():
         NinaproConfig(units="raw", raw_calibration="linear", raw_gain_deg=tuple(gain), raw_offset_deg=tuple(offset)),
     )
     np.testing.assert_allclose(
-        linear[:, 0], np.clip(np.deg2rad(0.5 * glove[:, 4] - 60.0), *ALLEGRO_LIMITS_RAD["hand/ffa1"])
+        linear[:, 0], np.clip(np.deg2rad(0.5 * glove[:, 4] - 60.0), *ACTUATOR_LIMITS_RAD["hand/ffa1"])
     )
 
 
 def test_joint_limits_match_the_allegro_model():
-    from primpc_drake.models.hand_scene import HandSceneConfig, build_hand_model
+    from primpc_drake.scenes.hand_scene import HandSceneConfig, build_hand_model
 
     model = build_hand_model(HandSceneConfig())
     names = tuple(model.actuator(i).name for i in range(model.nu))
-    assert names == ALLEGRO_ACTUATORS
-    np.testing.assert_allclose([ALLEGRO_LIMITS_RAD[n] for n in names], model.actuator_ctrlrange)
+    assert names == ACTUATORS
+    np.testing.assert_allclose([ACTUATOR_LIMITS_RAD[n] for n in names], model.actuator_ctrlrange)
 
 
 def test_left_handed_and_unselected_subjects_and_other_exercises_are_skipped(tmp_path):
@@ -275,8 +273,8 @@ def test_extraction_end_to_end_gives_a_primitive_with_zero_rows_for_excluded_joi
     assert loaded.metadata["subjects"] == [1, 2]
     assert loaded.metadata["excluded_actuators"] == list(EXCLUDED)
     np.testing.assert_allclose(loaded.basis, primitive.basis)
-    embedded = loaded.embedded(ALLEGRO_ACTUATORS, np.zeros(16))
-    rows = [ALLEGRO_ACTUATORS.index(a) for a in EXCLUDED]
+    embedded = loaded.embedded(ACTUATORS, np.zeros(16))
+    rows = [ACTUATORS.index(a) for a in EXCLUDED]
     np.testing.assert_array_equal(embedded.basis[rows], 0.0)
     assert np.all(np.abs(embedded.basis).sum(axis=1)[[i for i in range(16) if i not in rows]] > 0)
 
@@ -315,7 +313,7 @@ def test_argparse_options_build_the_config(tmp_path):
 
 
 def test_extract_from_cli_style_args(tmp_path):
-    from primpc_drake.primitives.ninapro import extract_from_args
+    from primpc_drake.cli.primitives import extract_from_args
 
     write_mat(tmp_path / "S1_A1_E3.mat", smooth_glove(800), [0, 1, 0, 2], 1, 3)
     parser = argparse.ArgumentParser()

@@ -1,5 +1,5 @@
 """The notebooks run top to bottom (small settings: each takes seconds) and print what
-they are stored with (they are committed executed: ``scripts/execute_notebooks.py``)."""
+they are stored with (they are committed executed: ``tools/execute_notebooks.py``)."""
 
 from __future__ import annotations
 
@@ -15,8 +15,8 @@ nbclient = pytest.importorskip("nbclient")
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
-# execute / errors / compare / normalize_text (scripts/execute_notebooks.py writes the outputs).
-EXECUTE = runpy.run_path(str(ROOT / "scripts" / "execute_notebooks.py"))
+# execute / errors / compare / normalize_text (tools/execute_notebooks.py writes the outputs).
+EXECUTE = runpy.run_path(str(ROOT / "tools" / "execute_notebooks.py"))
 NOTEBOOK_FIGURES = [
     [
         o["data"]["image/png"]
@@ -42,14 +42,14 @@ def test_notebook_runs_and_its_stored_outputs_are_current(path):
     notebook = nbformat.read(path, as_version=4)
     stored = [cell for cell in notebook.cells if cell.cell_type == "code"]
     assert any(cell.get("outputs") for cell in stored), (
-        f"{path.name} is stored without outputs: run python scripts/execute_notebooks.py"
+        f"{path.name} is stored without outputs: run python tools/execute_notebooks.py"
     )
     fresh = EXECUTE["execute"](path)
     assert not EXECUTE["errors"](fresh)
     problems = EXECUTE["compare"](notebook, fresh)
     assert not problems, (
         f"{path.name}: the stored outputs are not what it prints now; rerun "
-        "python scripts/execute_notebooks.py\n" + "\n".join(problems)
+        "python tools/execute_notebooks.py\n" + "\n".join(problems)
     )
 
 

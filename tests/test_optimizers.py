@@ -130,7 +130,7 @@ def test_the_planner_drives_a_point_mass_to_its_target_with_each_optimiser(confi
 
 
 def test_optimisers_are_chosen_by_yaml_tag_and_by_name():
-    from primpc_drake.diagrams.config import config_from_yaml, config_to_yaml
+    from primpc_drake.config.simulation import config_from_yaml, config_to_yaml
 
     assert [name for name, _ in OPTIMIZERS.values()] == IDS
     config = config_from_yaml(data="controller: {planner: {optimizer: !MppiConfig {temperature: 0.3}}}")
@@ -147,8 +147,8 @@ def test_optimisers_are_chosen_by_yaml_tag_and_by_name():
 
 
 def test_the_command_line_selects_an_optimiser():
+    from primpc_drake.cli.arguments import OneLineArgumentParser
     from primpc_drake.cli.sim import _config_from_args, add_sim_parser
-    from primpc_drake.core.arguments import OneLineArgumentParser
 
     parser = OneLineArgumentParser(prog="primpc")
     add_sim_parser(parser.add_subparsers())

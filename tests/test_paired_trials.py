@@ -1,4 +1,4 @@
-"""scripts/paired_trials.py pairs two campaigns' rotation trials by condition and index and
+"""tools/paired_trials.py pairs two campaigns' rotation trials by condition and index and
 sums each seed over the pairs both ran."""
 
 import json
@@ -6,7 +6,7 @@ import pathlib
 import subprocess
 import sys
 
-SCRIPT = pathlib.Path(__file__).parents[1] / "scripts" / "paired_trials.py"
+SCRIPT = pathlib.Path(__file__).parents[1] / "tools" / "paired_trials.py"
 
 
 def _trial(root, condition, index, seed, deg, turns, drop_time_s=None, task="rotation"):

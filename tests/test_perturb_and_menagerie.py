@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from primpc_drake.models.hand_scene import HandSceneConfig, build_hand_model
-from primpc_drake.models.menagerie import MenagerieModelNotFound
-from primpc_drake.models.perturb import perturb_object, with_solver
+from primpc_drake.scenes.hand_scene import HandSceneConfig, build_hand_model
+from primpc_drake.scenes.menagerie import MenagerieModelNotFound
+from primpc_drake.scenes.perturb import perturb_object, with_solver
 
 # Constants MuJoCo derives from masses; mj_setConst recomputes them after a mass change.
 DERIVED = {

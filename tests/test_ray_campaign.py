@@ -15,8 +15,8 @@ import pathlib
 import numpy as np
 import pytest
 
-from primpc_drake.experiments.config import campaign_from_mapping
-from primpc_drake.experiments.runner import run_campaign
+from primpc_drake.campaigns.runner import run_campaign
+from primpc_drake.config.campaign import campaign_from_mapping
 from primpc_drake.systems.plan_message import PLAN_INFO_FIELDS
 
 pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'

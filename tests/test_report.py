@@ -8,11 +8,11 @@ import pathlib
 import pytest
 import yaml
 
-from primpc_drake.experiments.config import campaign_from_mapping
-from primpc_drake.experiments.report import build_report, write_report
-from primpc_drake.experiments.runner import CAMPAIGN_FILE, PLAN_FILE, campaign_to_dict
-from primpc_drake.experiments.statistics import fisher_test, format_p, rank_sum_test
-from primpc_drake.experiments.trials import plan_trials
+from primpc_drake.campaigns.report import build_report, write_report
+from primpc_drake.campaigns.runner import CAMPAIGN_FILE, PLAN_FILE, campaign_to_dict
+from primpc_drake.campaigns.statistics import fisher_test, format_p, rank_sum_test
+from primpc_drake.campaigns.trials import plan_trials
+from primpc_drake.config.campaign import campaign_from_mapping
 
 CAMPAIGN = {
     "name": "synthetic",
@@ -207,7 +207,7 @@ def test_report_with_an_updated_campaign_file_relabels_without_rerunning(report,
     path = tmp_path / "updated.yaml"
     path.write_text(yaml.safe_dump(updated))
     blocks = build_report(out, path)
-    from primpc_drake.experiments.report import to_markdown
+    from primpc_drake.campaigns.report import to_markdown
 
     md = to_markdown(blocks, out / "report")
     row = table_row(md, "ablation", "Ours (relabelled)")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from primpc_drake.diagrams.config import (
+from primpc_drake.config.simulation import (
     ControllerConfig,
     LoggingConfig,
     PlannerSettings,
@@ -12,7 +12,7 @@ from primpc_drake.diagrams.config import (
     load_simulation_config,
 )
 from primpc_drake.planning.optimizers import CemConfig
-from primpc_drake.sim.run import run_simulation
+from primpc_drake.run.simulation_run import run_simulation
 
 pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
 

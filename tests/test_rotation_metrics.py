@@ -59,12 +59,12 @@ def test_bad_logs_are_rejected():
 
 
 def test_plot_script_reads_the_unwrapped_rotation_of_a_run_folder(tmp_path):
-    """scripts/plot_rotation_runs.py on a synthetic run: 400 deg about z in 4 s, a drop at 3 s."""
+    """tools/plot_rotation_runs.py on a synthetic run: 400 deg about z in 4 s, a drop at 3 s."""
     import json
     import pathlib
     import runpy
 
-    script = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "plot_rotation_runs.py"
+    script = pathlib.Path(__file__).resolve().parents[1] / "tools" / "plot_rotation_runs.py"
     module = runpy.run_path(str(script))
     t = np.linspace(0.0, 4.0, 401)
     half = np.radians(100.0 * t) / 2

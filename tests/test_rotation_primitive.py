@@ -5,9 +5,10 @@ import pathlib
 import numpy as np
 import pytest
 
-from primpc_drake.models.hand_scene import FINGERS, HandSceneConfig
+from primpc_drake.core.allegro_hand import FINGERS
 from primpc_drake.primitives.finger_gait import GaitConfig, fingertip_targets, hexagon_radius
 from primpc_drake.primitives.io import load_primitive
+from primpc_drake.scenes.hand_scene import HandSceneConfig
 
 pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
 
@@ -21,7 +22,7 @@ def test_shipped_primitive_is_valid_and_honestly_labelled():
     # d = 4 forced (see the script): fewer components than gamma = 0.9 would keep.
     assert p.basis.shape == (16, 4) and 0.6 < p.explained_variance.sum() < 0.9
     assert "d = 4 forced" in p.metadata["how"]
-    assert "scripted" in p.metadata["source"] and p.metadata["script"] == "scripts/make_rotation_primitive.py"
+    assert "scripted" in p.metadata["source"] and p.metadata["script"] == "tools/make_rotation_primitive.py"
 
 
 def test_exactly_one_finger_swings_at_a_time_and_stance_tips_touch_the_surface():
@@ -60,7 +61,7 @@ def test_bad_gait_config_names_the_field():
 def test_shipped_primitive_is_what_the_script_makes(tmp_path):
     import runpy
 
-    script = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"
+    script = pathlib.Path(__file__).resolve().parents[1] / "tools" / "make_rotation_primitive.py"
     runpy.run_path(str(script))["main"](["--out", str(tmp_path / "p.npz")])
     rebuilt, shipped = load_primitive(tmp_path / "p.npz"), load_primitive(SHIPPED)
     for name in ("q_bar", "basis", "coef_min", "coef_max", "explained_variance"):
@@ -86,11 +87,11 @@ def test_searched_gaits_primitive_keeps_a_gait_that_turns_the_prism_in_its_subsp
     import dataclasses
     import runpy
 
-    from primpc_drake.models.grasp import hand_scene_with_grasp
     from primpc_drake.primitives.finger_gait import gait_trajectory
     from primpc_drake.primitives.gait_search import project_gait, replay_targets
+    from primpc_drake.scenes.grasp import hand_scene_with_grasp
 
-    script = runpy.run_path(str(pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"))
+    script = runpy.run_path(str(pathlib.Path(__file__).resolve().parents[1] / "tools" / "make_rotation_primitive.py"))
     assert script["main"](["--gaits", "searched", "--out", str(tmp_path / "s.npz")]) == 0
     p = load_primitive(tmp_path / "s.npz")
     assert p.basis.shape == (16, 7) and "gamma = 0.9" in p.metadata["how"] and "open-loop" in p.metadata["source"]
@@ -111,7 +112,7 @@ def test_searched_gaits_primitive_keeps_a_gait_that_turns_the_prism_in_its_subsp
 def test_shipped_gait_primitive_is_what_the_script_makes_and_says_where_its_cycle_comes_from(tmp_path):
     import runpy
 
-    script = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_rotation_primitive.py"
+    script = pathlib.Path(__file__).resolve().parents[1] / "tools" / "make_rotation_primitive.py"
     runpy.run_path(str(script))["main"](["--gaits", "searched", "--cycle", "--out", str(tmp_path / "g.npz")])
     rebuilt, shipped = load_primitive(tmp_path / "g.npz"), load_primitive(SHIPPED_GAIT)
     for name in ("q_bar", "basis", "coef_min", "coef_max", "explained_variance"):

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from primpc_drake.core.mujoco_sensors import sensor_slice
-from primpc_drake.models.grasp import hand_scene_with_grasp
-from primpc_drake.models.hand_scene import HandSceneConfig
-from primpc_drake.tasks.rotation import RotationConfig, RotationTask
+from primpc_drake.scenes.grasp import hand_scene_with_grasp
+from primpc_drake.scenes.hand_scene import HandSceneConfig
+from primpc_drake.tasks.rotation import RotationOptions, RotationTask
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +37,7 @@ def _task(model, **kw):
     start = np.zeros(model.nq)
     start[0:3] = [0.0, 0.0, 0.1]
     start[3:7] = [1.0, 0.0, 0.0, 0.0]
-    return RotationTask(model, RotationConfig(**kw), start)
+    return RotationTask(model, RotationOptions(**kw), start)
 
 
 def test_cost_terms_match_hand_computation(model):
@@ -104,7 +104,7 @@ def test_constraint_fires_when_the_object_really_falls(model):
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("grasp").id)
     data.ctrl[:] = model.actuator_ctrlrange[:, 0]  # open every joint: the prism falls
-    task = RotationTask(model, RotationConfig(), data.qpos.copy())
+    task = RotationTask(model, RotationOptions(), data.qpos.copy())
     fired = False
     for _ in range(100):
         mujoco.mj_step(model, data)
@@ -115,7 +115,7 @@ def test_constraint_fires_when_the_object_really_falls(model):
 @pytest.mark.parametrize("kw", [{"w_pos": -1.0}, {"w_par": float("nan")}, {"direction": 2}])
 def test_bad_config_names_the_field(kw):
     with pytest.raises(ValueError, match=next(iter(kw))):
-        RotationConfig(**kw)
+        RotationOptions(**kw)
 
 
 def _open_loop_turn_deg(model, cycle, seconds: float) -> tuple[float, float | None]:
@@ -143,8 +143,8 @@ def test_the_40mm_prism_keeps_the_shipped_cycle_and_other_sizes_get_their_own():
 
 
 def test_the_task_warns_where_the_fingertips_cannot_reach_the_gait_where_the_prism_is_held():
-    from primpc_drake.models.hand_scene import object_offset_in_mount_m
     from primpc_drake.primitives.rotation_primitive import cycle_for_prism
+    from primpc_drake.scenes.hand_scene import object_offset_in_mount_m
     from primpc_drake.tasks.rotation import REACH_WARNING_M, RotationOptions, make_rotation
     from primpc_drake.tasks.scenes import SceneConfig, hand_scene
 
@@ -154,7 +154,7 @@ def test_the_task_warns_where_the_fingertips_cannot_reach_the_gait_where_the_pri
     held = RotationOptions()
     for af_m in (0.035, 0.040, 0.045):  # where the default holds it, all four reach at every size
         assert cycle_for_prism(af_m, (held.hold_x_m, held.hold_y_m, nominal[2]))[1] < 1e-3
-    # 7 mm to -y the ring finger cannot reach its face (docs/robustness.md, the placement map).
+    # 7 mm to -y the ring finger cannot reach its face (docs/log/2026-12-22-placement-and-hold-point.md).
     far = [nominal[0], nominal[1] - 0.007, nominal[2]]
     model = hand_scene(SceneConfig(object_offset_m=far), 0.01)
     assert object_offset_in_mount_m(model) == pytest.approx(tuple(far), abs=1e-6)
@@ -172,7 +172,7 @@ def test_the_task_warns_where_the_fingertips_cannot_reach_the_gait_where_the_pri
 
 
 def test_hold_point_moves_the_held_position_to_that_point_in_the_palm_plane_and_start_keeps_the_placement():
-    from primpc_drake.models.grasp import hand_scene_with_grasp
+    from primpc_drake.scenes.grasp import hand_scene_with_grasp
     from primpc_drake.tasks.rotation import RotationOptions, make_rotation
 
     placed = (0.009265, -0.016962, 0.070)

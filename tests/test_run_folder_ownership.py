@@ -180,7 +180,7 @@ def test_a_campaign_report_skips_and_names_the_trial_folders_that_are_not_its_tr
 
 
 def test_a_changed_metrics_file_of_a_recorded_trial_is_not_counted(tmp_path):
-    from primpc_drake.experiments.report import load_campaign_folder
+    from primpc_drake.campaigns.report import load_campaign_folder
 
     out = tmp_path / "synthetic"
     write_synthetic_campaign(out)
@@ -221,7 +221,7 @@ ONE = {
 def test_a_campaign_resumed_from_its_own_folders_file_does_not_rewrite_it(tmp_path, monkeypatch, capsys):
     import yaml
 
-    import primpc_drake.sim.run as sim_run
+    import primpc_drake.run.simulation_run as sim_run
 
     monkeypatch.setattr(sim_run, "run_simulation", _broken)  # workers=1 runs in this process
     source = tmp_path / "one.yaml"

@@ -1,4 +1,4 @@
-"""One set of checks per scene concept (models.scene_checks), used by every scene and path."""
+"""One set of checks per scene concept (scenes.scene_checks), used by every scene and path."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ import sys
 
 import pytest
 
-from primpc_drake.diagrams.config import PlantConfig, SimulationConfig
-from primpc_drake.models.actuation import PdGains
-from primpc_drake.models.arm_hand_scene import ArmHandSceneConfig
-from primpc_drake.models.grasp_scene import GraspSceneConfig
-from primpc_drake.models.hand_scene import HandSceneConfig
-from primpc_drake.models.scene_checks import SCENE_RANGES
+from primpc_drake.config.simulation import PlantConfig, SimulationConfig
+from primpc_drake.scenes.actuation import PdGains
+from primpc_drake.scenes.arm_hand_scene import ArmHandSceneConfig
+from primpc_drake.scenes.grasp_scene import GraspSceneConfig
+from primpc_drake.scenes.hand_scene import HandSceneConfig
+from primpc_drake.scenes.scene_checks import SCENE_RANGES
 from primpc_drake.systems.mujoco_plant import PlantSensorsConfig
 from primpc_drake.tasks.scenes import SceneConfig, arm_hand_base_config
 
@@ -132,8 +132,8 @@ def test_sensor_models_beyond_what_measures_anything_are_refused(name, value):
 
 @pytest.mark.parametrize("name, value", [("friction_scale", 1e9), ("mass_scale", 1e9), ("mass_scale", 1e-9)])
 def test_a_mismatch_factor_that_describes_no_object_is_refused(name, value):
-    from primpc_drake.models.grasp import hand_scene_with_grasp
-    from primpc_drake.models.perturb import perturb_object
+    from primpc_drake.scenes.grasp import hand_scene_with_grasp
+    from primpc_drake.scenes.perturb import perturb_object
 
     model = hand_scene_with_grasp(HandSceneConfig())
     with pytest.raises(ValueError, match=name):

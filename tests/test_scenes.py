@@ -6,10 +6,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from primpc_drake.models.arm_hand_scene import ArmHandSceneConfig, build_arm_hand_model
-from primpc_drake.models.hand_scene import HandSceneConfig, build_hand_model
-from primpc_drake.models.hex_prism import hex_prism_vertices
-from primpc_drake.models.ik import site_position_ik
+from primpc_drake.scenes.arm_hand_scene import ArmHandSceneConfig, build_arm_hand_model
+from primpc_drake.scenes.hand_scene import HandSceneConfig, build_hand_model
+from primpc_drake.scenes.hex_prism import hex_prism_vertices
+from primpc_drake.scenes.ik import site_position_ik
 
 
 @pytest.mark.parametrize("af_m", [0.035, 0.040, 0.045, 0.025, 0.060])

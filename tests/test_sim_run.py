@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from primpc_drake.diagrams.config import (
+from primpc_drake.config.simulation import (
     ControllerConfig,
     LoggingConfig,
     PlannerSettings,
@@ -19,8 +19,8 @@ from primpc_drake.diagrams.config import (
 from primpc_drake.diagrams.simulation import with_stated_twin
 from primpc_drake.planning.optimizers import CemConfig
 from primpc_drake.planning.planner import SamplingPlanner
-from primpc_drake.sim.run import run_simulation
-from primpc_drake.sim.run_folder import read_signals
+from primpc_drake.run.run_folder import read_signals
+from primpc_drake.run.simulation_run import run_simulation
 
 pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
 
@@ -107,7 +107,7 @@ def test_ctrl_c_stops_the_run_and_keeps_the_log(tmp_path):
 
 
 def test_a_probe_restarts_the_twin_from_the_logged_estimate_and_the_command_in_force():
-    from primpc_drake.sim.run_folder import logged_twin_state
+    from primpc_drake.run.run_folder import logged_twin_state
     from primpc_drake.tasks.scenes import SceneConfig, hand_scene
 
     twin = hand_scene(SceneConfig(), 0.01)

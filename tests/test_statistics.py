@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from primpc_drake.experiments import statistics
-from primpc_drake.experiments.statistics import binary_test, fisher_test, format_p, rank_sum_test
+from primpc_drake.campaigns import statistics
+from primpc_drake.campaigns.statistics import binary_test, fisher_test, format_p, rank_sum_test
 
 
 def brute_force_rank_sum(x, y) -> float:

@@ -14,7 +14,7 @@ import time
 
 import pytest
 
-from primpc_drake.sim.run_folder import read_run_folder
+from primpc_drake.run.run_folder import read_run_folder
 
 SIM = ["sim", "hold", "--seconds", "60", "--samples", "8", "--threads", "1", "--quiet", "--no-plots", "--no-replay"]
 
@@ -102,7 +102,7 @@ def test_an_interrupt_that_reaches_main_is_one_line_and_exit_130(monkeypatch, ca
     def interrupted(argv):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(scene_bench, "main", interrupted)
+    monkeypatch.setattr(scene_bench, "run_scene_bench", interrupted)
     assert main(["bench", "scene"]) == 130
     assert capsys.readouterr().err.strip() == "primpc: interrupted"
 

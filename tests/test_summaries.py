@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from primpc_drake.sim.metrics import LEFT_TABLE_M, drop_index, run_summary
+from primpc_drake.run.metrics import LEFT_TABLE_M, drop_index, run_summary
 from primpc_drake.tasks.registry import get_task
 
 T = 10

@@ -10,28 +10,28 @@ import mujoco
 import numpy as np
 import pytest
 
+from primpc_drake.config.campaign import load_campaign
+from primpc_drake.core.allegro_hand import TIP_RADIUS_M
 from primpc_drake.core.mujoco_sensors import sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_from_rotvec, quat_mul, rotate, rotvec_from_quat
-from primpc_drake.experiments.config import load_campaign
-from primpc_drake.models.arm_hand_task_scene import (
+from primpc_drake.planning.action_spaces import ArmHandSpace, JointSpace
+from primpc_drake.planning.rollout import RolloutEngine
+from primpc_drake.scenes.arm_hand_task_scene import (
     designed_contacts_in_object,
     designed_grasp_in_palm,
     initial_command,
 )
-from primpc_drake.models.grasp import TIP_RADIUS_M
-from primpc_drake.models.grasp_scene import OPEN_POSTURE
-from primpc_drake.models.hex_prism import hex_prism_vertices
-from primpc_drake.planning.action_spaces import ArmHandSpace, JointSpace
-from primpc_drake.planning.rollout import RolloutEngine
+from primpc_drake.scenes.grasp_scene import OPEN_POSTURE
+from primpc_drake.scenes.hex_prism import hex_prism_vertices
 from primpc_drake.tasks.arm_hand import (
     ActuatorSubsetSpace,
-    ArmHandConfig,
     ArmHandOptions,
     ArmHandTask,
     arm_hand_metrics,
     arm_hand_run_metrics,
     make_arm_hand,
     orientation_error,
+    paper_options,
     prism_symmetries,
 )
 from primpc_drake.tasks.scenes import SceneConfig
@@ -163,9 +163,9 @@ def _sensordata(model, obj_pos, obj_quat, palm_pos, palm_quat):
 def test_cost_terms_match_hand_computation(twin):
     start = twin.key("home").qpos
     rel_pos, rel_quat = designed_grasp_in_palm()
-    config = ArmHandConfig()
+    config = paper_options()
     task = ArmHandTask(twin, config, start, (rel_pos, rel_quat))
-    task_strict = ArmHandTask(twin, ArmHandConfig(symmetric_orientation=False), start, (rel_pos, rel_quat))
+    task_strict = ArmHandTask(twin, paper_options(symmetric_orientation=False), start, (rel_pos, rel_quat))
     q_obj = start[3:7]
     target = start[0:3] + [0.0, -0.20, 0.10]
     palm_quat = quat_mul(q_obj, rel_quat * [1, -1, -1, -1])  # so that q_palm^-1 q_obj = rel_quat
@@ -196,7 +196,7 @@ def test_fingertip_term_is_the_squared_gap_to_the_prism_surface(twin):
     taken as a cylinder (radius AF/2 = 20 mm, half length 40 mm): 0 on or inside it."""
     start = twin.key("home").qpos
     p_obj, q_obj = start[0:3], start[3:7]
-    task = ArmHandTask(twin, ArmHandConfig(w_tips=30.0), start, designed_grasp_in_palm())
+    task = ArmHandTask(twin, paper_options(w_tips=30.0), start, designed_grasp_in_palm())
     assert (task.prism_radius_m, task.prism_half_length_m) == pytest.approx((0.020, 0.040), abs=1e-6)
     side = rotate(q_obj, np.array([1.0, 0.0, 0.0]))  # a flat's normal, world frame
     axis = rotate(q_obj, np.array([0.0, 0.0, 1.0]))
@@ -212,7 +212,7 @@ def test_fingertip_term_is_the_squared_gap_to_the_prism_surface(twin):
         sd[0, :, sensor_slice(twin, f"{name}_tip_pos")] = [tips[k] for tips in layouts]
     gaps = task.error_terms(sd)["tips"][0]
     np.testing.assert_allclose(gaps, [0.0, 0.0, 3e-4, 16e-4, 8e-4], atol=1e-9)  # the mesh is float32
-    no_tips = ArmHandTask(twin, ArmHandConfig(), start, designed_grasp_in_palm())
+    no_tips = ArmHandTask(twin, paper_options(), start, designed_grasp_in_palm())
     np.testing.assert_allclose(
         task.stage_costs(sd) - no_tips.stage_costs(sd), 30.0 * task.error_terms(sd)["tips"], atol=1e-12
     )
@@ -230,11 +230,11 @@ def test_height_weight_adds_to_the_vertical_part_of_the_world_error_only(twin):
     sd = _sensordata(
         twin, objects, np.tile(q_obj, (3, 1)), objects - rotate(palm_quat, rel_pos), np.tile(palm_quat, (3, 1))
     )
-    config = ArmHandConfig(w_world_height=90.0)
+    config = paper_options(w_world_height=90.0)
     costs = ArmHandTask(twin, config, start, (rel_pos, rel_quat)).stage_costs(sd)[0]
     np.testing.assert_allclose(costs, [0.0, 100.0 * 1e-4, 10.0 * 1e-4], atol=1e-12)
     with pytest.raises(ValueError, match="w_world_height"):
-        ArmHandConfig(w_world_height=-1.0)
+        paper_options(w_world_height=-1.0)
 
 
 def test_designed_contacts_face_the_flats_at_mid_height_thumb_opposite_the_middle_finger():
@@ -263,14 +263,14 @@ def test_fingertips_to_contacts_cost_tips_on_the_top_face_which_the_surface_gap_
     for k, name in enumerate(("ff", "mf", "rf", "th")):
         sd[0, :, sensor_slice(twin, f"{name}_tip_pos")] = [p_obj + rotate(q_obj, tips[k]) for tips in layouts]
     rel_grasp = designed_grasp_in_palm()
-    to_contacts = ArmHandTask(twin, ArmHandConfig(w_tips=30.0, tips_to_contacts=True), start, rel_grasp, contacts)
-    surface = ArmHandTask(twin, ArmHandConfig(w_tips=30.0), start, rel_grasp)
+    to_contacts = ArmHandTask(twin, paper_options(w_tips=30.0, tips_to_contacts=True), start, rel_grasp, contacts)
+    surface = ArmHandTask(twin, paper_options(w_tips=30.0), start, rel_grasp)
     gaps = to_contacts.error_terms(sd)["tips"][0]
     np.testing.assert_allclose(gaps[:2], 0.0, atol=1e-12)
     assert gaps[2] == pytest.approx(4 * (0.032**2 + 0.052**2), rel=1e-9)
     assert surface.error_terms(sd)["tips"][0][2] == pytest.approx(4 * TIP_RADIUS_M**2, rel=1e-5)
     with pytest.raises(ValueError, match="contacts_in_object"):
-        ArmHandTask(twin, ArmHandConfig(tips_to_contacts=True), start, rel_grasp)
+        ArmHandTask(twin, paper_options(tips_to_contacts=True), start, rel_grasp)
     made_task, _ = make_arm_hand(twin, ArmHandOptions(w_tips=30.0, tips_to_contacts=True))
     np.testing.assert_allclose(made_task.error_terms(sd)["tips"][0], gaps, atol=1e-9)
 
@@ -290,13 +290,13 @@ def test_gated_fingertip_term_fades_with_the_palm_s_distance_from_its_grasp_pose
     )
     for name in ("ff", "mf", "rf", "th"):
         sd[0, :, sensor_slice(twin, f"{name}_tip_pos")] = p_obj + [0.0, 0.0, 0.06]  # 2 cm above the top
-    ungated = ArmHandTask(twin, ArmHandConfig(w_tips=30.0), start, (grasp_pos, grasp_quat)).error_terms(sd)
-    gated = ArmHandTask(twin, ArmHandConfig(w_tips=30.0, tips_gate_m=0.03), start, (grasp_pos, grasp_quat))
+    ungated = ArmHandTask(twin, paper_options(w_tips=30.0), start, (grasp_pos, grasp_quat)).error_terms(sd)
+    gated = ArmHandTask(twin, paper_options(w_tips=30.0, tips_gate_m=0.03), start, (grasp_pos, grasp_quat))
     terms = gated.error_terms(sd)
     np.testing.assert_allclose(terms["ee_pos"][0], [0.0, 0.03**2, 0.3**2], atol=1e-9)
     np.testing.assert_allclose(terms["tips"][0], ungated["tips"][0] * np.exp([0.0, -1.0, -100.0]), rtol=1e-6)
     with pytest.raises(ValueError, match="tips_gate_m"):
-        ArmHandConfig(tips_gate_m=-0.01)
+        paper_options(tips_gate_m=-0.01)
 
 
 def test_canonical_grasp_is_the_symmetric_copy_nearest_the_start(twin, made):
@@ -435,7 +435,7 @@ def test_the_twin_follows_a_palm_step_as_the_arm_law_does_and_the_hand_as_comman
     """A 20 cm step of the palm target: with ``twin_follows_law`` the twin's copy leaves the
     measured palm at rest, never faster than the law's 0.5 m/s nor accelerating past its
     10 m/s^2, and arrives; the hand's entries pass through; without it nothing changes."""
-    from primpc_drake.models.cartesian_impedance import CartesianImpedanceConfig
+    from primpc_drake.scenes.cartesian_impedance import CartesianImpedanceConfig
 
     law = CartesianImpedanceConfig()
     follows, _ = make_arm_hand(twin, ArmHandOptions())  # on by default
@@ -539,19 +539,18 @@ def test_the_drop_as_a_cost_charges_each_step_a_carried_prism_touches_the_table(
 
 def test_the_defaults_are_the_settings_the_arm_hand_campaign_measured():
     """``campaigns/arm_hand.yaml``'s arm-hand condition states its options in full; the
-    task's defaults are those (10/10 held, docs/arm_hand.md), and ArmHandConfig() alone is
-    the paper's two-term cost."""
+    task's defaults are those, and paper_options() is the paper's two-term cost."""
     campaign = load_campaign(pathlib.Path(__file__).parents[1] / "campaigns" / "arm_hand.yaml")
     (ours,) = [c for c in campaign.conditions if c.task == "arm-hand"]
     defaults = ArmHandOptions()
     assert ours.task_options and {k: getattr(defaults, k) for k in ours.task_options} == dict(ours.task_options)
-    paper = ArmHandConfig()
+    paper = paper_options()
     assert (paper.w_world_pos, paper.w_world_rot, paper.w_ee_pos, paper.w_ee_rot) == (10.0, 0.5, 10.0, 0.5)
     extras = ("w_world_height", "w_tips", "w_drop")
     assert [getattr(paper, k) for k in extras] == [0.0, 0.0, 0.0] and not paper.tips_to_contacts
     assert (
         dataclasses.replace(
-            defaults.task_config(),
+            defaults,
             w_world_height=0.0,
             w_tips=0.0,
             w_drop=0.0,

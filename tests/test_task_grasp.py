@@ -9,13 +9,12 @@ import numpy as np
 import pytest
 
 from primpc_drake.core.mujoco_sensors import sensor_slice
-from primpc_drake.models.grasp_scene import OPEN_POSTURE, GraspSceneConfig, build_grasp_scene
 from primpc_drake.planning.action_spaces import JointSpace, PrimitiveResidualSpace
 from primpc_drake.primitives.io import load_primitive
 from primpc_drake.primitives.ninapro import FLEXION_ACTUATORS
+from primpc_drake.scenes.grasp_scene import OPEN_POSTURE, GraspSceneConfig, build_grasp_scene
 from primpc_drake.tasks.grasp import (
     DEFAULT_GRASP_PRIMITIVE,
-    GraspConfig,
     GraspOptions,
     GraspTask,
     grasp_metrics,
@@ -63,7 +62,7 @@ def test_start_pose_rests_the_prism_on_the_table_under_the_open_hand(twin):
 
 def test_cost_matches_hand_computation(twin):
     start = twin.key("open").qpos
-    task = GraspTask(twin, GraspConfig(), start)
+    task = GraspTask(twin, GraspOptions(w_height=10.0), start)  # the paper's weights
     z0 = start[2]
     tilt = 0.2  # rad about the world x axis, applied after the start orientation
     q = np.array([math.cos(tilt / 2), math.sin(tilt / 2), 0, 0])
@@ -114,9 +113,9 @@ def test_shipped_primitive_is_simulated_labelled_so_and_rebuilt_by_its_script(tm
 
     shipped = load_primitive(DEFAULT_GRASP_PRIMITIVE)
     assert shipped.joint_names == FLEXION_ACTUATORS  # the joints a NinaPro primitive spans
-    assert "NOT human" in shipped.metadata["source"] and shipped.metadata["script"] == "scripts/make_grasp_primitive.py"
+    assert "NOT human" in shipped.metadata["source"] and shipped.metadata["script"] == "tools/make_grasp_primitive.py"
     assert shipped.explained_variance.sum() >= 0.9
-    script = pathlib.Path(__file__).resolve().parents[1] / "scripts" / "make_grasp_primitive.py"
+    script = pathlib.Path(__file__).resolve().parents[1] / "tools" / "make_grasp_primitive.py"
     runpy.run_path(str(script))["main"](["--out", str(tmp_path / "g.npz")])
     rebuilt = load_primitive(tmp_path / "g.npz")
     for name in ("q_bar", "basis", "coef_min", "coef_max", "explained_variance"):

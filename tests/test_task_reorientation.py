@@ -10,17 +10,17 @@ import pytest
 
 from primpc_drake.core.mujoco_sensors import sensor_slice
 from primpc_drake.core.quaternions import quat_mul
-from primpc_drake.models.grasp import hand_scene_with_grasp
-from primpc_drake.models.hand_scene import HandSceneConfig
 from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.rollout import state_slices
+from primpc_drake.scenes.grasp import hand_scene_with_grasp
+from primpc_drake.scenes.hand_scene import HandSceneConfig
 from primpc_drake.tasks.reorientation import (
     PHASE_DELAY,
     PHASE_DONE,
     PHASE_HOLD,
     PHASE_SWEEP,
     HeadingProfile,
-    ReorientationConfig,
+    ReorientationOptions,
     ReorientationTask,
     make_reorientation,
     plot_heading,
@@ -88,8 +88,8 @@ def test_profile_sweeps_holds_reverses_and_repeats():
 def test_bad_profile_names_the_field(kwargs, field):
     with pytest.raises(ValueError, match=f"HeadingProfile.{field}"):
         HeadingProfile(**kwargs)
-    with pytest.raises(ValueError, match=f"ReorientationConfig.{field}"):
-        ReorientationConfig(**kwargs)
+    with pytest.raises(ValueError, match=f"ReorientationOptions.{field}"):
+        ReorientationOptions(**kwargs)
 
 
 def _arrays(model, times, positions, quats, table=None):
@@ -107,7 +107,7 @@ def _arrays(model, times, positions, quats, table=None):
 def test_cost_uses_the_target_at_each_steps_own_time(model):
     start = np.zeros(model.nq)
     start[0:3], start[3:7] = [0.01, 0.0, 0.09], [0.0, 1.0, 0.0, 0.0]  # the hand scene's flipped prism
-    task = ReorientationTask(model, ReorientationConfig(), start)
+    task = ReorientationTask(model, ReorientationOptions(), start)
     q0 = start[3:7]
     # At t = 5 s the target is 30 deg. Object at 20 deg, 1 cm off in y; then at 40 deg, on target position.
     quats = [[quat_mul(q0, _zquat(math.radians(20))), quat_mul(q0, _zquat(math.radians(40)))]]
@@ -143,11 +143,11 @@ def test_constraint_switches(model):
         model, np.zeros((2, 3)), np.zeros((2, 3, 3)), np.tile(start[3:7], (2, 3, 1)), table=[[0, 1, 0], [0, 0, 0]]
     )
     sd[1, 2, sensor_slice(model, "object_palm_contact")] = 1.0
-    on = ReorientationTask(model, ReorientationConfig(), start)
+    on = ReorientationTask(model, ReorientationOptions(), start)
     np.testing.assert_array_equal(on.constraint(state, sd), [[False, True, False], [False, False, False]])
-    both = ReorientationTask(model, ReorientationConfig(palm_constraint=True), start)
+    both = ReorientationTask(model, ReorientationOptions(palm_constraint=True), start)
     np.testing.assert_array_equal(both.constraint(state, sd)[1], [False, False, True])
-    off = ReorientationTask(model, ReorientationConfig(drop_constraint=False), start)
+    off = ReorientationTask(model, ReorientationOptions(drop_constraint=False), start)
     assert not off.has_constraint and off.constraint(state, sd) is None
 
 
@@ -199,7 +199,7 @@ def test_run_metrics_and_heading_plot_from_a_run_folder(model, tmp_path):
     start = model.key("grasp").qpos
     t = np.arange(0.0, 6.0, 0.01)
     options = {"sweep_s": 2.0, "hold_s": 1.0, "cycles": 1.0}  # a float cycle count, as YAML may give it
-    profile = ReorientationConfig(sweep_s=2.0, hold_s=1.0, cycles=1).profile
+    profile = ReorientationOptions(sweep_s=2.0, hold_s=1.0, cycles=1).profile
     qpos = np.tile(start, (t.size, 1))
     qpos[:, 3:7] = quat_mul(start[3:7], np.stack([_zquat(a) for a in profile.desired_rad(t) + math.radians(2.0)]))
     # The log's heading is relative to its first sample (the object was 2 deg off the keyframe then).

@@ -7,17 +7,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from primpc_drake.diagrams.config import (
+from primpc_drake.config.simulation import (
     ControllerConfig,
     LoggingConfig,
     PlannerSettings,
     SimulationConfig,
     TwinConfig,
 )
-from primpc_drake.models.perturb import BASELINE_TWIN_SETTINGS
 from primpc_drake.planning.optimizers import CemConfig
-from primpc_drake.sim.run import run_simulation
-from primpc_drake.sim.twin_gap import STAGES, compare_twins, twin_replay_gap
+from primpc_drake.run.simulation_run import run_simulation
+from primpc_drake.run.twin_gap import STAGES, compare_twins, twin_replay_gap
+from primpc_drake.scenes.perturb import BASELINE_TWIN_SETTINGS
 
 pytestmark = pytest.mark.slow  # closed loops, processes, notebooks: deselect with -m 'not slow'
 

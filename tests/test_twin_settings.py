@@ -1,4 +1,4 @@
-"""The twin's cheaper settings (``models.perturb.with_twin_settings``, ``TwinConfig``): the
+"""The twin's cheaper settings (``scenes.perturb.with_twin_settings``, ``TwinConfig``): the
 baseline values are the scene itself, the collision filters keep exactly the pairs they
 name, the plant never gets them, and the default twin still holds the grasp."""
 
@@ -12,11 +12,11 @@ import mujoco.rollout
 import numpy as np
 import pytest
 
-from primpc_drake.diagrams.config import PlantConfig, SimulationConfig, TwinConfig
+from primpc_drake.config.simulation import PlantConfig, SimulationConfig, TwinConfig
 from primpc_drake.diagrams.simulation import scene_model
-from primpc_drake.models.grasp import hand_scene_with_grasp, sensor, touching_fingertips
-from primpc_drake.models.hand_scene import HandSceneConfig
-from primpc_drake.models.perturb import BASELINE_TWIN_SETTINGS, collision_filter_bits, with_twin_settings
+from primpc_drake.scenes.grasp import hand_scene_with_grasp, sensor, touching_fingertips
+from primpc_drake.scenes.hand_scene import HandSceneConfig
+from primpc_drake.scenes.perturb import BASELINE_TWIN_SETTINGS, collision_filter_bits, with_twin_settings
 from primpc_drake.tasks.registry import get_task
 from primpc_drake.tasks.scenes import SceneConfig
 

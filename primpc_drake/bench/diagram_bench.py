@@ -18,17 +18,30 @@
 from __future__ import annotations
 
 import dataclasses
+import os
 import statistics
 import time
 
 import mujoco
 
-from primpc_drake.bench.machine import machine_line
-from primpc_drake.core.arguments import OneLineArgumentParser, bounded_float, bounded_int
+from primpc_drake.core.machine import machine_line
+
+
+@dataclasses.dataclass(frozen=True)
+class DiagramBenchOptions:
+    """``seconds`` / ``repeats``: simulated seconds per overhead repeat, and repeats;
+    ``loop_seconds``: simulated seconds of the closed loop at N = ``samples`` (0: skip);
+    ``threads``: its planner threads (0: all cores)."""
+
+    seconds: float = 5.0
+    repeats: int = 5
+    loop_seconds: float = 2.0
+    samples: int = 350
+    threads: int = 0
 
 
 def _configs(samples: int, threads: int):
-    from primpc_drake.diagrams.config import ControllerConfig, PlannerSettings, SimulationConfig
+    from primpc_drake.config.simulation import ControllerConfig, PlannerSettings, SimulationConfig
     from primpc_drake.systems.sampling_mpc import SamplingMpcConfig
 
     base = SimulationConfig(task="hold")
@@ -202,29 +215,14 @@ def measure_closed_loop(seconds: float, samples: int, threads: int) -> dict[str,
     }
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = OneLineArgumentParser(prog="primpc bench diagram", description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--seconds", type=bounded_float(0.01, 3600.0), default=5.0, help="simulated seconds per overhead repeat"
-    )
-    parser.add_argument("--repeats", type=bounded_int(1, 1000), default=5)
-    parser.add_argument(
-        "--loop-seconds",
-        type=bounded_float(0.0, 3600.0),
-        default=2.0,
-        help="simulated seconds of the N=--samples closed loop (0: skip)",
-    )
-    parser.add_argument("--samples", type=bounded_int(2, 100_000), default=350)
-    parser.add_argument("--threads", type=bounded_int(0, 256), default=0, help="planner threads (0: all cores)")
-    args = parser.parse_args(argv)
-    import os
-
-    threads = args.threads or (os.cpu_count() or 1)
+def run_diagram_bench(options: DiagramBenchOptions) -> int:
+    """Print the overhead ratios, the skeleton floor and (``loop_seconds`` > 0) the closed loop."""
+    threads = options.threads or (os.cpu_count() or 1)
     print(machine_line())
-    r = measure_overhead(args.seconds, args.repeats)
+    r = measure_overhead(options.seconds, options.repeats)
     print(
         f"diagram overhead, planning off (estimator + source + plant, no loggers), hand scene, plant dt "
-        f"{1e3 / r['plant_steps_per_sim_s']:.0f} ms, {args.repeats} repeats x {args.seconds:g} sim s "
+        f"{1e3 / r['plant_steps_per_sim_s']:.0f} ms, {options.repeats} repeats x {options.seconds:g} sim s "
         "(median / min), ms wall per simulated s:"
     )
     print(
@@ -239,20 +237,16 @@ def main(argv: list[str] | None = None) -> int:
         f"  ratio diagram / bare loop     {r['ratio_vs_bare']:8.3f} / {r['ratio_vs_bare_min']:8.3f}   (target <= 1.10)"
     )
     print(f"  ratio diagram / its mj_step   {r['ratio_vs_inside']:8.3f}")
-    floor = measure_skeleton(args.seconds, args.repeats)
+    floor = measure_skeleton(options.seconds, options.repeats)
     print(f"  floor: same events, no-op Python (skeleton) / bare loop {floor['ratio']:.3f} / {floor['ratio_min']:.3f}")
-    if args.loop_seconds > 0:
-        c = measure_closed_loop(args.loop_seconds, args.samples, threads)
+    if options.loop_seconds > 0:
+        c = measure_closed_loop(options.loop_seconds, options.samples, threads)
         print(
-            f"closed loop, simulated latency 38 ms, N = {args.samples}, {threads} planner threads, "
-            f"{args.loop_seconds:g} sim s:"
+            f"closed loop, simulated latency 38 ms, N = {options.samples}, {threads} planner threads, "
+            f"{options.loop_seconds:g} sim s:"
         )
         print(
             f"  wall {c['wall_s']:.2f} s, real-time factor {c['real_time_factor']:.4f}, "
             f"{c['planner_updates']} planner updates, {1e3 * c['wall_per_update_s']:.0f} ms wall per update"
         )
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

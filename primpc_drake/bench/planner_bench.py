@@ -18,7 +18,7 @@ rollouts, violators dropped) over without (same constraint, checked after whole-
 rollouts). Target <= 0.7. Each timed update follows a ``reset``, which reseeds the
 sampler, so every repetition evaluates the same samples; settings run round robin.
 Rows: the default chunk schedule (``rollout.DEFAULT_CHUNK_SCHEDULE``) and fixed chunks
-of 10 steps (the former default); ``--chunk-sweep`` adds fixed chunks of 2 / 5 / 25.
+of 10 steps; ``--chunk-sweep`` adds fixed chunks of 2 / 5 / 25.
 
 Times are wall clock and process CPU time (all threads); on a shared machine the CPU
 ratio is the steadier one. Per-step cost is far from uniform (a step with many contacts
@@ -33,7 +33,7 @@ grasp command (the planner's cost does not depend on the basis values; rollout c
 depends on the commands, which the bare baseline shares). Cost: squared qpos deviation
 from the start, summed over the horizon.
 
-Scene: ``primpc_drake.models.grasp.hand_scene_with_grasp`` at dt = 10 ms, from the
+Scene: ``primpc_drake.scenes.grasp.hand_scene_with_grasp`` at dt = 10 ms, from the
 ``grasp`` keyframe, with the default twin's settings (``--twin-settings baseline``: the
 scene's own).
 """
@@ -51,7 +51,6 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
-from primpc_drake.core.arguments import OneLineArgumentParser, bounded_int
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.planning.action_spaces import PrimitiveResidualSpace
 from primpc_drake.planning.optimizers import OPTIMIZERS, CemConfig, optimizer_config
@@ -63,6 +62,25 @@ from primpc_drake.primitives.primitive import Primitive
 TIMESTEP_S = 0.01
 HORIZON_S = 0.5
 NUM_KNOTS = 6
+OPTIMIZER_NAMES = tuple(name for name, _ in OPTIMIZERS.values())
+
+
+@dataclasses.dataclass(frozen=True)
+class PlannerBenchOptions:
+    """``samples``: the N values of table 1; ``termination_samples``: N of table 2;
+    ``repeats``: timed updates per row (median); ``nthread``: rollout threads;
+    ``chunk_sweep``: table 2 also for fixed chunks of 2, 5 and 25 steps; ``optimizers``:
+    those of table 1; ``twin_settings``: ``default`` (``TwinConfig()``'s) or ``baseline``
+    (the scene's own)."""
+
+    samples: tuple[int, ...] = (100, 350, 600)
+    termination_samples: int = 350
+    repeats: int = 7
+    nthread: int = dataclasses.field(default_factory=lambda: os.cpu_count() or 1)
+    seed: int = 0
+    chunk_sweep: bool = False
+    optimizers: tuple[str, ...] = OPTIMIZER_NAMES
+    twin_settings: str = "default"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,11 +123,11 @@ class HoldObjectTask(Task):
 
 def load_scene(twin_settings: str = "default") -> Scene:
     """The scene with the twin settings of ``TwinConfig()`` (``default``) or the scene's
-    own (``baseline``, ``models.perturb.BASELINE_TWIN_SETTINGS``)."""
-    from primpc_drake.diagrams.config import TwinConfig
-    from primpc_drake.models.grasp import hand_scene_with_grasp
-    from primpc_drake.models.hand_scene import HandSceneConfig
-    from primpc_drake.models.perturb import BASELINE_TWIN_SETTINGS, with_twin_settings
+    own (``baseline``, ``scenes.perturb.BASELINE_TWIN_SETTINGS``)."""
+    from primpc_drake.config.simulation import TwinConfig
+    from primpc_drake.scenes.grasp import hand_scene_with_grasp
+    from primpc_drake.scenes.hand_scene import HandSceneConfig
+    from primpc_drake.scenes.perturb import BASELINE_TWIN_SETTINGS, with_twin_settings
 
     model = hand_scene_with_grasp(HandSceneConfig(object_af_m=0.040, timestep_s=TIMESTEP_S))
     if twin_settings not in ("default", "baseline"):
@@ -329,50 +347,25 @@ def termination_table(
     return rows
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = OneLineArgumentParser(prog="primpc bench planner", description=__doc__.split("\n\n")[0])
-    parser.add_argument(
-        "--samples", type=bounded_int(2, 100_000), nargs="+", default=[100, 350, 600], help="N values of table 1"
-    )
-    parser.add_argument("--termination-samples", type=bounded_int(2, 100_000), default=350, help="N of table 2")
-    parser.add_argument("--repeats", type=bounded_int(1, 1000), default=7, help="timed updates per row (median)")
-    parser.add_argument("--nthread", type=bounded_int(1, 256), default=os.cpu_count() or 1)
-    parser.add_argument("--seed", type=bounded_int(0, 2**31 - 1), default=0)
-    parser.add_argument("--chunk-sweep", action="store_true", help="table 2 for chunks of 5, 10 and 25 steps")
-    parser.add_argument(
-        "--optimizers",
-        nargs="+",
-        choices=[n for n, _ in OPTIMIZERS.values()],
-        default=[n for n, _ in OPTIMIZERS.values()],
-        help="optimisers of table 1 (default: all)",
-    )
-    parser.add_argument(
-        "--twin-settings",
-        choices=["default", "baseline"],
-        default="default",
-        help="the twin's settings: TwinConfig()'s, or the scene's own",
-    )
-    args = parser.parse_args(argv)
-
-    scene = load_scene(args.twin_settings)
+def run_planner_bench(options: PlannerBenchOptions) -> int:
+    """Print both tables, with the scene and the machine they were measured on."""
+    scene = load_scene(options.twin_settings)
     space = synthetic_space(scene.model, scene.ctrl)
     print(f"# planner benchmark: {scene.name}")
     print(
         f"H = {HORIZON_S} s at dt = {scene.model.opt.timestep} s, K = {NUM_KNOTS}, "
         f"latent dim {space.dim}, nq {scene.model.nq}, nv {scene.model.nv}, nu {scene.model.nu}"
     )
-    print(machine_info(args.nthread))
+    print(machine_info(options.nthread))
     print("\n## planner update vs bare rollout (target ratio <= 1.03)")
-    print("\n".join(overhead_table(scene, space, args.samples, args.nthread, args.repeats, args.seed, args.optimizers)))
-    chunks = (None, 2, 5, 10, 25) if args.chunk_sweep else (None, 10)
-    print("\n## early termination, half the rollouts violate by mid-horizon (target ratio <= 0.7)")
-    print(
-        "\n".join(
-            termination_table(scene, space, args.termination_samples, args.nthread, args.repeats, args.seed, chunks)
-        )
+    overhead = overhead_table(
+        scene, space, options.samples, options.nthread, options.repeats, options.seed, options.optimizers
     )
+    print("\n".join(overhead))
+    chunks = (None, 2, 5, 10, 25) if options.chunk_sweep else (None, 10)
+    print("\n## early termination, half the rollouts violate by mid-horizon (target ratio <= 0.7)")
+    termination = termination_table(
+        scene, space, options.termination_samples, options.nthread, options.repeats, options.seed, chunks
+    )
+    print("\n".join(termination))
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -3,11 +3,12 @@
 Reports medians over repeats of (a) ``mj_step`` in a loop and (b) ``mujoco.rollout`` of
 N x T steps (default 350 x 50 at dt = 0.01 s, the planner's batch) with 1 and 2 threads,
 all as microseconds per simulated step, on the hand scene (planner twin dt and plant
-dt) and the arm-hand scene.
+dt) and the arm-hand scene. The command line is ``cli.bench``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 import time
 
@@ -15,8 +16,18 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from primpc_drake.bench.machine import machine_line
-from primpc_drake.core.arguments import OneLineArgumentParser, bounded_int
+from primpc_drake.core.machine import machine_line
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneBenchOptions:
+    """``samples`` x ``steps``: the rollout batch; ``repeats``: timings per median;
+    ``threads``: the rollout thread counts measured."""
+
+    samples: int = 350
+    steps: int = 50
+    repeats: int = 5
+    threads: tuple[int, ...] = (1, 2)
 
 
 def _median_time(fn, repeats: int) -> float:
@@ -40,7 +51,7 @@ def bench_model(
     ctrl = np.broadcast_to(data.ctrl, (samples, steps, model.nu)).copy()
     rng = np.random.default_rng(0)
     ctrl += rng.normal(0.0, 0.05, ctrl.shape)  # distinct rollouts, near the hold posture
-    loop_steps = samples * steps // 10
+    loop_steps = max(1, samples * steps // 10)
 
     def step_loop() -> None:
         mujoco.mj_setState(model, data, state0, spec)
@@ -58,16 +69,11 @@ def bench_model(
     return result
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = OneLineArgumentParser(prog="primpc bench scene", description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=bounded_int(1, 100_000), default=350)
-    parser.add_argument("--steps", type=bounded_int(1, 100_000), default=50)
-    parser.add_argument("--repeats", type=bounded_int(1, 1000), default=5)
-    parser.add_argument("--threads", type=bounded_int(1, 256), nargs="+", default=[1, 2])
-    args = parser.parse_args(argv)
-    from primpc_drake.models.arm_hand_scene import ArmHandSceneConfig, build_arm_hand_model
-    from primpc_drake.models.grasp import hand_scene_with_grasp
-    from primpc_drake.models.hand_scene import HandSceneConfig
+def run_scene_bench(options: SceneBenchOptions) -> int:
+    """Print the table: one row per scene, microseconds per simulated step."""
+    from primpc_drake.scenes.arm_hand_scene import ArmHandSceneConfig, build_arm_hand_model
+    from primpc_drake.scenes.grasp import hand_scene_with_grasp
+    from primpc_drake.scenes.hand_scene import HandSceneConfig
 
     scenes = {
         "hand, 40 mm, dt 10 ms (twin)": (hand_scene_with_grasp(HandSceneConfig(timestep_s=0.01)), "grasp"),
@@ -75,15 +81,14 @@ def main(argv: list[str] | None = None) -> int:
         "arm+hand, dt 10 ms": (build_arm_hand_model(ArmHandSceneConfig(timestep_s=0.01)), "home"),
     }
     print(machine_line())
-    print(f"median of {args.repeats} repeats; rollout batch {args.samples} x {args.steps} steps; us per simulated step")
-    cols = ["mj_step"] + [f"rollout x{n}" for n in args.threads]
+    print(
+        f"median of {options.repeats} repeats; rollout batch {options.samples} x {options.steps} steps; "
+        "us per simulated step"
+    )
+    cols = ["mj_step"] + [f"rollout x{n}" for n in options.threads]
     print(f"| {'scene':<30} | " + " | ".join(f"{c:>12}" for c in cols) + " |")
     print(f"|{'-' * 32}|" + "|".join("-" * 14 for _ in cols) + "|")
     for label, (model, key) in scenes.items():
-        r = bench_model(model, key, args.samples, args.steps, tuple(args.threads), args.repeats)
+        r = bench_model(model, key, options.samples, options.steps, tuple(options.threads), options.repeats)
         print(f"| {label:<30} | " + " | ".join(f"{r[c]:>12.1f}" for c in cols) + " |")
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

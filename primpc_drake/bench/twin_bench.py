@@ -1,4 +1,4 @@
-"""How well, and at what cost, twins predict the plant on logged runs (``sim.twin_gap``).
+"""How well, and at what cost, twins predict the plant on logged runs (``run.twin_gap``).
 
 Run: ``primpc bench twin RUN_DIR [RUN_DIR ...] [--twin NAME=KEY:VALUE,...] [--repeats 5]``.
 For each run folder, each twin replays the logged windows (round robin, ``--repeats``
@@ -6,7 +6,7 @@ times): the median and 90th percentile of the error in the object's turn (deg) a
 position (mm), and what one twin step costs per MuJoCo timer stage (us, one thread,
 median over the repeats), also per simulated second (a twin at twice the timestep takes
 half the steps). Twins: ``baseline`` (the scene's own settings,
-``models.perturb.BASELINE_TWIN_SETTINGS``) and ``default`` (``TwinConfig()``), plus any
+``scenes.perturb.BASELINE_TWIN_SETTINGS``) and ``default`` (``TwinConfig()``), plus any
 ``--twin`` given (fields of ``TwinConfig`` over the defaults, e.g.
 ``--twin dt15=timestep_s:0.015,impratio:3``), or the run's own with ``--run-twin``.
 Not a test: it asserts nothing.
@@ -15,64 +15,51 @@ Not a test: it asserts nothing.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
-from primpc_drake.bench.machine import machine_line
-from primpc_drake.core.arguments import OneLineArgumentParser, bounded_float, bounded_int
+from primpc_drake.core.machine import machine_line
+
+if TYPE_CHECKING:
+    from primpc_drake.config.simulation import TwinConfig
 
 COLUMNS = ("step", "pos_collision", "col_broad", "col_narrow", "constraint")
 
 
-def parse_twin(text: str, base: object) -> tuple[str, object]:
-    """``NAME=field:value,field:value`` -> (NAME, ``base`` with those fields replaced).
-    Each value is read as the YAML a ``twin:`` block would give it, by the config loader
-    itself: typed by the field (a null default, ``friction_scale``, takes a number) and
-    checked as a loaded config is."""
-    from primpc_drake.core.config_yaml import load_config
+@dataclasses.dataclass(frozen=True)
+class TwinBenchOptions:
+    """``runs``: ``primpc sim`` run folders; ``twins``: named ``TwinConfig``s measured after
+    ``baseline`` (unless ``baseline`` is False) and ``default``; ``run_twin``: also each
+    run's own twin; ``timestep_ms``: every twin at this timestep; ``repeats``: cost
+    timings per median; ``stages``: also every MuJoCo timer stage; ``window_s`` /
+    ``every_s``: the replayed windows' length and spacing."""
 
-    name, sep, body = text.partition("=")
-    if not sep or not name:
-        raise ValueError(f"--twin expects NAME=field:value,..., got {text!r}")
-    fields = {f.name for f in dataclasses.fields(base)}
-    lines = []
-    for item in filter(None, body.split(",")):
-        key, colon, value = item.partition(":")
-        if key not in fields:
-            raise ValueError(f"--twin {name}: unknown {type(base).__name__} field {key!r}; known: {sorted(fields)}")
-        if not colon or not value.strip() or "\n" in value:
-            raise ValueError(f"--twin {name}: {key} needs a value ({key}:VALUE), got {item!r}")
-        lines.append(f"{key}: {value.strip()}")
-    return name, load_config(type(base), data="\n".join(lines) + "\n", defaults=base, source=f"--twin {name}")
+    runs: tuple[str, ...]
+    twins: dict[str, TwinConfig] = dataclasses.field(default_factory=dict)
+    run_twin: bool = False
+    baseline: bool = True
+    timestep_ms: float | None = None
+    repeats: int = 5
+    stages: bool = False
+    window_s: float = 0.5
+    every_s: float = 0.25
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    from primpc_drake.diagrams.config import TwinConfig
-    from primpc_drake.models.perturb import BASELINE_TWIN_SETTINGS
-    from primpc_drake.sim.run_folder import read_run_folder
-    from primpc_drake.sim.twin_gap import STAGES, compare_twins
+def run_twin_bench(options: TwinBenchOptions) -> int:
+    """Print the table: one row per run and twin, then (``stages``) the timer stages."""
+    from primpc_drake.config.simulation import TwinConfig
+    from primpc_drake.run.run_folder import read_run_folder
+    from primpc_drake.run.twin_gap import STAGES, compare_twins
+    from primpc_drake.scenes.perturb import BASELINE_TWIN_SETTINGS
 
-    parser = OneLineArgumentParser(prog="primpc bench twin", description=__doc__.splitlines()[0])
-    parser.add_argument("runs", nargs="+", help="run folders of primpc sim")
-    parser.add_argument(
-        "--twin", action="append", default=[], metavar="NAME=KEY:VALUE,...", help="another twin (repeatable)"
-    )
-    parser.add_argument("--run-twin", action="store_true", help="also the run's own twin (its config.yaml)")
-    parser.add_argument("--no-baseline", action="store_true", help="leave out the baseline twin")
-    parser.add_argument(
-        "--timestep-ms", type=bounded_float(0.1, 50.0), default=None, help="every twin at this timestep"
-    )
-    parser.add_argument("--repeats", type=bounded_int(1, 1000), default=5, help="cost repeats (median)")
-    parser.add_argument("--stages", action="store_true", help="also every MuJoCo timer stage, per twin")
-    parser.add_argument("--window-s", type=bounded_float(0.01, 10.0), default=0.5)
-    parser.add_argument("--every-s", type=bounded_float(0.01, 10.0), default=0.25)
-    args = parser.parse_args(argv)
     default = TwinConfig()
-    extra = dict(parse_twin(text, default) for text in args.twin)  # every input checked before any work
-    folders = {run: read_run_folder(run) for run in args.runs}
-    print(f"# twin replay gap and step cost, {args.window_s:g} s windows every {args.every_s:g} s\n{machine_line()}")
+    extra = dict(options.twins)
+    folders = {run: read_run_folder(run) for run in options.runs}
+    print(
+        f"# twin replay gap and step cost, {options.window_s:g} s windows every {options.every_s:g} s\n{machine_line()}"
+    )
     print(
         "cost: the windows as one single-threaded mujoco.rollout batch; CPU us per step (thread CPU time) and "
-        f"MuJoCo's timer per stage (wall, us per step), medians of {args.repeats} round-robin repeats"
+        f"MuJoCo's timer per stage (wall, us per step), medians of {options.repeats} round-robin repeats"
     )
     print(
         "| run | twin | dt (ms) | windows | turn error median / p90 (deg) | position error median / p90 (mm) "
@@ -82,15 +69,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     print("|" + "---|" * (9 + len(COLUMNS)))
     stage_rows = []
-    for run in args.runs:
-        twins = {} if args.no_baseline else {"baseline": dataclasses.replace(default, **BASELINE_TWIN_SETTINGS)}
+    for run in options.runs:
+        twins = {"baseline": dataclasses.replace(default, **BASELINE_TWIN_SETTINGS)} if options.baseline else {}
         twins["default"] = default
-        if args.run_twin:
+        if options.run_twin:
             twins["run's own"] = folders[run].config.twin
         twins.update(extra)
-        if args.timestep_ms is not None:
-            twins = {k: dataclasses.replace(t, timestep_s=args.timestep_ms / 1e3) for k, t in twins.items()}
-        gaps = compare_twins(run, twins, repeats=args.repeats, window_s=args.window_s, every_s=args.every_s)
+        if options.timestep_ms is not None:
+            twins = {k: dataclasses.replace(t, timestep_s=options.timestep_ms / 1e3) for k, t in twins.items()}
+        gaps = compare_twins(run, twins, repeats=options.repeats, window_s=options.window_s, every_s=options.every_s)
         first = None
         for name, result in gaps.items():
             gap, summary = result.gap, result.gap.summary()
@@ -103,9 +90,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 + " | ".join(f"{result.stage_us[c]:.1f}" for c in COLUMNS)
                 + f" | {result.cpu_us_per_simulated_s / first:.2f} |"
             )
-        if args.stages:
+        if options.stages:
             stage_rows.append((run, gaps))
-    if args.stages:
+    if options.stages:
         print("\nMuJoCo timer per stage, us per step (wall clock, median over the repeats):")
         print("| run | twin | " + " | ".join(STAGES) + " |")
         print("|" + "---|" * (2 + len(STAGES)))

@@ -20,10 +20,10 @@ def _warn(message: str) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from primpc_drake.campaigns.runner import campaign_folder_check, default_workers, run_campaign
+    from primpc_drake.campaigns.trials import estimate_campaign, plan_trials
+    from primpc_drake.config.campaign import load_campaign
     from primpc_drake.core.paths import check_output_dir
-    from primpc_drake.experiments.config import load_campaign
-    from primpc_drake.experiments.runner import campaign_folder_check, default_workers, run_campaign
-    from primpc_drake.experiments.trials import estimate_campaign, plan_trials
 
     campaign = load_campaign(args.file)
     out = pathlib.Path(args.out) if args.out is not None else pathlib.Path("runs") / "campaigns" / campaign.name
@@ -57,7 +57,7 @@ def _run(args: argparse.Namespace) -> int:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a second stop during the report just ends it
     if not args.no_report:
         try:
-            from primpc_drake.experiments.report import write_report
+            from primpc_drake.campaigns.report import write_report
 
             md, page = write_report(out, warn=_warn)
             print(f"report: {md} and {page}")
@@ -82,7 +82,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from primpc_drake.experiments.report import write_report
+    from primpc_drake.campaigns.report import write_report
 
     md, page = write_report(args.dir, args.campaign, warn=_warn)
     print(f"wrote {md} and {page}")
@@ -95,7 +95,7 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
         "campaign",
         help="run experiment campaigns (conditions x trials) and report their statistics",
         description="Campaigns of closed-loop simulations declared in YAML (see campaigns/*.yaml and "
-        "primpc_drake/experiments/config.py).",
+        "primpc_drake/config/campaign.py).",
     )
     commands = parser.add_subparsers(dest="campaign_command", required=True, metavar="SUBCOMMAND")
     run = commands.add_parser(

@@ -1,13 +1,13 @@
 """``primpc driver ...``: the hardware processes, each startable alone as on a real rig.
 
-* ``primpc driver allegro``: the Allegro CAN driver <-> LCM (``hardware.allegro_lcm_driver``);
+* ``primpc driver allegro``: the Allegro CAN driver <-> LCM (``hardware.allegro.lcm_driver``);
 * ``primpc driver emulator``: the emulated hand on a cross-process CAN bus, with
-  ``--fault KIND@TIME`` (``hardware.emulator_process``);
-* ``primpc driver franka``: the Panda over the franky backend <-> LCM (``hardware.franka_lcm_driver``);
-* ``primpc driver mocap``: motion capture -> ``OBJECT_POSE`` (``hardware.mocap_lcm_driver``);
+  ``--fault KIND@TIME`` (``hardware.allegro.emulator_process``);
+* ``primpc driver franka``: the Panda over the franky backend <-> LCM (``hardware.franka.lcm_driver``);
+* ``primpc driver mocap``: motion capture -> ``OBJECT_POSE`` (``hardware.mocap.lcm_driver``);
 * ``primpc driver fault-table`` / ``primpc driver soak`` / ``primpc driver floor``: the
-  driver's timing measurements (``hardware.fault_table``, ``sim.hardware_run.run_soak``,
-  ``hardware.processes.measure_wakeup_floor``: this machine's own real-time floor).
+  driver's timing measurements (``hardware.allegro.fault_table``, ``run.hardware_run.run_soak``,
+  ``hardware.transport.processes.measure_wakeup_floor``: this machine's own real-time floor).
 
 None of the driver processes imports pydrake beyond Drake's ``lcmt_*`` message classes
 (and ``pydrake.common.yaml`` for ``--config``: the Allegro and mocap drivers load their
@@ -55,9 +55,9 @@ def _load_yaml(args: argparse.Namespace, schema: type):
 
 
 def check_address_flags(args: argparse.Namespace) -> None:
-    """Every address-like flag given, by ``hardware.addresses``, naming the flag (before any
+    """Every address-like flag given, by ``hardware.transport.addresses``, naming the flag (before any
     config is built or any socket opened)."""
-    from primpc_drake.hardware import addresses
+    from primpc_drake.hardware.transport import addresses
 
     if getattr(args, "lcm_url", None) is not None:
         addresses.parse_lcm_url(args.lcm_url, "--lcm-url")
@@ -92,10 +92,10 @@ def _common_overrides(args: argparse.Namespace, config):
 
 
 def allegro_config_from_args(args: argparse.Namespace):
-    from primpc_drake.hardware.allegro_config import CanBusConfig
-    from primpc_drake.hardware.allegro_lcm_driver import AllegroLcmDriverConfig
-    from primpc_drake.hardware.allegro_limits import JITTER_WINDOW_MAX
-    from primpc_drake.hardware.emulator_process import EMULATOR_PORT, emulator_bus
+    from primpc_drake.hardware.allegro.config import CanBusConfig
+    from primpc_drake.hardware.allegro.emulator_process import EMULATOR_PORT, emulator_bus
+    from primpc_drake.hardware.allegro.lcm_driver import AllegroLcmDriverConfig
+    from primpc_drake.hardware.allegro.limits import JITTER_WINDOW_MAX
 
     config = _common_overrides(args, _load_yaml(args, AllegroLcmDriverConfig))
     driver = config.driver
@@ -123,7 +123,7 @@ def allegro_config_from_args(args: argparse.Namespace):
 
 
 def mocap_config_from_args(args: argparse.Namespace):
-    from primpc_drake.hardware.mocap_lcm_driver import MocapLcmDriverConfig
+    from primpc_drake.hardware.mocap.lcm_driver import MocapLcmDriverConfig
 
     config = _common_overrides(args, _load_yaml(args, MocapLcmDriverConfig))
     mocap_changes = {
@@ -149,7 +149,7 @@ def _floats(text: str, flag: str) -> list[float]:
 
 
 def _allegro(args: argparse.Namespace) -> int:
-    from primpc_drake.hardware.allegro_lcm_driver import AllegroLcmDriver, format_driver_report, install_stop_signals
+    from primpc_drake.hardware.allegro.lcm_driver import AllegroLcmDriver, format_driver_report, install_stop_signals
 
     _check_json(args)
     config = allegro_config_from_args(args)
@@ -170,8 +170,8 @@ def _allegro(args: argparse.Namespace) -> int:
 
 
 def _mocap(args: argparse.Namespace) -> int:
-    from primpc_drake.hardware.allegro_lcm_driver import install_stop_signals
-    from primpc_drake.hardware.mocap_lcm_driver import MOCAP_READY, run_mocap_lcm_driver
+    from primpc_drake.hardware.allegro.lcm_driver import install_stop_signals
+    from primpc_drake.hardware.mocap.lcm_driver import MOCAP_READY, run_mocap_lcm_driver
 
     _check_json(args)
     config = mocap_config_from_args(args)
@@ -199,14 +199,14 @@ def _mocap(args: argparse.Namespace) -> int:
 
 
 def _emulator(args: argparse.Namespace) -> int:
-    from primpc_drake.hardware.allegro_lcm_driver import install_stop_signals
-    from primpc_drake.hardware.emulator_process import (
+    from primpc_drake.hardware.allegro.emulator_process import (
         EMULATOR_READY,
         EmulatorProcessConfig,
         claimed_bus,
         emulator_bus,
         run_emulator_process,
     )
+    from primpc_drake.hardware.allegro.lcm_driver import install_stop_signals
 
     _check_json(args)
     check_address_flags(args)
@@ -239,8 +239,8 @@ def _emulator(args: argparse.Namespace) -> int:
 
 
 def _franka(args: argparse.Namespace) -> int:
-    from primpc_drake.hardware.allegro_lcm_driver import install_stop_signals
-    from primpc_drake.hardware.franka_lcm_driver import FrankaLcmDriver, FrankaLcmDriverConfig, make_backend
+    from primpc_drake.hardware.allegro.lcm_driver import install_stop_signals
+    from primpc_drake.hardware.franka.lcm_driver import FrankaLcmDriver, FrankaLcmDriverConfig, make_backend
 
     _check_json(args)
     check_address_flags(args)
@@ -260,7 +260,7 @@ def _franka(args: argparse.Namespace) -> int:
 
 
 def _fault_table(args: argparse.Namespace) -> int:
-    from primpc_drake.hardware.fault_table import format_fault_table, measure_fault_table
+    from primpc_drake.hardware.allegro.fault_table import format_fault_table, measure_fault_table
 
     _check_json(args)
     rows = measure_fault_table(kinds=args.kinds or None, inject_at_s=args.at, base_port=args.can_port)
@@ -270,7 +270,7 @@ def _fault_table(args: argparse.Namespace) -> int:
 
 
 def _soak(args: argparse.Namespace) -> int:
-    from primpc_drake.sim.hardware_run import format_soak_report, run_soak
+    from primpc_drake.run.hardware_run import format_soak_report, run_soak
 
     _check_json(args)
     report = run_soak(
@@ -282,8 +282,8 @@ def _soak(args: argparse.Namespace) -> int:
 
 
 def _floor(args: argparse.Namespace) -> int:
-    from primpc_drake.bench.machine import machine_line
-    from primpc_drake.hardware.processes import measure_wakeup_floor
+    from primpc_drake.core.machine import machine_line
+    from primpc_drake.hardware.transport.processes import measure_wakeup_floor
 
     _check_json(args)
     if not 0 < args.seconds <= 86400:
@@ -308,7 +308,7 @@ def _add_common(
     """The flags every driver process takes; with ``yaml_schema`` also ``--config`` (that
     schema's YAML), and flags left out then keep the file's values (defaults None); with
     ``realtime`` also ``--rt-priority`` (the processes with a hard period: hand and emulator)."""
-    from primpc_drake.hardware.lcm_udp import DEFAULT_LCM_URL
+    from primpc_drake.hardware.transport.lcm_udp import DEFAULT_LCM_URL
 
     if yaml_schema:
         parser.add_argument("--config", default=None, help=f"{yaml_schema} YAML; the flags given replace its values")
@@ -331,8 +331,8 @@ def _add_common(
 
 def add_driver_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``primpc driver {allegro,mocap,emulator,franka,fault-table,floor,soak}``."""
-    from primpc_drake.hardware.emulator_faults import FAULT_KIND_NAMES
-    from primpc_drake.hardware.emulator_process import EMULATOR_PORT
+    from primpc_drake.hardware.allegro.emulator_faults import FAULT_KIND_NAMES
+    from primpc_drake.hardware.allegro.emulator_process import EMULATOR_PORT
 
     parser = subparsers.add_parser("driver", help="hardware driver processes (Allegro, emulator, Franka) over LCM")
     commands = parser.add_subparsers(dest="driver_command", required=True, metavar="DRIVER")
@@ -350,7 +350,7 @@ def add_driver_parser(subparsers) -> argparse.ArgumentParser:
     )
     allegro.add_argument("--position-timeout-ms", type=float, default=None, help="position watchdog (default 10)")
     allegro.add_argument("--frozen-encoder-ms", type=float, default=None, help="frozen-encoder bound (default 50)")
-    _add_common(allegro, yaml_schema="AllegroLcmDriverConfig (hardware/allegro_lcm_driver.py)", realtime=True)
+    _add_common(allegro, yaml_schema="AllegroLcmDriverConfig (hardware/allegro/lcm_driver.py)", realtime=True)
     allegro.set_defaults(func=_allegro)
 
     mocap = commands.add_parser("mocap", help="motion capture (NatNet / pose-over-UDP) -> LCM OBJECT_POSE")
@@ -365,7 +365,7 @@ def add_driver_parser(subparsers) -> argparse.ArgumentParser:
     mocap.add_argument(
         "--fake-pose", default=None, metavar="X,Y,Z,QW,QX,QY,QZ", help="no mocap: stream this pose (emulation)"
     )
-    _add_common(mocap, yaml_schema="MocapLcmDriverConfig (hardware/mocap_lcm_driver.py)")
+    _add_common(mocap, yaml_schema="MocapLcmDriverConfig (hardware/mocap/lcm_driver.py)")
     mocap.set_defaults(func=_mocap)
 
     emulator = commands.add_parser("emulator", help="the emulated Allegro hand on a cross-process CAN bus")

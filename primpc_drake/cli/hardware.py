@@ -1,14 +1,14 @@
-"""``primpc hardware``: the hardware diagram on the hand (or its emulator), from the
-command line; ``sim.hardware_run`` runs it and reports.
+"""``primpc hardware``: the controller on the hand (or its emulator), from the command
+line; ``run.hardware_run`` runs it and reports.
 
-Default (the Drake way): this process is the controller and speaks LCM to the driver
-processes. With ``--emulate`` it first starts ``primpc driver emulator`` (``--fault
-KIND@TIME`` passed on) and ``primpc driver allegro`` as child processes and stops them
-all at the end, on Ctrl-C or on a fault (the config's whole ``driver`` block goes to the
-driver child); without it the drivers must already run (``primpc driver allegro`` on the
-rig, with its own ``--config``) and a ``driver`` block here is refused. A run whose state
-estimate never became valid (no object pose arrived) exits 1. ``--in-process`` is the older single-process
-loop (driver thread and emulator in this process, 50 ms watchdog under ``--emulate``).
+This process is the controller and speaks LCM to the driver processes. With
+``--emulate`` it first starts ``primpc driver emulator`` (``--fault KIND@TIME`` passed
+on) and ``primpc driver allegro`` as child processes and stops them all at the end, on
+Ctrl-C or on a fault (the config's whole ``driver`` block goes to the driver child);
+without it the drivers must already run (``primpc driver allegro`` on the rig, with its
+own ``--config``) and a ``driver`` block here is refused. ``--meshcat`` shows the
+controller's estimate live, with the planner's sliders and a Stop button. A run whose
+state estimate never became valid (no object pose arrived) exits 1.
 """
 
 from __future__ import annotations
@@ -19,28 +19,25 @@ import json
 import pathlib
 import sys
 
-from primpc_drake.cli.run_arguments import add_run_arguments, apply_run_arguments
-from primpc_drake.sim.hardware_run import EXIT_CODES, format_report, run_hardware
-from primpc_drake.sim.live_meshcat import add_meshcat_arguments, live_meshcat_from_args
-
-# The emulator shares this process (and its GIL) with the driver thread, the planner
-# worker and the Simulator; the real hand's 10 ms watchdog would fire on its stalls.
-EMULATE_POSITION_TIMEOUT_MS = 50.0
+from primpc_drake.cli.run_arguments import (
+    add_meshcat_arguments,
+    add_run_arguments,
+    apply_run_arguments,
+    live_meshcat_from_args,
+)
+from primpc_drake.run.hardware_run import EXIT_CODES
 
 
 def _config_from_args(args: argparse.Namespace):
-    from primpc_drake.diagrams.config import check_task_selection
-    from primpc_drake.diagrams.hardware import HardwareConfig, emulation_config, load_hardware_config
+    from primpc_drake.config.hardware import HardwareConfig, emulation_config, load_hardware_config
+    from primpc_drake.config.simulation import check_task_selection
 
     config = load_hardware_config(args.config) if args.config else HardwareConfig()
     config = apply_run_arguments(config, args)
     if args.emulate:
         config = emulation_config(config)
-    timeout_ms = args.position_timeout_ms
-    if timeout_ms is None and args.emulate and args.in_process:
-        timeout_ms = EMULATE_POSITION_TIMEOUT_MS
-    if timeout_ms is not None:
-        safety = dataclasses.replace(config.driver.safety, position_timeout_s=timeout_ms / 1000.0)
+    if args.position_timeout_ms is not None:
+        safety = dataclasses.replace(config.driver.safety, position_timeout_s=args.position_timeout_ms / 1000.0)
         config = dataclasses.replace(config, driver=dataclasses.replace(config.driver, safety=safety))
     if args.object_pose:
         config = dataclasses.replace(
@@ -52,55 +49,42 @@ def _config_from_args(args: argparse.Namespace):
 
 def _hardware(args: argparse.Namespace) -> int:
     from primpc_drake.core.paths import check_output_file
+    from primpc_drake.run.hardware_run import check_driver_block_reaches_driver, format_report, run_hardware
 
     if args.json is not None:  # before the hand is driven: a run's metrics must have somewhere to go
         check_output_file(args.json, "--json")
     if args.lcm_url is not None:
-        from primpc_drake.hardware.addresses import parse_lcm_url
+        from primpc_drake.hardware.transport.addresses import parse_lcm_url
 
         parse_lcm_url(args.lcm_url, "--lcm-url")
     if not (isinstance(args.rt_priority, int) and 0 <= args.rt_priority <= 99):
         raise ValueError(f"--rt-priority must be 0..99, got {args.rt_priority}")
-    if not args.in_process and (args.meshcat or args.meshcat_port is not None):
-        raise ValueError("--meshcat works with --in-process only so far (the LCM controller has no live view yet)")
     if args.fault and not args.emulate:
         raise ValueError("--fault needs --emulate (faults are injected by the emulated hand)")
-    if args.fault and args.in_process:
-        raise ValueError("--fault works with the process layout; drop --in-process")
     if args.fault:
-        from primpc_drake.hardware.emulator_process import parse_fault
+        from primpc_drake.hardware.allegro.emulator_process import parse_fault
 
         for fault in args.fault:
             parse_fault(fault)
     config = _config_from_args(args)
-    if not args.in_process:
-        from primpc_drake.sim.hardware_run import (
-            check_driver_block_reaches_driver,
-            format_process_report,
-            run_hardware_processes,
-        )
-
-        if not args.emulate:
-            check_driver_block_reaches_driver(config)
-            print(
-                f"controller on LCM {args.lcm_url or 'udpm://239.255.76.67:7667?ttl=0'}: expects `primpc driver "
-                f"allegro` running (object pose: {config.object_pose.source})",
-                file=sys.stderr,
-            )
-        result = run_hardware_processes(
-            config, emulate=args.emulate, lcm_url=args.lcm_url, faults=tuple(args.fault), rt_priority=args.rt_priority
-        )
-        print(format_process_report(result.metrics))
-        _write_metrics(args.json, result.metrics)
-        return EXIT_CODES[result.status]
+    if not args.emulate:
+        check_driver_block_reaches_driver(config)
+    meshcat = live_meshcat_from_args(args)  # last check before anything runs: the port may be taken
     if not args.emulate:
         print(
-            f"driving the hand on CAN {config.driver.bus.interface}:{config.driver.bus.channel} "
-            f"(no emulator; pass --emulate for the fake hand)",
+            f"controller on LCM {args.lcm_url or 'udpm://239.255.76.67:7667?ttl=0'}: expects `primpc driver "
+            f"allegro` running (object pose: {config.object_pose.source})",
             file=sys.stderr,
         )
-    result = run_hardware(config, emulate=args.emulate, meshcat=live_meshcat_from_args(args))
-    print(format_report(result.metrics, args.emulate))
+    result = run_hardware(
+        config,
+        emulate=args.emulate,
+        lcm_url=args.lcm_url,
+        faults=tuple(args.fault),
+        rt_priority=args.rt_priority,
+        meshcat=meshcat,
+    )
+    print(format_report(result.metrics))
     _write_metrics(args.json, result.metrics)
     return EXIT_CODES[result.status]
 
@@ -118,12 +102,14 @@ def add_hardware_parser(subparsers) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
         "hardware",
         help="run the controller on the Allegro hand (or its emulator) at real-time rate",
-        description="The hardware diagram (Allegro driver + pose source + the simulation's controller subdiagram, "
-        "MPC in real-time mode) under Drake's Simulator at real-time rate 1; reports command rate, "
-        "jitter, frames lost and tracking error.",
+        description="The hardware diagram (the simulation's controller subdiagram, MPC in real-time mode, on LCM to "
+        "the driver processes) under Drake's Simulator at real-time rate 1; reports the status link, planner, "
+        "tracking error and the driver's command-period jitter.",
     )
     parser.add_argument(
-        "--emulate", action="store_true", help="run against the emulated hand (virtual CAN) with a fake mocap stream"
+        "--emulate",
+        action="store_true",
+        help="start the emulated hand and the Allegro driver as child processes, with a fake mocap stream",
     )
     add_run_arguments(
         parser,
@@ -132,13 +118,12 @@ def add_hardware_parser(subparsers) -> argparse.ArgumentParser:
         timing_help="MPC timing: real-time worker (default) or no planning (hold the keyframe)",
     )
     parser.add_argument("--task", default=None, help="task (default: config, hold)")
-    parser.add_argument("--config", default=None, help="HardwareConfig YAML (see primpc_drake/diagrams/hardware.py)")
+    parser.add_argument("--config", default=None, help="HardwareConfig YAML (see primpc_drake/config/hardware.py)")
     parser.add_argument(
         "--position-timeout-ms",
         type=float,
         default=None,
-        help=f"driver position watchdog (default: {EMULATE_POSITION_TIMEOUT_MS:g} with --emulate, "
-        "else the config's 10)",
+        help="with --emulate: the driver's position watchdog (default: the config's, 10)",
     )
     parser.add_argument(
         "--object-pose",
@@ -148,11 +133,6 @@ def add_hardware_parser(subparsers) -> argparse.ArgumentParser:
         "--emulate then starts with a fixed pose)",
     )
     parser.add_argument("--json", default=None, help="also write the metrics as JSON to this file")
-    parser.add_argument(
-        "--in-process",
-        action="store_true",
-        help="the older single-process loop (driver thread, emulator and planner share one GIL)",
-    )
     parser.add_argument(
         "--fault",
         action="append",

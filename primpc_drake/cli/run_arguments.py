@@ -1,10 +1,11 @@
 """The flags ``primpc sim`` and ``primpc hardware`` share, and how they change a run's
-config (a ``diagrams.config.RunConfig``: both commands' configs are one)."""
+config (a ``config.simulation.RunConfig``: both commands' configs are one)."""
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 
 from primpc_drake.core.typed_values import parse_key_values
 from primpc_drake.planning.optimizers import optimizer_config, optimizer_names
@@ -59,3 +60,35 @@ def apply_run_arguments(config, args: argparse.Namespace):
     if args.option:
         replace["task_options"] = {**dict(config.task_options), **parse_key_values(args.option, "--option")}
     return dataclasses.replace(config, **replace)
+
+
+def add_meshcat_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--meshcat`` and ``--meshcat-port`` on a ``primpc sim`` / ``primpc hardware`` parser."""
+    parser.add_argument(
+        "--meshcat",
+        action="store_true",
+        help="show the run live in Meshcat (localhost; URL printed) with sliders for N, the task's "
+        "cost weights and std floors, and a Stop button; config.yaml gets the final values",
+    )
+    parser.add_argument(
+        "--meshcat-port",
+        type=int,
+        default=None,
+        metavar="PORT",
+        help="port of the --meshcat server (implies --meshcat; default: first free from 7000)",
+    )
+
+
+def live_meshcat_from_args(args):
+    """The Meshcat server ``--meshcat`` / ``--meshcat-port`` ask for, or None."""
+    port = getattr(args, "meshcat_port", None)
+    if not getattr(args, "meshcat", False) and port is None:
+        return None
+    if getattr(args, "timing", None) == "off":
+        print(
+            "live view: --timing off plans nothing, so it shows the plant without sliders or a prediction",
+            file=sys.stderr,
+        )
+    from primpc_drake.run.live_meshcat import start_meshcat
+
+    return start_meshcat(port)

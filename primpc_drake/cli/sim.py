@@ -9,12 +9,12 @@ import datetime
 import pathlib
 import sys
 
+from primpc_drake.cli.arguments import bounded_int
 from primpc_drake.cli.run_arguments import add_run_arguments, apply_run_arguments
-from primpc_drake.core.arguments import bounded_int
 
 
 def _config_from_args(args: argparse.Namespace):
-    from primpc_drake.diagrams.config import SimulationConfig, check_task_selection, load_simulation_config
+    from primpc_drake.config.simulation import SimulationConfig, check_task_selection, load_simulation_config
 
     config = load_simulation_config(args.config) if args.config else SimulationConfig()
     if hasattr(args, "samples"):  # primpc sim; primpc diagram takes only --task and --config
@@ -35,10 +35,10 @@ def _config_from_args(args: argparse.Namespace):
 
 
 def _sim(args: argparse.Namespace) -> int:
+    from primpc_drake.cli.run_arguments import live_meshcat_from_args
     from primpc_drake.core.paths import check_output_dir
-    from primpc_drake.sim.live_meshcat import live_meshcat_from_args
-    from primpc_drake.sim.run import run_simulation
-    from primpc_drake.sim.run_folder import RUN_FOLDER_ENTRIES
+    from primpc_drake.run.run_folder import RUN_FOLDER_ENTRIES
+    from primpc_drake.run.simulation_run import run_simulation
 
     config = _config_from_args(args)
     out = (
@@ -56,7 +56,7 @@ def _sim(args: argparse.Namespace) -> int:
 
 def _summary(result, task: str) -> str:
     """The line a run ends with: how it went, in the task's own terms (``TaskEntry.summary``)."""
-    from primpc_drake.sim.metrics import run_summary
+    from primpc_drake.run.metrics import run_summary
     from primpc_drake.tasks.registry import get_task
 
     metrics = {**result.metrics, "status": result.status, "simulated_s": result.simulated_s, "wall_s": result.wall_s}
@@ -81,7 +81,7 @@ def _diagram(args: argparse.Namespace) -> int:
 
 def add_sim_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``primpc sim <task>``."""
-    from primpc_drake.sim.live_meshcat import add_meshcat_arguments
+    from primpc_drake.cli.run_arguments import add_meshcat_arguments
     from primpc_drake.tasks.registry import task_names
 
     parser = subparsers.add_parser(
@@ -100,7 +100,7 @@ def add_sim_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument(
         "--config",
         default=None,
-        help="SimulationConfig YAML (see primpc_drake/diagrams/config.py); the TASK argument replaces the file's task",
+        help="SimulationConfig YAML (primpc_drake/config/simulation.py); the TASK argument replaces the file's task",
     )
     parser.add_argument("--out", default=None, help="run folder (default runs/<task>-<date>-<time>)")
     parser.add_argument("--no-replay", action="store_true", help="skip the Meshcat replay HTML")

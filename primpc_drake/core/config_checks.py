@@ -147,6 +147,26 @@ def one_of(owner: object, name: str, choices: tuple[str, ...]) -> None:
         raise ValueError(f"{type(owner).__name__}.{name} must be one of {list(choices)}, got {value!r}")
 
 
+def within(owner: object, name: str, low: float, high: float, unit: str = "") -> None:
+    """The named field is a finite number in [low, high] (``unit`` words the bound)."""
+    if not low <= _number(owner, name) <= high:
+        raise ValueError(
+            f"{type(owner).__name__}.{name} must be within [{low:g}, {high:g}]{' ' + unit if unit else ''}, "
+            f"got {getattr(owner, name)!r}"
+        )
+
+
+def increasing(owner: object, *names: str) -> None:
+    """The named fields are finite numbers, each above the one before it (a refine floor
+    below its explore floor, a box's minimum below its maximum)."""
+    for before, name in zip(names, names[1:]):
+        if not _number(owner, before) < _number(owner, name):
+            raise ValueError(
+                f"{type(owner).__name__}.{name} must exceed {before} "
+                f"({getattr(owner, before)!r}), got {getattr(owner, name)!r}"
+            )
+
+
 # -- time: every period, rate and duration of a run ------------------------------------
 # What keeps a run finite and interruptible. Drake's simulator runs a run's periodic
 # events without returning to Python between them, so a period far below any real

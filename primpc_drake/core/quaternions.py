@@ -114,3 +114,15 @@ def quat_to_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
             [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
         ]
     )
+
+
+def heading_rad(q0: np.ndarray, quat: np.ndarray) -> np.ndarray:
+    """Wrapped heading (rad): twist of ``quat`` (..., 4) about body z relative to ``q0``."""
+    return twist_swing_z(quat_mul(quat_conj(np.asarray(q0, dtype=float)), np.asarray(quat, dtype=float)))[0]
+
+
+def unwrapped_heading(quat: np.ndarray) -> np.ndarray:
+    """(T,) heading (rad) about body z relative to the first orientation, unwrapped."""
+    quat = np.asarray(quat, dtype=float)
+    quat = quat / np.linalg.norm(quat, axis=-1, keepdims=True)
+    return np.unwrap(heading_rad(quat[0], quat))

@@ -1,7 +1,7 @@
 """A task option's value (from YAML or ``--option KEY=VALUE``) checked against the
 annotation of the option it sets, errors naming the option and the value, so a wrong
 type fails at the boundary instead of deep inside a cost. (Config files do not come
-through here: Drake's ``yaml_load_typed`` loads them, see ``diagrams.config``.)
+through here: Drake's ``yaml_load_typed`` loads them, see ``config.simulation``.)
 
 Supported annotations: ``bool``, ``int``, ``float`` (finite only), ``str``,
 ``X | None``, ``tuple[X, ...]`` / ``tuple[X, Y, Z]`` (from lists) and

@@ -36,8 +36,8 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
+from primpc_drake.config.simulation import ControllerConfig
 from primpc_drake.core.mujoco_model import actuator_limits
-from primpc_drake.diagrams.config import ControllerConfig
 from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.systems.mujoco_plant import CTRL, command_layout

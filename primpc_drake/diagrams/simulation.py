@@ -10,7 +10,7 @@ the plant applies to its mocap body (``MujocoPlant(control_spec=space.control_sp
 
 The plant and the twin come from the task's scene builder at their own timesteps
 (plant 2 ms, twin 10 ms by default), each with its own mismatch factors and solver
-iterations (``models.perturb``). Loggers (``VectorLogSink``, periodic) record:
+iterations (``scenes.perturb``). Loggers (``VectorLogSink``, periodic) record:
 
   ``true_state``     plant ``[mujoco_time_s, qpos, qvel]``      every ``logging.period_s``
   ``command``        ``joint_command`` (ncontrol: ctrl, then any  every command period
@@ -34,14 +34,14 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
-from primpc_drake.diagrams.config import PlantConfig, SimulationConfig, TwinConfig
+from primpc_drake.config.simulation import PlantConfig, SimulationConfig, TwinConfig
 from primpc_drake.diagrams.controller import ControllerParts, connect_plant, log_ports
 from primpc_drake.diagrams.live_view import LiveView, add_controller
-from primpc_drake.models.cartesian_impedance import CartesianImpedance
-from primpc_drake.models.perturb import perturb_object, with_solver, with_twin_settings
 from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.ensemble import TwinEnsemble
 from primpc_drake.planning.task import Task
+from primpc_drake.scenes.cartesian_impedance import CartesianImpedance
+from primpc_drake.scenes.perturb import perturb_object, with_solver, with_twin_settings
 from primpc_drake.systems.mujoco_plant import CTRL, MujocoPlant, MujocoPlantConfig, command_layout
 from primpc_drake.systems.plan_message import PLAN_INFO_FIELDS
 from primpc_drake.tasks.registry import get_task
@@ -204,7 +204,7 @@ def plant_scene_model(entry: TaskEntry, config: SimulationConfig) -> tuple[mujoc
     part = config.plant
     if entry.build_arm_plant is None or part.arm != "impedance":
         return scene_model(entry, config, part), None
-    from primpc_drake.models.arm_hand_task_scene import panda_impedance
+    from primpc_drake.scenes.arm_hand_task_scene import panda_impedance
 
     if part.timestep_s not in (PlantConfig.timestep_s, part.arm_impedance.period_s):  # never silently ignored
         raise ValueError(

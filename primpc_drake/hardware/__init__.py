@@ -1,27 +1,25 @@
-"""Hardware layer: Allegro Hand v4 CAN driver and emulator, mocap pose source, Franka adapter.
+"""The lab stack without Drake: the Allegro Hand v4 (``allegro``: CAN protocol, limits,
+driver, emulator, fault table), the Franka Panda (``franka``), motion capture (``mocap``)
+and what the driver processes talk over (``transport``: CAN buses, LCM over UDP, address
+checks, the process group). Drake's systems wrap these objects in ``systems``; the driver
+processes use only Drake's ``lcmt_*`` message classes, never ``pydrake``.
 
-No Drake in here (the Drake hardware-interface systems wrap these objects elsewhere).
-
-* ``AllegroHandDriver`` (``allegro_driver``): thread-safe; ``start()``, ``stop()``,
-  ``set_position_targets(q (16,), time_s)``, ``latest_positions()``, ``status()``,
-  ``stats()``, ``check()``. Joint order = menagerie actuator order ff, mf, rf, th.
-* ``AllegroHandEmulator`` (``allegro_emulator``): MuJoCo-backed fake hand on a python-can
-  bus with fault injection (imported from its module; it needs the menagerie model).
-* ``MocapSource`` (``mocap_source``): NatNet or generic pose-over-UDP, ``latest_pose()``.
-* ``FrankaAdapter`` (``franka_adapter``): joint or EE targets over an ``ArmBackend``;
-  ``FrankyBackend`` needs the optional extra ``primpc-drake[franka]``.
-* Driver processes on LCM (Drake's ``lcmt_*`` messages, ``lcm_udp``; no pydrake):
-  ``allegro_lcm_driver``, ``franka_lcm_driver``, ``emulator_process``, started together by
-  ``processes``; ``fault_table`` measures the safety rules (docs/hardware.md).
+The most used classes, for ``from primpc_drake.hardware import ...``:
 """
 
-from primpc_drake.hardware.allegro_config import AllegroDriverConfig, CanBusConfig, PdGainsConfig, SafetyConfig
-from primpc_drake.hardware.allegro_driver import AllegroHandDriver
-from primpc_drake.hardware.arm_backend import ArmBackend, FakeArmBackend
-from primpc_drake.hardware.clock import ManualClock
-from primpc_drake.hardware.driver_status import AllegroHandFault, DriverState, DriverStats, DriverStatus, JitterStats
-from primpc_drake.hardware.franka_adapter import FrankaAdapter, FrankaConfig
-from primpc_drake.hardware.mocap_source import MocapConfig, MocapSource, MocapStats
+from primpc_drake.hardware.allegro.config import AllegroDriverConfig, CanBusConfig, PdGainsConfig, SafetyConfig
+from primpc_drake.hardware.allegro.driver import AllegroHandDriver
+from primpc_drake.hardware.allegro.driver_status import (
+    AllegroHandFault,
+    DriverState,
+    DriverStats,
+    DriverStatus,
+    JitterStats,
+)
+from primpc_drake.hardware.franka.adapter import FrankaAdapter, FrankaConfig
+from primpc_drake.hardware.franka.arm_backend import ArmBackend, FakeArmBackend
+from primpc_drake.hardware.mocap.source import MocapConfig, MocapSource, MocapStats
+from primpc_drake.hardware.transport.clock import ManualClock
 
 __all__ = [
     "AllegroDriverConfig",

@@ -1,7 +1,7 @@
 """Drake-free planning core: splines, action spaces, CEM, rollouts, receding-horizon planner.
 
 Modules (import from them directly; this package imports nothing so that
-``primitives`` may depend on ``planning.validation`` without an import cycle):
+``primitives`` may depend on ``core.array_checks`` without an import cycle):
 
 * ``spline``       -- K-knot interpolation (zero / linear / cubic not-a-knot), slerp.
 * ``rotations``    -- vectorised quaternion / rotation-vector helpers (w, x, y, z).

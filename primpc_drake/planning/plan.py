@@ -17,14 +17,14 @@ import dataclasses
 
 import numpy as np
 
-from primpc_drake.planning.action_spaces import ActionSpace
-from primpc_drake.planning.spline import Interpolation, knot_times
-from primpc_drake.planning.validation import (
+from primpc_drake.core.array_checks import (
     as_finite_scalar,
     as_float_array,
     check_increasing,
     frozen_copy,
 )
+from primpc_drake.planning.action_spaces import ActionSpace
+from primpc_drake.planning.spline import Interpolation, knot_times
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -35,6 +35,7 @@ import time
 import mujoco
 import numpy as np
 
+from primpc_drake.core.array_checks import as_finite_scalar, as_float_array
 from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.ensemble import EnsembleEngine, TwinEnsemble, aggregate_costs
 from primpc_drake.planning.optimizers import CemConfig, OptimizerConfig, SamplingState, make_optimizer
@@ -42,7 +43,6 @@ from primpc_drake.planning.plan import Plan, shift_plan
 from primpc_drake.planning.rollout import FULLPHYSICS, RolloutEngine, RolloutResult
 from primpc_drake.planning.spline import Interpolation, knot_times
 from primpc_drake.planning.task import Task
-from primpc_drake.planning.validation import as_finite_scalar, as_float_array
 
 __all__ = ["Plan", "PlannerConfig", "PlannerStats", "SamplingPlanner", "shift_plan"]
 

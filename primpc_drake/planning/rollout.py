@@ -26,8 +26,8 @@ resuming with a zero or finite-difference warmstart differs from the unchunked r
 whole integration state (warmstart included) between calls, steps "as mujoco.rollout
 does", and takes the ids of the simulations to advance. So: an unchunked run is one
 ``mujoco.rollout`` call; a chunked run is a sequence of ``Batch.rollout`` calls on the
-shrinking set of survivors. Both give bit-identical trajectories (tested), at the same
-speed (measured: 0.78 s vs 0.77 s for 350 x 50 steps on 2 threads).
+shrinking set of survivors. Both give bit-identical trajectories (tested) at the same
+speed (``primpc bench planner`` times both).
 
 Divergence. When a step goes unstable MuJoCo warns and auto-resets the data; both
 rollout functions then stop stepping and repeat the last state. With ``time`` in the
@@ -52,7 +52,7 @@ import mujoco.batch
 import mujoco.rollout
 import numpy as np
 
-from primpc_drake.planning.validation import as_float_array
+from primpc_drake.core.array_checks import as_float_array
 
 FULLPHYSICS = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
 INTEGRATION = int(mujoco.mjtState.mjSTATE_INTEGRATION)
@@ -62,11 +62,11 @@ USER_INPUTS = int(mujoco.mjtState.mjSTATE_USER)
 # where violations mostly happen, coarser ones later. A violator is simulated to the end
 # of the chunk holding its first violating step, so what a chunk size costs is the steps
 # a violator takes past that step; each chunk also costs one ``Batch.rollout`` call
-# (~1-2 ms at N = 350). Measured with ``primpc bench planner --chunk-sweep`` (Allegro + 40
-# mm prism twin, N = 350, H = 50 steps, 2 threads, a drop-like constraint half the
-# rollouts violate by mid-horizon, mean violation step 7): docs/twin_performance.md.
+# (~1-2 ms at N = 350). ``primpc bench planner --chunk-sweep`` compares schedules on the
+# Allegro + 40 mm prism twin with a drop-like constraint that half the rollouts violate by
+# mid-horizon (docs/log/2026-12-18-twin-performance.md).
 DEFAULT_CHUNK_SCHEDULE = (2, 2, 2, 2, 2, 5, 5, 10)
-DEFAULT_CHUNK_STEPS = 10  # the former fixed size, still selectable with chunk_steps=10
+DEFAULT_CHUNK_STEPS = 10  # a fixed chunk size to compare the schedule with (``chunk_steps=10``)
 
 # constraint(state_chunk (M, C, nstate), sensordata_chunk (M, C, nsensordata)) -> (M, C) bool
 Constraint = Callable[[np.ndarray, np.ndarray], np.ndarray]

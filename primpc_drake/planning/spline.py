@@ -30,7 +30,7 @@ import functools
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from primpc_drake.planning.validation import as_finite_scalar, as_float_array, check_increasing
+from primpc_drake.core.array_checks import as_finite_scalar, as_float_array, check_increasing
 
 
 class Interpolation(enum.StrEnum):

@@ -6,14 +6,14 @@ carry is "kinematic finger coordination"). The gait is purely kinematic:
 
 * The prism turns at a constant rate about its principal axis. Each fingertip
   (ff, mf, rf, th, nominally on the faces at -60, 0, +60 and 180 deg, see
-  ``models.grasp.CONTACT_FACES_DEG``) has a *stance*, in which its contact point turns
+  ``scenes.grasp.CONTACT_FACES_DEG``) has a *stance*, in which its contact point turns
   with the prism from ``nominal - window`` to ``nominal + window``, then a *swing*, in
   which it lifts ``lift_m`` away from the axis, travels back to ``nominal - window`` and
   re-contacts whatever face is there. Contact targets lie ``press_m`` inside the
   surface, as in the grasp, so a tracking controller presses on the face.
 * The four fingers' cycles are staggered by a quarter, so with ``swing_fraction = 0.25``
   exactly one finger is in swing at any time (finger gaiting: the others hold).
-* Damped least-squares IK (``models.ik``) turns fingertip targets into joint targets,
+* Damped least-squares IK (``scenes.ik``) turns fingertip targets into joint targets,
   warm-started along the path.
 
 ``gait_trajectory`` returns joint targets sampled at ``rate_hz``, ready for PCA;
@@ -28,14 +28,16 @@ import math
 import mujoco
 import numpy as np
 
-from primpc_drake.models.grasp import CONTACT_FACES_DEG, TIP_RADIUS_M
-from primpc_drake.models.hand_scene import FINGERS, HandSceneConfig
-from primpc_drake.models.ik import site_position_ik
+from primpc_drake.core.allegro_hand import FINGERS, TIP_RADIUS_M
+from primpc_drake.core.config_checks import Config, positive, probability
 from primpc_drake.primitives.gait_cycle import GaitCycle
+from primpc_drake.scenes.grasp import CONTACT_FACES_DEG
+from primpc_drake.scenes.hand_scene import HandSceneConfig
+from primpc_drake.scenes.ik import site_position_ik
 
 
 @dataclasses.dataclass(frozen=True)
-class GaitConfig:
+class GaitConfig(Config):
     """One gait. Angles in deg, speed in deg/s, lengths in m, time in s."""
 
     speed_deg_s: float = 30.0
@@ -47,13 +49,9 @@ class GaitConfig:
     rate_hz: float = 100.0
     phase_order: tuple[str, ...] = ("th", "ff", "mf", "rf")  # who swings first, second, ...
 
-    def __post_init__(self) -> None:
-        for name in ("speed_deg_s", "window_deg", "lift_m", "duration_s", "rate_hz"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"GaitConfig.{name} must be finite and > 0, got {value!r}")
-        if not 0.0 < self.swing_fraction < 1.0:
-            raise ValueError(f"GaitConfig.swing_fraction must be in (0, 1), got {self.swing_fraction!r}")
+    def check(self) -> None:
+        positive(self, "speed_deg_s", "window_deg", "lift_m", "duration_s", "rate_hz", "swing_fraction")
+        probability(self, "swing_fraction")
         if sorted(self.phase_order) != sorted(FINGERS):
             raise ValueError(f"GaitConfig.phase_order must be a permutation of {FINGERS}, got {self.phase_order!r}")
 

@@ -4,7 +4,7 @@ The PCA primitive (``primitive.Primitive``) says which joints move together; it 
 say in which order. Finger gaiting is a cycle -- one finger lifts, travels back and
 re-grasps while the others hold, then the next -- and in the coefficient space of the
 gait's own PCA it is a closed curve. A sampler perturbing coefficients knot by knot
-rarely moves all of them coherently along that curve (``scripts/probe_rotation_samples.py``:
+rarely moves all of them coherently along that curve (``docs/log/probes/probe_rotation_samples.py``:
 the turning rollouts it does find are flicks, not regrasps). Indexing the curve by one
 phase makes "go on with the gait" a single latent direction.
 
@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from primpc_drake.planning.validation import as_float_array, frozen_copy
+from primpc_drake.core.array_checks import as_float_array, frozen_copy
 
 # A cycle must close: its last row must lead back to the first about as smoothly as any
 # two neighbouring rows follow each other (rad).

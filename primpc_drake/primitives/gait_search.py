@@ -7,7 +7,7 @@ hand-picked gaits of the plain-knot primitive, replayed open loop, turn it at on
 open loop in the hand scene from the grasp keyframe and measures what the prism did;
 :func:`search_gaits` samples gait parameters, replays each and ranks them by the
 slowest rotation rate over a set of scene variations (a gait that only works at one
-friction is not coordination, it is luck). ``scripts/make_rotation_primitive.py
+friction is not coordination, it is luck). ``tools/make_rotation_primitive.py
 --gaits searched --cycle`` builds the rotation default from the best five and a cycle.
 """
 
@@ -19,11 +19,11 @@ import math
 import mujoco
 import numpy as np
 
-from primpc_drake.core.quaternions import quat_conj, quat_mul, twist_swing_z
-from primpc_drake.models.grasp import hand_scene_with_grasp
-from primpc_drake.models.hand_scene import HandSceneConfig
+from primpc_drake.core.config_checks import Config, integer, positive
+from primpc_drake.core.quaternions import quat_conj, quat_mul, twist_swing_z, unwrapped_heading
 from primpc_drake.primitives.finger_gait import GaitConfig, gait_trajectory
-from primpc_drake.tasks.reorientation import unwrapped_heading
+from primpc_drake.scenes.grasp import hand_scene_with_grasp
+from primpc_drake.scenes.hand_scene import HandSceneConfig
 
 PHASE_ORDERS = (("th", "ff", "mf", "rf"), ("th", "mf", "ff", "rf"), ("th", "rf", "mf", "ff"), ("ff", "th", "mf", "rf"))
 
@@ -110,7 +110,7 @@ def random_gait(rng: np.random.Generator, duration_s: float = 12.0) -> GaitConfi
 
 
 @dataclasses.dataclass(frozen=True)
-class SearchConfig:
+class SearchConfig(Config):
     """Random search: ``num_gaits`` screened for ``screen_s`` at the nominal scene; the
     ``num_validated`` best screened ones replayed for ``validate_s`` in every scene of
     ``variations`` (HandSceneConfig field overrides; the nominal scene is always first)."""
@@ -129,15 +129,10 @@ class SearchConfig:
         (("object_mass_kg", 0.075),),
     )
 
-    def __post_init__(self) -> None:
+    def check(self) -> None:
         for name in ("num_gaits", "num_validated"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or int(value) != value or value < 1:
-                raise ValueError(f"SearchConfig.{name} must be an integer >= 1, got {value!r}")
-        for name in ("screen_s", "validate_s", "max_median_drift_m"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"SearchConfig.{name} must be finite and > 0, got {value!r}")
+            integer(self, name, minimum=1)
+        positive(self, "screen_s", "validate_s", "max_median_drift_m")
         scene_fields = {f.name for f in dataclasses.fields(HandSceneConfig)}
         for variation in self.variations:
             unknown = sorted({key for key, _ in variation} - scene_fields)

@@ -55,7 +55,6 @@ All results are clipped to the Allegro joint limits.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
 import pathlib
@@ -64,6 +63,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from primpc_drake.core.allegro_hand import ACTUATOR_LIMITS_RAD, ACTUATORS, HAND_PREFIX
+from primpc_drake.core.config_checks import Config, integer, one_of, positive, within
 from primpc_drake.primitives.extraction import ExtractionConfig, extract_primitive
 from primpc_drake.primitives.io import save_primitive
 from primpc_drake.primitives.primitive import Primitive
@@ -95,36 +96,9 @@ CYBERGLOVE_SENSORS = (
 NUM_SENSORS = len(CYBERGLOVE_SENSORS)
 MAX_RATE_HZ = 10_000.0
 
-# Allegro (menagerie right hand) actuator names in the scenes (prefix "hand/") and the
-# joint limits in rad, actuator order (checked against the model in tests).
-ALLEGRO_ACTUATORS = tuple(f"hand/{finger}a{j}" for finger in ("ff", "mf", "rf", "th") for j in range(4))
-ALLEGRO_LIMITS_RAD = dict(
-    zip(
-        ALLEGRO_ACTUATORS,
-        (
-            (-0.47, 0.47),
-            (-0.196, 1.61),
-            (-0.174, 1.709),
-            (-0.227, 1.618),
-            (-0.47, 0.47),
-            (-0.196, 1.61),
-            (-0.174, 1.709),
-            (-0.227, 1.618),
-            (-0.47, 0.47),
-            (-0.196, 1.61),
-            (-0.174, 1.709),
-            (-0.227, 1.618),
-            (0.263, 1.396),
-            (-0.105, 1.163),
-            (-0.189, 1.644),
-            (-0.162, 1.719),
-        ),
-    )
-)
-
 
 @dataclasses.dataclass(frozen=True)
-class GloveJoint:
+class GloveJoint(Config):
     """One Allegro joint driven by one glove sensor.
 
     ``channel``: 0-based column of ``glove``; ``sign``: +1 or -1 (flexion positive);
@@ -136,25 +110,19 @@ class GloveJoint:
     sign: float = 1.0
     rom_deg: float = 90.0
 
-    def __post_init__(self) -> None:
-        if self.actuator not in ALLEGRO_LIMITS_RAD:
-            raise ValueError(
-                f"GloveJoint.actuator must be an Allegro actuator {ALLEGRO_ACTUATORS}, got {self.actuator!r}"
-            )
-        if isinstance(self.channel, bool) or int(self.channel) != self.channel or not 0 <= self.channel < NUM_SENSORS:
-            raise ValueError(f"GloveJoint.channel must be an integer in [0, {NUM_SENSORS}), got {self.channel!r}")
-        if self.sign not in (1, -1):
-            raise ValueError(f"GloveJoint.sign must be +1 or -1, got {self.sign!r}")
-        if not (math.isfinite(self.rom_deg) and self.rom_deg > 0):
-            raise ValueError(f"GloveJoint.rom_deg must be finite and > 0, got {self.rom_deg!r}")
+    def check(self) -> None:
+        one_of(self, "actuator", ACTUATORS)
+        integer(self, "channel", 0, NUM_SENSORS - 1)
+        one_of(self, "sign", (1, -1))
+        positive(self, "rom_deg")
 
 
 def _finger(prefix: str, inner: int) -> tuple[GloveJoint, ...]:
     # MCP, PIP, DIP active ranges ~90, 100, 80 deg (typical adult values).
     return (
-        GloveJoint(f"hand/{prefix}a1", inner, rom_deg=90.0),
-        GloveJoint(f"hand/{prefix}a2", inner + 1, rom_deg=100.0),
-        GloveJoint(f"hand/{prefix}a3", inner + 2, rom_deg=80.0),
+        GloveJoint(f"{HAND_PREFIX}{prefix}a1", inner, rom_deg=90.0),
+        GloveJoint(f"{HAND_PREFIX}{prefix}a2", inner + 1, rom_deg=100.0),
+        GloveJoint(f"{HAND_PREFIX}{prefix}a3", inner + 2, rom_deg=80.0),
     )
 
 
@@ -162,11 +130,11 @@ DEFAULT_MAPPING: tuple[GloveJoint, ...] = (
     *_finger("ff", 4),
     *_finger("mf", 7),
     *_finger("rf", 11),
-    GloveJoint("hand/tha2", 1, rom_deg=60.0),  # thumb MCP
-    GloveJoint("hand/tha3", 2, rom_deg=80.0),  # thumb IP
+    GloveJoint(f"{HAND_PREFIX}tha2", 1, rom_deg=60.0),  # thumb MCP
+    GloveJoint(f"{HAND_PREFIX}tha3", 2, rom_deg=80.0),  # thumb IP
 )
 # The joints the glove primitive spans, actuator order; every other one gets a zero row.
-FLEXION_ACTUATORS = tuple(a for a in ALLEGRO_ACTUATORS if a in {j.actuator for j in DEFAULT_MAPPING})
+FLEXION_ACTUATORS = tuple(a for a in ACTUATORS if a in {j.actuator for j in DEFAULT_MAPPING})
 
 # database -> (grasp exercise, its 20 grasp labels in restimulus, glove rate Hz)
 DATABASES = {"db1": (3, tuple(range(1, 21)), 100.0), "db2": (2, tuple(range(18, 38)), 2000.0)}
@@ -177,7 +145,7 @@ _NAME_PATTERNS = (
 
 
 @dataclasses.dataclass(frozen=True)
-class NinaproConfig:
+class NinaproConfig(Config):
     """Which recordings to use and how glove readings become joint angles (rad).
 
     Rates in Hz, durations in s; see the module docstring for every choice.
@@ -199,21 +167,18 @@ class NinaproConfig:
     min_segment_s: float = 0.2  # shorter movement segments are skipped (label glitches)
     mapping: tuple[GloveJoint, ...] = DEFAULT_MAPPING
 
-    def __post_init__(self) -> None:
-        if self.database not in DATABASES:
-            raise ValueError(f"NinaproConfig.database must be one of {sorted(DATABASES)}, got {self.database!r}")
-        if self.exercise is not None and (int(self.exercise) != self.exercise or self.exercise < 1):
-            raise ValueError(f"NinaproConfig.exercise must be None or an integer >= 1, got {self.exercise!r}")
+    def check(self) -> None:
+        one_of(self, "database", tuple(sorted(DATABASES)))
+        if self.exercise is not None:
+            integer(self, "exercise", minimum=1)
         for name in ("movements", "subjects", "left_handed_subjects"):
             value = getattr(self, name)
             if value is None:
                 continue
             if not all(int(v) == v and v >= 1 for v in value) or (name != "left_handed_subjects" and not value):
                 raise ValueError(f"NinaproConfig.{name} must hold integers >= 1, got {value!r}")
-        if self.units not in ("raw", "deg", "rad"):
-            raise ValueError(f"NinaproConfig.units must be 'raw', 'deg' or 'rad', got {self.units!r}")
-        if self.raw_calibration not in ("range", "linear"):
-            raise ValueError(f"NinaproConfig.raw_calibration must be 'range' or 'linear', got {self.raw_calibration!r}")
+        one_of(self, "units", ("raw", "deg", "rad"))
+        one_of(self, "raw_calibration", ("range", "linear"))
         if self.units == "raw" and self.raw_calibration == "linear":
             for name in ("raw_gain_deg", "raw_offset_deg"):
                 value = getattr(self, name)
@@ -234,21 +199,12 @@ class NinaproConfig:
                 f"NinaproConfig.range_percentiles must satisfy 0 <= low < high <= 100, got {self.range_percentiles!r}"
             )
         # Glove rates: CyberGlove II streams at up to ~150 Hz, DB2 resampled it to 2 kHz.
-        if self.source_rate_hz is not None and not (
-            math.isfinite(self.source_rate_hz) and 0 < self.source_rate_hz <= MAX_RATE_HZ
-        ):
-            raise ValueError(
-                f"NinaproConfig.source_rate_hz (--ninapro-rate-hz) must be in (0, {MAX_RATE_HZ:g}] Hz, "
-                f"got {self.source_rate_hz!r}"
-            )
-        for name in ("rate_hz",):
-            if not (math.isfinite(getattr(self, name)) and 0 < getattr(self, name) <= MAX_RATE_HZ):
-                raise ValueError(
-                    f"NinaproConfig.{name} must be in (0, {MAX_RATE_HZ:g}] Hz, got {getattr(self, name)!r}"
-                )
+        for name in ("source_rate_hz", "rate_hz"):
+            if getattr(self, name) is not None:
+                positive(self, name)
+                within(self, name, 0.0, MAX_RATE_HZ, "Hz")
         for name in ("pad_s", "min_segment_s"):
-            if not (math.isfinite(getattr(self, name)) and 0 <= getattr(self, name) <= 60.0):
-                raise ValueError(f"NinaproConfig.{name} must be in [0, 60] s, got {getattr(self, name)!r}")
+            within(self, name, 0.0, 60.0, "s")
         actuators = [j.actuator for j in self.mapping]
         if not actuators or len(set(actuators)) != len(actuators):
             raise ValueError(f"NinaproConfig.mapping must map each actuator once, got {actuators}")
@@ -265,7 +221,7 @@ class NinaproConfig:
     def joint_names(self) -> tuple[str, ...]:
         """The mapped actuators in actuator order (the primitive's joints)."""
         mapped = {j.actuator for j in self.mapping}
-        return tuple(a for a in ALLEGRO_ACTUATORS if a in mapped)
+        return tuple(a for a in ACTUATORS if a in mapped)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -455,7 +411,7 @@ def glove_to_joints(glove: np.ndarray, config: NinaproConfig = NinaproConfig()) 
         # The sign picks which end of the sensor range is flexion.
         fraction = np.where(signs > 0, fraction, 1.0 - fraction)
         angles = fraction * np.deg2rad([j.rom_deg for j in joints])
-    limits = np.array([ALLEGRO_LIMITS_RAD[name] for name in config.joint_names])
+    limits = np.array([ACTUATOR_LIMITS_RAD[name] for name in config.joint_names])
     return np.clip(angles, limits[:, 0], limits[:, 1])
 
 
@@ -546,146 +502,9 @@ def extract_ninapro_primitive(
             "left_handed_excluded": list(config.left_handed_subjects),
             "segments_per_movement": {str(k): v for k, v in data.segments_per_movement.items()},
             "mapping": [dataclasses.asdict(j) for j in config.mapping],
-            "excluded_actuators": [a for a in ALLEGRO_ACTUATORS if a not in data.joint_names],
+            "excluded_actuators": [a for a in ACTUATORS if a not in data.joint_names],
         },
     )
     if out is not None:
         save_primitive(primitive, out)
     return primitive
-
-
-def _ints(text: str) -> tuple[int, ...]:
-    """'1,2,5-7' -> (1, 2, 5, 6, 7); numbers in [0, 10000] (labels, subjects)."""
-    values: list[int] = []
-    try:
-        for part in filter(None, (p.strip() for p in text.split(","))):
-            low, _, high = part.partition("-")
-            first, last = int(low), int(high or low)
-            if not (0 <= first <= last <= 10_000):
-                raise ValueError(part)
-            values.extend(range(first, last + 1))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a list like 1,2,5-7 of numbers 0-10000") from None
-    return tuple(values)
-
-
-def add_ninapro_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--ninapro DIR`` and its ``--ninapro-*`` options (the parser keeps its own
-    ``--out``/``--gamma``/``--components``); read them back with :func:`ninapro_config_from_args`."""
-    group = parser.add_argument_group("NinaPro glove data (human grasp primitive)")
-    group.add_argument(
-        "--ninapro",
-        metavar="DIR",
-        default=None,
-        help="directory of NinaPro .mat files (S{n}_A1_E{k}.mat or S{n}_E{k}_A1.mat)",
-    )
-    group.add_argument(
-        "--ninapro-db",
-        choices=sorted(DATABASES),
-        default="db1",
-        help="which database's numbering (grasp exercise, labels, rate); default db1",
-    )
-    group.add_argument(
-        "--ninapro-exercise", type=int, default=None, help="exercise to read (default: the grasp exercise)"
-    )
-    group.add_argument(
-        "--ninapro-movements",
-        type=_ints,
-        default=None,
-        metavar="LIST",
-        help="restimulus labels, e.g. 1-20 (default: the 20 grasps of exercise C)",
-    )
-    group.add_argument(
-        "--ninapro-subjects", type=_ints, default=None, metavar="LIST", help="subjects to use (default all)"
-    )
-    group.add_argument(
-        "--ninapro-left-handed",
-        type=_ints,
-        default=(),
-        metavar="LIST",
-        help="left-handed subjects to skip (the files do not record handedness)",
-    )
-    group.add_argument(
-        "--ninapro-units",
-        choices=("raw", "deg", "rad"),
-        default="raw",
-        help="glove values: raw sensor readings (DB1/DB2), or calibrated angles",
-    )
-    group.add_argument(
-        "--ninapro-calibration",
-        default="range",
-        metavar="range|FILE.json",
-        help="raw -> angle: 'range' (per-file percentiles onto typical joint ranges) or a JSON "
-        'file {"gain_deg": [22], "offset_deg": [22]}',
-    )
-    group.add_argument(
-        "--ninapro-rate-hz", type=float, default=None, help="glove sampling rate (default: file/database)"
-    )
-    group.add_argument("--ninapro-pad-s", type=float, default=0.0, help="rest kept around each movement, s")
-
-
-def ninapro_config_from_args(args: argparse.Namespace) -> NinaproConfig:
-    """The :class:`NinaproConfig` the ``--ninapro-*`` options describe."""
-    import json
-
-    gain = offset = None
-    calibration = args.ninapro_calibration
-    if calibration != "range":
-        path = pathlib.Path(calibration)
-        try:
-            table = json.loads(path.read_text())
-            gain, offset = tuple(table["gain_deg"]), tuple(table["offset_deg"])
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise ValueError(
-                f"--ninapro-calibration {calibration}: need 'range' or a JSON file with "
-                f"'gain_deg' and 'offset_deg' lists ({exc})"
-            ) from None
-        calibration = "linear"
-    try:
-        return _ninapro_config(args, calibration, gain, offset)
-    except ValueError as exc:  # say which option, not which field
-        text = str(exc)
-        for field, flag in _FLAGS.items():
-            text = text.replace(f"NinaproConfig.{field}", f"{flag} (NinaproConfig.{field})")
-        raise ValueError(text) from None
-
-
-_FLAGS = {
-    "movements": "--ninapro-movements",
-    "subjects": "--ninapro-subjects",
-    "exercise": "--ninapro-exercise",
-    "left_handed_subjects": "--ninapro-left-handed",
-    "source_rate_hz": "--ninapro-rate-hz",
-    "pad_s": "--ninapro-pad-s",
-    "raw_gain_deg": "--ninapro-calibration",
-    "raw_offset_deg": "--ninapro-calibration",
-}
-
-
-def _ninapro_config(args: argparse.Namespace, calibration: str, gain, offset) -> NinaproConfig:
-    return NinaproConfig(
-        database=args.ninapro_db,
-        exercise=args.ninapro_exercise,
-        movements=args.ninapro_movements,
-        subjects=args.ninapro_subjects,
-        left_handed_subjects=tuple(args.ninapro_left_handed),
-        units=args.ninapro_units,
-        raw_calibration=calibration,
-        raw_gain_deg=gain,
-        raw_offset_deg=offset,
-        source_rate_hz=args.ninapro_rate_hz,
-        pad_s=args.ninapro_pad_s,
-    )
-
-
-def extract_from_args(args: argparse.Namespace) -> Primitive:
-    """``primpc primitives extract --ninapro DIR --out FILE [--gamma G] [--components D]``:
-    the human primitive the options describe, written to ``args.out``."""
-    name = getattr(args, "name", None)
-    return extract_ninapro_primitive(
-        args.ninapro,
-        args.out,
-        ninapro_config_from_args(args),
-        ExtractionConfig(getattr(args, "gamma", 0.9), getattr(args, "components", None)),
-        name="grasp-ninapro" if name in (None, "custom") else name,
-    )

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from primpc_drake.planning.validation import as_float_array, frozen_copy
+from primpc_drake.core.array_checks import as_float_array, frozen_copy
 from primpc_drake.primitives.gait_cycle import GaitCycle
 
 # Orthonormality tolerance on Phi^T Phi - I: PCA output written to text files with

@@ -7,7 +7,7 @@ joint targets every 0.5 deg of prism angle (``finger_gait.gait_cycle``), for
 ``planning.action_spaces.gait_phase``. ``rotation_primitive_40mm.npz`` (``gait_phase`` off, the
 paper's plain ``[z, dq]`` knot): five hand-picked gaits, 12 s each around the 40 mm
 grasp, fingertip IK, PCA with d = 4 forced (gamma = 0.9 would keep 7; in closed loop the
-tighter basis couples the fingers into the gait, ``docs/experiments.md``). Both are
+tighter basis couples the fingers into the gait, ``docs/log/2026-12-15-rotation-gait-phase.md``). Both are
 scripted kinematic gaits, not a learned policy, and say so in their metadata.
 Deterministic: rebuilding gives the same arrays (``tests/test_rotation_primitive.py``).
 
@@ -25,12 +25,12 @@ import warnings
 
 import numpy as np
 
-from primpc_drake.models.grasp import hand_scene_with_grasp
-from primpc_drake.models.hand_scene import HandSceneConfig
 from primpc_drake.primitives.extraction import ExtractionConfig, extract_primitive
 from primpc_drake.primitives.finger_gait import GaitConfig, gait_cycle, gait_trajectory
 from primpc_drake.primitives.gait_cycle import GaitCycle
 from primpc_drake.primitives.primitive import Primitive
+from primpc_drake.scenes.grasp import hand_scene_with_grasp
+from primpc_drake.scenes.hand_scene import HandSceneConfig
 
 GAITS = (  # hand-picked: the shipped primitive for gait_phase=false
     GaitConfig(speed_deg_s=30.0, window_deg=15.0, swing_fraction=0.20, press_m=0.005),
@@ -41,7 +41,7 @@ GAITS = (  # hand-picked: the shipped primitive for gait_phase=false
         speed_deg_s=30.0, window_deg=15.0, swing_fraction=0.25, press_m=0.005, phase_order=("th", "mf", "ff", "rf")
     ),
 )
-# The five best of ``python scripts/search_rotation_gaits.py`` (seed 0, 380 gaits; slowest
+# The five best of ``python tools/search_rotation_gaits.py`` (seed 0, 380 gaits; slowest
 # open-loop rate over nominal, friction x0.7 / x1.3 and mass x1.5: 32.2 / 32.1 / 31.7 /
 # 31.5 / 30.3 deg/s).
 SEARCHED_GAITS = (
@@ -128,7 +128,7 @@ def build_rotation_primitive(
             "source": (
                 "scripted kinematic finger gait (primpc_drake.primitives.finger_gait)"
                 + (
-                    ", gaits chosen by open-loop replay in simulation (scripts/search_rotation_gaits.py)"
+                    ", gaits chosen by open-loop replay in simulation (tools/search_rotation_gaits.py)"
                     if searched
                     else ""
                 )
@@ -142,7 +142,7 @@ def build_rotation_primitive(
             "object_af_m": scene.object_af_m,
             "object_offset_m": list(scene.object_offset_m),
             "ik_worst_error_m": round(worst, 5),
-            "script": "scripts/make_rotation_primitive.py",
+            "script": "tools/make_rotation_primitive.py",
         },
     )
     if cycle:
@@ -170,7 +170,7 @@ def cycle_for_prism(
     its centre at ``object_offset_m`` in the palm mount frame, as the shipped one is for
     the 40 mm prism at ``PRIMITIVE_OFFSET_M``: fingertip IK on that prism's grasp, second
     period. Also the worst fingertip IK error (m): how far the hand falls short of the
-    gait there (``docs/robustness.md``: the ring finger's reach limits the placement)."""
+    gait there (``docs/log/2026-12-22-placement-and-hold-point.md``: the ring finger's reach limits the placement)."""
     if not 0.02 <= object_af_m <= 0.06:
         raise ValueError(f"cycle_for_prism: object_af_m must be in [0.02, 0.06] m, got {object_af_m!r}")
     warnings.filterwarnings("ignore", message="Attach conflict")

@@ -19,7 +19,7 @@ system, so the controller subdiagram sees the same ports as with ``MujocoPlant``
 Clocks: the driver stamps ``utime`` with the host's monotonic clock (us), the pose source
 too; :class:`HostClockMap` holds ``offset = host clock - Drake time`` (one for all three
 systems; ``sync`` it right after ``Simulator.Initialize``, as
-``diagrams.hardware_lcm.LcmHardwareDiagram.initialize`` does). Run at real-time rate 1.
+``diagrams.hardware.HardwareDiagram.initialize`` does). Run at real-time rate 1.
 """
 
 from __future__ import annotations

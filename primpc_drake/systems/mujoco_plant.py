@@ -65,8 +65,8 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from primpc_drake.core import config_checks as checks
 from primpc_drake.core.mujoco_model import actuator_limits
 from primpc_drake.core.quaternions import quat_from_rotvec, quat_mul
-from primpc_drake.models.cartesian_impedance import CartesianImpedance
 from primpc_drake.planning.rollout import FULLPHYSICS, state_slices
+from primpc_drake.scenes.cartesian_impedance import CartesianImpedance
 from primpc_drake.systems.sampled_signal import SampleRing, ring_capacity
 
 _PHYSICS = FULLPHYSICS | int(mujoco.mjtState.mjSTATE_WARMSTART)
@@ -151,7 +151,7 @@ def normalise_quaternions(command: np.ndarray, starts: tuple[int, ...], previous
 class PlantSensorsConfig(checks.Config):
     """Encoder and motion-capture models. Periods/latencies in s, noise std in rad / m.
     The defaults are perfect sensing; :data:`REALISTIC_SENSING` is an OptiTrack + Allegro
-    v4 setup (docs/robustness.md), what every evaluation campaign runs."""
+    v4 setup (docs/results.md), what every evaluation campaign runs."""
 
     encoder_period_s: float = 0.003
     mocap_period_s: float = 0.01
@@ -195,7 +195,7 @@ SENSOR_BOUNDS = {
 
 # Sensors as the simulation knows them: no latency, noise or lost frames (the default).
 PERFECT_SENSING = PlantSensorsConfig()
-# An OptiTrack + Allegro v4 setup (docs/robustness.md): encoders at the hand's 333 Hz
+# An OptiTrack + Allegro v4 setup (docs/results.md): encoders at the hand's 333 Hz
 # status rate, 2 ms late, 0.002 rad noise, 0.2 % of frames lost; motion capture at
 # 120 Hz, 8 ms late, 0.3 mm / 0.005 rad noise, 5 % of frames lost (fingers hiding
 # markers). The campaigns' ``base.plant.sensors`` spell it out.
@@ -279,7 +279,7 @@ class MujocoPlant(LeafSystem):
       control_spec: the layout of the ``joint_command`` input (:func:`command_layout`):
         ``mjSTATE_CTRL`` (default, the hand scenes), or with the mocap pose of the
         model's mocap bodies (the arm-hand action space's ``control_spec``).
-      arm: a joint-level arm (``models.cartesian_impedance``; needs mocap position and
+      arm: a joint-level arm (``scenes.cartesian_impedance``; needs mocap position and
         quaternion in ``control_spec`` and one mocap body): the commanded mocap pose is
         then the *desired end-effector pose* of the Franka's Cartesian impedance law,
         which sets the arm actuators' ctrl (joint torques) before every MuJoCo step

@@ -19,7 +19,7 @@ from drake import lcmt_viewer_draw
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from primpc_drake.hardware.mocap_lcm_driver import decode_pose_message
+from primpc_drake.hardware.mocap.lcm_driver import decode_pose_message
 from primpc_drake.systems.allegro_lcm import HostClockMap
 
 

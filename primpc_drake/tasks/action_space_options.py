@@ -5,33 +5,33 @@ dataclass, :class:`HandSpaceOptions`, that each task's options extend (keys stay
 ``action_space``: ``primitive`` (primitive + residual, the paper's "Ours"),
 ``no_residual`` (primitive only) or ``joint`` ("No primitive"); ``primitive_file``;
 residual (or joint) std floors in rad; primitive floors as multiples of each
-coefficient's range in the extraction data (paper: 1.0 / 0.1 rad and 1.0 / 0.3);
+coefficient's range in the extraction data (the paper's 1.0 / 0.1 rad and 1.0 / 0.3);
 ``absorb_clamp`` (``PrimitiveResidualSpace.project``): whether the residual absorbs the
 command clamp, so that the CEM mean never rests past a joint limit.
 
-``absorb_clamp`` is on for rotation (off, fingers froze past their limits and the prism
-rocked until it dropped) and off for grasping and arm-hand (on, a closure pushed past the
-flexion limits no longer latches, and the fingers often never reach the prism); the
-runs behind both are in ``docs/experiments.md``.
+``absorb_clamp`` is on for rotation, where fingers left resting past their limits freeze
+and the prism rocks until it drops, and off for grasping and arm-hand, where a closure
+pushed past the flexion limits is what latches the grasp.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 import pathlib
 from collections.abc import Callable, Mapping
 
 import numpy as np
 
+from primpc_drake.core.config_checks import increasing, one_of, positive
 from primpc_drake.planning.action_spaces import ActionSpace, GaitPhaseSpace, JointSpace, PrimitiveResidualSpace
 from primpc_drake.primitives.primitive import Primitive
+from primpc_drake.tasks.task_entry import TaskOptions
 
 ACTION_SPACES = ("primitive", "no_residual", "joint")
 
 
 @dataclasses.dataclass(frozen=True)
-class HandSpaceOptions:
+class HandSpaceOptions(TaskOptions):
     """What decides a hand task's action space; a task's options class extends it and
     may change a default (e.g. ``absorb_clamp``)."""
 
@@ -43,26 +43,12 @@ class HandSpaceOptions:
     coef_refine_scale: float = 0.3
     absorb_clamp: bool = False
 
-    def __post_init__(self) -> None:
-        check_space_options(type(self).__name__, self)
-
-
-def check_space_options(owner: str, options: object) -> None:
-    """Validate those fields on ``options``; ValueError naming ``owner.field``."""
-    if options.action_space not in ACTION_SPACES:
-        raise ValueError(f"{owner}.action_space must be one of {ACTION_SPACES}, got {options.action_space!r}")
-    if not isinstance(options.primitive_file, str):
-        raise ValueError(f"{owner}.primitive_file must be a path string, got {options.primitive_file!r}")
-    for name in ("residual_explore_rad", "residual_refine_rad", "coef_explore_scale", "coef_refine_scale"):
-        value = getattr(options, name)
-        if isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value) and value > 0):
-            raise ValueError(f"{owner}.{name} must be a finite number > 0, got {value!r}")
-    if not options.residual_explore_rad > options.residual_refine_rad:
-        raise ValueError(f"{owner}.residual_explore_rad must exceed residual_refine_rad")
-    if not isinstance(options.absorb_clamp, bool):
-        raise ValueError(f"{owner}.absorb_clamp must be true or false, got {options.absorb_clamp!r}")
-    if not options.coef_explore_scale > options.coef_refine_scale:
-        raise ValueError(f"{owner}.coef_explore_scale must exceed coef_refine_scale")
+    def check(self) -> None:
+        super().check()
+        one_of(self, "action_space", ACTION_SPACES)
+        positive(self, "residual_explore_rad", "residual_refine_rad", "coef_explore_scale", "coef_refine_scale")
+        increasing(self, "residual_refine_rad", "residual_explore_rad")
+        increasing(self, "coef_refine_scale", "coef_explore_scale")
 
 
 def check_primitive_file(options: object, default: str | pathlib.Path = "", needs_cycle: bool = False) -> None:
@@ -80,7 +66,7 @@ def check_primitive_file(options: object, default: str | pathlib.Path = "", need
     if needs_cycle and options.action_space != "joint" and primitive.cycle is None:
         raise ValueError(
             f"primitive file {path} holds no gait cycle; "
-            "set gait_phase=false or make one with scripts/make_rotation_primitive.py --cycle"
+            "set gait_phase=false or make one with tools/make_rotation_primitive.py --cycle"
         )
 
 

@@ -6,9 +6,10 @@ Running cost per simulated step:
       + w_ee_pos ||p_rel - p_rel_des||^2 + w_ee_rot ||e_EE||^2 + w_tips sum_f gap_f^2
       + w_drop [carried prism on the table]
 
-``ArmHandConfig()`` is the paper's two terms (the terms marked "ours" at 0, the switches
-off); ``ArmHandOptions()``, what ``primpc sim arm-hand`` runs, turns on the ones that
-held the prism at the target in 10 of 10 untuned trials (docs/arm_hand.md).
+The paper's cost is the world and wrist terms alone (:func:`paper_options`: the terms
+marked "ours" at 0, the twin's palm at its plain weld); :class:`ArmHandOptions`, what
+``primpc sim arm-hand`` runs, adds the ones that keep the prism held on its way to the
+target (``campaigns/arm_hand.yaml`` states them in full).
 
 * World term: p the object position, p_tgt = p_0 + (target_dx_m, target_dy_m,
   target_dz_m) (default: 20 cm sideways, 10 cm up); e_W the rotation error to the start
@@ -18,30 +19,27 @@ held the prism at the target in 10 of 10 untuned trials (docs/arm_hand.md).
   Far from the object it pulls the hand to it (reach); at the object it asks for that
   grasp; once held it is satisfied and the world term moves the hand (transport).
   Nothing in the cost or the action space sequences these stages.
-* Fingertip term (ours, ``w_tips``): gap_f the
-  distance from fingertip f to the prism's surface (a cylinder of radius AF/2 and its
-  length; 0 on or inside it). With the paper's terms alone closing the fingers changes
-  no cost until the prism moves with the palm, and on the joint-level plant the hand
-  hovered above the prism without touching it; with ``w_tips 30`` it closes, lifts and
-  holds it (docs/arm_hand.md). ``tips_gate_m`` > 0 scales it by
-  exp(-||p_rel - p_rel_des||^2 / gate^2), so that it counts only as the palm nears its
-  grasp pose: ungated, curling the fingers in the air above or beside the prism pays
-  (a hand that made a fist 5.5 cm beside it, docs/arm_hand.md).
-  ``tips_to_contacts`` measures each tip's distance to its contact of the designed grasp
-  (``arm_hand_task_scene.designed_contacts_in_object``: side flats, mid-height, thumb
-  opposite; the nearest copy under the prism's symmetries) instead: a tip resting on
-  the prism's top touches the surface but holds nothing.
-* Height term (ours, ``w_world_height``): an extra weight on the vertical part
-  of the world position error. Lifting in a grasp that is not the designed one tilts the
-  prism, and at the paper's weights the tilt terms outweigh the lift (as in the grasp
-  task, which lifts only at w_height 100), so the planner keeps it on the table.
-* Twin and constraint options (ours, docs/arm_hand.md):
-  ``twin_follows_law`` shapes each rollout's palm targets as the plant's impedance law
-  shapes its desired pose (``Task.rollout_controls``), ``tip_limit_deg`` rejects rollouts
-  that tip the standing prism past it, ``drop_constraint`` rejects rollouts that put a
-  carried prism back on the table (the hand tasks' drop constraint, armed once it is lifted),
-  ``w_drop`` charges each such rollout step instead (the same rule as a cost, so that a
-  slip the twin predicts for every candidate still leaves them ranked).
+* Fingertip term (ours, ``w_tips``): gap_f the distance from fingertip f to the prism's
+  surface (a cylinder of radius AF/2 and its length; 0 on or inside it). With the
+  paper's terms alone closing the fingers changes no cost until the prism moves with the
+  palm, so the hand hovers above the prism without touching it. ``tips_gate_m`` > 0
+  scales it by exp(-||p_rel - p_rel_des||^2 / gate^2), so that it counts only as the
+  palm nears its grasp pose: ungated, curling the fingers in the air above or beside the
+  prism pays. ``tips_to_contacts`` measures each tip's distance to its contact of the
+  designed grasp (``arm_hand_task_scene.designed_contacts_in_object``: side flats,
+  mid-height, thumb opposite; the nearest copy under the prism's symmetries) instead: a
+  tip resting on the prism's top touches the surface but holds nothing.
+* Height term (ours, ``w_world_height``): an extra weight on the vertical part of the
+  world position error. Lifting in a grasp that is not the designed one tilts the prism,
+  and at the paper's weights the tilt terms outweigh the lift (as in the grasp task), so
+  the planner keeps it on the table.
+* Twin and constraint options (ours): ``twin_follows_law`` shapes each rollout's palm
+  targets as the plant's impedance law shapes its desired pose (``Task.rollout_controls``),
+  ``tip_limit_deg`` rejects rollouts that tip the standing prism past it,
+  ``drop_constraint`` rejects rollouts that put a carried prism back on the table (the
+  hand tasks' drop constraint, armed once it is lifted), ``w_drop`` charges each such
+  rollout step instead (the same rule as a cost, so that a slip the twin predicts for
+  every candidate still leaves them ranked).
 * Orientation errors are rotation angles (rad); with ``symmetric_orientation`` each is
   the smallest over the prism's 12 symmetries, since a hexagonal prism turned by 60 deg
   *is* the same pose.
@@ -52,8 +50,8 @@ touching the floor (it fell off the table) rejects the rollout. Action space:
 ``ArmHandSpace`` -- the hand latent (grasp primitive + residual, as in the grasp task)
 plus a desired palm position (m) and orientation (rotation vector about the home palm
 orientation, rad), whose sampling noise ``ee_knot_correlation`` may carry from knot to
-knot (smooth palm paths); the twin moves the palm through the mocap
-weld, the 7 Panda ctrl entries are held at home by ``ActuatorSubsetSpace``. The paper uses N = 500 here
+knot (smooth palm paths); the twin moves the palm through the mocap weld, the 7 Panda
+ctrl entries are held at home by ``ActuatorSubsetSpace``. The paper uses N = 500 here
 (``NUM_SAMPLES``).
 
 Metrics (paper Sec. III-E), over the samples before the object reaches the floor:
@@ -73,19 +71,20 @@ from collections.abc import Mapping
 import mujoco
 import numpy as np
 
+from primpc_drake.core.allegro_hand import FINGERS, HAND_PREFIX
+from primpc_drake.core.config_checks import increasing, non_negative, positive, probability
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import any_contact, read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, rotate
-from primpc_drake.models.arm_hand_task_scene import designed_contacts_in_object, designed_grasp_in_palm
-from primpc_drake.models.cartesian_impedance import CartesianImpedanceConfig, follow_targets
-from primpc_drake.models.grasp_scene import OPEN_POSTURE
-from primpc_drake.models.hand_scene import FINGERS, HAND_PREFIX
-from primpc_drake.models.scene_checks import PANDA_REACH_M
 from primpc_drake.planning.action_spaces import ActuatorSubsetSpace, ArmHandSpace
 from primpc_drake.planning.rollout import state_slices
 from primpc_drake.planning.task import Task
-from primpc_drake.tasks.action_space_options import HandSpaceOptions
-from primpc_drake.tasks.grasp import GraspOptions, grasp_hand_space
+from primpc_drake.scenes.arm_hand_task_scene import designed_contacts_in_object, designed_grasp_in_palm
+from primpc_drake.scenes.cartesian_impedance import CartesianImpedanceConfig, follow_targets
+from primpc_drake.scenes.grasp_scene import OPEN_POSTURE
+from primpc_drake.scenes.scene_checks import PANDA_REACH_M
+from primpc_drake.tasks.action_space_options import HandSpaceOptions, check_primitive_file
+from primpc_drake.tasks.grasp import DEFAULT_GRASP_PRIMITIVE, grasp_hand_space
 from primpc_drake.tasks.prism_geometry import object_vertices_body, prism_clearance, table_top_z
 from primpc_drake.tasks.scenes import arm_hand_scene
 from primpc_drake.tasks.task_entry import TaskEntry, options_into
@@ -121,67 +120,124 @@ def orientation_error(q_des: np.ndarray, q: np.ndarray, symmetries: np.ndarray |
 
 
 @dataclasses.dataclass(frozen=True)
-class ArmHandConfig:
-    """Per-step weights (1/m^2, 1/rad^2), the target offset (m) and switches."""
+class ArmHandOptions(HandSpaceOptions):
+    """Everything ``primpc sim arm-hand`` can be told (``task_options``); units in the names.
+    The task reads it as its ``config``.
+
+    Weights per step (1/m^2, 1/rad^2), the target offset (m), switches, the metrics'
+    thresholds and the action space: hand floors 0.3 / 0.03 rad (the grasp task's),
+    end-effector floors of our choice (the paper lists none), position 5 cm / 2 cm and
+    rotation 0.3 / 0.03 rad, and the palm position boxed to ``workspace_*`` (m, world) --
+    z from ``workspace_above_table_m`` above the table top, so the palm cannot be sampled
+    into the table.
+    """
 
     w_world_pos: float = 10.0
-    w_world_height: float = 0.0
+    # Extra weight on the height part of the world error (0: the paper's single term):
+    # lifting a prism in an imperfect grasp tilts it, and at the paper's weights the tilt
+    # costs more than the lift gains, as in the grasp task.
+    w_world_height: float = 90.0
     w_world_rot: float = 0.5
     w_ee_pos: float = 10.0
     w_ee_rot: float = 0.5
-    w_tips: float = 0.0
+    w_tips: float = 30.0
     tips_gate_m: float = 0.0
-    tips_to_contacts: bool = False
+    # The fingertip term pulls each tip to its contact of the designed grasp (side faces,
+    # mid-height, thumb opposite) instead of onto any part of the surface: fingers resting
+    # on the prism's top cost what a grasp costs, and cannot lift it.
+    tips_to_contacts: bool = True
     target_dx_m: float = 0.0
     target_dy_m: float = -0.20
     target_dz_m: float = 0.10
     symmetric_orientation: bool = True
     floor_constraint: bool = True
-    twin_follows_law: bool = False
+    # The twin's palm follows its targets as the plant's arm law shapes them (its speed and
+    # acceleration limits) rather than at once: the planner then predicts the arm's lag.
+    twin_follows_law: bool = True
+    # A rollout may not tip the standing prism past this (deg; 0: off): knocking it over
+    # on the way in leaves nothing to grasp.
     tip_limit_deg: float = 0.0
+    # Once the measured prism is carried, a rollout that puts it back on the table is a
+    # drop: otherwise the planner may set the prism down to grasp it again, tilted in the hand.
     drop_constraint: bool = False
-    w_drop: float = 0.0  # per rollout step in which the carried prism touches the table
-    drop_armed_above_m: float = 0.02  # the measured prism's lowest point this high arms it
+    # The same rule as a cost per rollout step (0: off): when the twin predicts that every
+    # candidate lets the carried prism slip onto the table, the hard constraint leaves the
+    # planner nothing to rank.
+    w_drop: float = 10.0
+    drop_armed_above_m: float = 0.02  # the measured prism's lowest point this high arms the drop rule
+    success_radius_m: float = 0.03  # metrics: paper's 3 cm
+    lift_m: float = 0.02  # metrics: clearance that counts as grasped and lifted
+    residual_explore_rad: float = 0.3
+    residual_refine_rad: float = 0.03
+    # HandSpaceOptions: action_space, primitive_file, coefficient floors; absorb_clamp off as the grasp's.
+    ee_pos_explore_m: float = 0.05
+    ee_pos_refine_m: float = 0.02
+    ee_rot_explore_rad: float = 0.3
+    ee_rot_refine_rad: float = 0.03
+    # How much the palm pose's sampling noise carries from knot to knot ([0, 1); 0: the
+    # paper's independent knots). Correlated noise gives smooth candidates, so the elites'
+    # mean stops jumping between knots where the cost barely separates palm positions.
+    ee_knot_correlation: float = 0.8
+    workspace_x_min_m: float = 0.25
+    workspace_x_max_m: float = 0.85
+    workspace_y_min_m: float = -0.40
+    workspace_y_max_m: float = 0.40
+    workspace_above_table_m: float = 0.05
+    workspace_top_m: float = 0.80
+    # The twin's palm weld time constant (s; 0: the scene's 0.02): how much lag the
+    # planner predicts for the arm, which the plant's impedance-controlled Panda has.
+    twin_weld_timeconst_s: float = 0.0
 
-    def __post_init__(self) -> None:
-        for name in (
-            "w_world_pos",
-            "w_world_height",
-            "w_world_rot",
-            "w_ee_pos",
-            "w_ee_rot",
-            "w_tips",
-            "tips_gate_m",
-            "tip_limit_deg",
-            "w_drop",
-        ):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, int | float)
-                or not (math.isfinite(value) and value >= 0)
-            ):
-                raise ValueError(f"ArmHandConfig.{name} must be a finite number >= 0, got {value!r}")
-        for name in ("target_dx_m", "target_dy_m", "target_dz_m"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-                raise ValueError(f"ArmHandConfig.{name} must be a finite number, got {value!r}")
-        for name in (
-            "symmetric_orientation",
-            "floor_constraint",
-            "twin_follows_law",
-            "drop_constraint",
-            "tips_to_contacts",
-        ):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"ArmHandConfig.{name} must be true or false, got {getattr(self, name)!r}")
-        armed = self.drop_armed_above_m
-        if isinstance(armed, bool) or not isinstance(armed, int | float) or not (math.isfinite(armed) and armed > 0):
-            raise ValueError(f"ArmHandConfig.drop_armed_above_m must be a finite number > 0, got {armed!r}")
+    def check(self) -> None:
+        super().check()
+        non_negative(
+            self,
+            *("w_world_pos", "w_world_height", "w_world_rot", "w_ee_pos", "w_ee_rot", "w_tips", "w_drop"),
+            *("tips_gate_m", "tip_limit_deg", "twin_weld_timeconst_s"),
+        )
+        positive(
+            self,
+            *("drop_armed_above_m", "success_radius_m", "lift_m", "workspace_above_table_m", "workspace_top_m"),
+            *("ee_pos_explore_m", "ee_pos_refine_m", "ee_rot_explore_rad", "ee_rot_refine_rad"),
+        )
+        probability(self, "ee_knot_correlation")
+        increasing(self, "workspace_x_min_m", "workspace_x_max_m")
+        increasing(self, "workspace_y_min_m", "workspace_y_max_m")
+        # Metric thresholds that mean something: a radius around the target that holds the
+        # start counts every run as a success; a lift beyond the Panda's reach never happens.
+        distance = float(np.linalg.norm(self.target_offset_m))
+        if self.success_radius_m >= distance:
+            raise ValueError(
+                f"ArmHandOptions.success_radius_m must be below the target's distance from the prism's start "
+                f"({distance:.3f} m), got {self.success_radius_m!r}"
+            )
+        if self.lift_m > PANDA_REACH_M:
+            raise ValueError(
+                f"ArmHandOptions.lift_m must be <= {PANDA_REACH_M} m (the Panda's reach), got {self.lift_m!r}"
+            )
 
     @property
     def target_offset_m(self) -> np.ndarray:
         return np.array([self.target_dx_m, self.target_dy_m, self.target_dz_m])
+
+    def check_files(self) -> None:
+        """The primitive file these options would load (``registry.check_task_options``)."""
+        check_primitive_file(self, DEFAULT_GRASP_PRIMITIVE)
+
+
+# The paper's cost: the world and wrist terms alone, the twin's palm at its plain weld.
+PAPER_TERMS = {
+    "w_world_height": 0.0,
+    "w_tips": 0.0,
+    "w_drop": 0.0,
+    "tips_to_contacts": False,
+    "twin_follows_law": False,
+}
+
+
+def paper_options(**changes: object) -> ArmHandOptions:
+    """:class:`ArmHandOptions` with the paper's cost (:data:`PAPER_TERMS`), then ``changes``."""
+    return ArmHandOptions(**{**PAPER_TERMS, **changes})
 
 
 class ArmHandTask(Task):
@@ -195,7 +251,7 @@ class ArmHandTask(Task):
     def __init__(
         self,
         model: mujoco.MjModel,
-        config: ArmHandConfig,
+        config: ArmHandOptions,
         start_qpos: np.ndarray,
         grasp_in_palm: tuple[np.ndarray, np.ndarray],
         contacts_in_object: np.ndarray | None = None,
@@ -384,169 +440,6 @@ class ArmHandTask(Task):
         return self.stage_costs(sensordata).sum(axis=-1)
 
 
-@dataclasses.dataclass(frozen=True)
-class ArmHandOptions(HandSpaceOptions):
-    """Everything ``primpc sim arm-hand`` can be told (``task_options``); units in the names.
-
-    The defaults are what held the prism at the target in 10 of 10 untuned trials
-    (``campaigns/arm_hand.yaml``, docs/arm_hand.md): the paper's two world / wrist terms
-    plus a height weight, a fingertip term to the designed contacts and the drop cost,
-    the twin's palm shaped by the arm's law, hand floors 0.3 / 0.03 rad (the grasp task's)
-    and palm noise correlated over the knots. ``ArmHandConfig()`` alone is the paper's
-    cost. End-effector floors are our choice (the paper lists none): position 5 cm / 2 cm,
-    rotation 0.3 / 0.03 rad. The palm position is boxed to ``workspace_*`` (m, world) --
-    z from ``workspace_above_table_m`` above the table top, so the palm cannot be sampled
-    into the table.
-    """
-
-    w_world_pos: float = ArmHandConfig.w_world_pos
-    # Extra weight on the height part of the world error (1/m^2; 0: the paper's single
-    # term): lifting a prism in an imperfect grasp tilts it, and at the paper's weights the
-    # tilt costs more than the lift gains, as in the grasp task (docs/arm_hand.md).
-    w_world_height: float = 90.0
-    w_world_rot: float = ArmHandConfig.w_world_rot
-    w_ee_pos: float = ArmHandConfig.w_ee_pos
-    w_ee_rot: float = ArmHandConfig.w_ee_rot
-    w_tips: float = 30.0
-    tips_gate_m: float = ArmHandConfig.tips_gate_m
-    # The fingertip term pulls each tip to its contact of the designed grasp (side faces,
-    # mid-height, thumb opposite) instead of onto any part of the surface: fingers resting
-    # on the prism's top cost what a grasp costs, and cannot lift it (docs/arm_hand.md).
-    tips_to_contacts: bool = True
-    target_dx_m: float = ArmHandConfig.target_dx_m
-    target_dy_m: float = ArmHandConfig.target_dy_m
-    target_dz_m: float = ArmHandConfig.target_dz_m
-    symmetric_orientation: bool = True
-    floor_constraint: bool = True
-    # The twin's palm follows its targets as the plant's arm law shapes them (its speed and
-    # acceleration limits) rather than at once (docs/arm_hand.md: 2-4x less palm error).
-    twin_follows_law: bool = True
-    # A rollout may not tip the standing prism past this (deg; 0: off): knocking it over
-    # on the way in ended two of three runs (docs/arm_hand.md).
-    tip_limit_deg: float = ArmHandConfig.tip_limit_deg
-    # Once the measured prism is carried, a rollout that puts it back on the table is a
-    # drop: without it the planner set the prism down to grasp it again, tilted in the
-    # hand, in 3 of 9 campaign trials (docs/arm_hand.md).
-    drop_constraint: bool = ArmHandConfig.drop_constraint
-    # The same rule as a cost per rollout step (0: off): when the twin predicts that every
-    # candidate lets the carried prism slip onto the table, the hard constraint leaves the
-    # planner nothing to rank, and the widened search lunged the palm (docs/arm_hand.md).
-    w_drop: float = 10.0
-    drop_armed_above_m: float = ArmHandConfig.drop_armed_above_m
-    success_radius_m: float = 0.03  # metrics: paper's 3 cm
-    lift_m: float = 0.02  # metrics: clearance that counts as grasped and lifted
-    # The grasp task's residual floors (the paper's 1.0 / 0.1 knock the standing prism over).
-    residual_explore_rad: float = 0.3
-    residual_refine_rad: float = 0.03
-    # HandSpaceOptions: action_space, primitive_file, coefficient floors; absorb_clamp off as the grasp's.
-    ee_pos_explore_m: float = 0.05
-    ee_pos_refine_m: float = 0.02
-    ee_rot_explore_rad: float = 0.3
-    ee_rot_refine_rad: float = 0.03
-    # How much the palm pose's sampling noise carries from knot to knot ([0, 1); 0: the
-    # paper's independent knots). Correlated noise gives smooth candidates, so the elites'
-    # mean stops jumping between knots where the cost barely separates palm positions.
-    ee_knot_correlation: float = 0.8
-    workspace_x_min_m: float = 0.25
-    workspace_x_max_m: float = 0.85
-    workspace_y_min_m: float = -0.40
-    workspace_y_max_m: float = 0.40
-    workspace_above_table_m: float = 0.05
-    workspace_top_m: float = 0.80
-    # The twin's palm weld time constant (s; 0: the scene's 0.02): how much lag the
-    # planner predicts for the arm. The plant's impedance-controlled Panda lags its
-    # command; a 0.04 s weld halves the twin's palm error (docs/arm_hand.md).
-    twin_weld_timeconst_s: float = 0.0
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        self.task_config()  # validates the cost fields, naming ArmHandConfig's
-        for name in (
-            "success_radius_m",
-            "lift_m",
-            "ee_pos_explore_m",
-            "ee_pos_refine_m",
-            "ee_rot_explore_rad",
-            "ee_rot_refine_rad",
-            "workspace_above_table_m",
-            "workspace_top_m",
-        ):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, int | float)
-                or not (math.isfinite(value) and value > 0)
-            ):
-                raise ValueError(f"ArmHandOptions.{name} must be a finite number > 0, got {value!r}")
-        # Metric thresholds that mean something: a radius around the target that holds the
-        # start counts every run as a success; a lift beyond the Panda's reach never happens.
-        distance = float(np.linalg.norm(self.task_config().target_offset_m))
-        if self.success_radius_m >= distance:
-            raise ValueError(
-                f"ArmHandOptions.success_radius_m must be below the target's distance from the prism's start "
-                f"({distance:.3f} m), got {self.success_radius_m!r}"
-            )
-        if self.lift_m > PANDA_REACH_M:
-            raise ValueError(
-                f"ArmHandOptions.lift_m must be <= {PANDA_REACH_M} m (the Panda's reach), got {self.lift_m!r}"
-            )
-        rho = self.ee_knot_correlation
-        if isinstance(rho, bool) or not isinstance(rho, int | float) or not 0.0 <= rho < 1.0:
-            raise ValueError(f"ArmHandOptions.ee_knot_correlation must be a number in [0, 1), got {rho!r}")
-        weld = self.twin_weld_timeconst_s
-        if isinstance(weld, bool) or not isinstance(weld, int | float) or not (math.isfinite(weld) and weld >= 0):
-            raise ValueError(f"ArmHandOptions.twin_weld_timeconst_s must be a finite number >= 0, got {weld!r}")
-        for axis in ("x", "y"):
-            low, high = getattr(self, f"workspace_{axis}_min_m"), getattr(self, f"workspace_{axis}_max_m")
-            if (
-                not all(
-                    isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in (low, high)
-                )
-                or not low < high
-            ):
-                raise ValueError(
-                    f"ArmHandOptions.workspace_{axis}_min_m must be < workspace_{axis}_max_m "
-                    f"(finite numbers), got {low!r}, {high!r}"
-                )
-
-    def task_config(self) -> ArmHandConfig:
-        return ArmHandConfig(
-            w_world_pos=self.w_world_pos,
-            w_world_height=self.w_world_height,
-            w_world_rot=self.w_world_rot,
-            w_ee_pos=self.w_ee_pos,
-            w_ee_rot=self.w_ee_rot,
-            w_tips=self.w_tips,
-            tips_gate_m=self.tips_gate_m,
-            tips_to_contacts=self.tips_to_contacts,
-            target_dx_m=self.target_dx_m,
-            target_dy_m=self.target_dy_m,
-            target_dz_m=self.target_dz_m,
-            symmetric_orientation=self.symmetric_orientation,
-            floor_constraint=self.floor_constraint,
-            twin_follows_law=self.twin_follows_law,
-            tip_limit_deg=self.tip_limit_deg,
-            drop_constraint=self.drop_constraint,
-            w_drop=self.w_drop,
-            drop_armed_above_m=self.drop_armed_above_m,
-        )
-
-    def check_files(self) -> None:
-        """The primitive file these options would load (``registry.check_task_options``)."""
-        self.hand_options().check_files()
-
-    def hand_options(self) -> GraspOptions:
-        return GraspOptions(
-            action_space=self.action_space,
-            primitive_file=self.primitive_file,
-            residual_explore_rad=self.residual_explore_rad,
-            residual_refine_rad=self.residual_refine_rad,
-            coef_explore_scale=self.coef_explore_scale,
-            coef_refine_scale=self.coef_refine_scale,
-            absorb_clamp=self.absorb_clamp,
-        )
-
-
 def prism_size_from_model(model: mujoco.MjModel) -> tuple[float, float]:
     """(across-flats, length) in m of the ``object`` prism mesh (flats normal to body x)."""
     vertices = object_vertices_body(model)
@@ -557,7 +450,7 @@ def prism_size_from_model(model: mujoco.MjModel) -> tuple[float, float]:
 def make_arm_hand(
     model: mujoco.MjModel, options: ArmHandOptions = ArmHandOptions(), keyframe: str = "home"
 ) -> tuple[ArmHandTask, ArmHandSpace]:
-    """(ArmHandTask, ArmHandSpace) on the twin ``model`` (``models.arm_hand_task_scene``).
+    """(ArmHandTask, ArmHandSpace) on the twin ``model`` (``scenes.arm_hand_task_scene``).
     ``options.twin_weld_timeconst_s`` > 0 is set on ``model``'s palm weld (the twin's)."""
     key = model.key(keyframe)
     if model.nmocap != 1:
@@ -567,7 +460,7 @@ def make_arm_hand(
     af, length = prism_size_from_model(model)
     task = ArmHandTask(
         model,
-        options.task_config(),
+        options,
         key.qpos.copy(),
         designed_grasp_in_palm(af, length),
         designed_contacts_in_object(af),
@@ -578,7 +471,7 @@ def make_arm_hand(
     hand = [i for i, n in enumerate(names) if n.startswith(HAND_PREFIX)]
     fill = np.clip(key.ctrl, low, high)
     hand_fill = np.clip(np.asarray(OPEN_POSTURE, dtype=float), low[hand], high[hand])
-    hand_space = grasp_hand_space([names[i] for i in hand], low[hand], high[hand], hand_fill, options.hand_options())
+    hand_space = grasp_hand_space([names[i] for i in hand], low[hand], high[hand], hand_fill, options)
     subset = ActuatorSubsetSpace(hand_space, tuple(hand), fill, low, high)
     table = table_top_z(model)
     space = ArmHandSpace(
@@ -687,7 +580,7 @@ def arm_hand_run_metrics(
 
     opts = options_into(ArmHandOptions, options, "task 'arm-hand'")
     time_s, qpos = unique_times(time_s, qpos)
-    target = qpos[0, 0:3] + opts.task_config().target_offset_m
+    target = qpos[0, 0:3] + opts.target_offset_m
     clearance = prism_clearance(qpos[:, 0:3], qpos[:, 3:7], object_vertices_body(model), table_top_z(model))
     floor = contact_flags(model, qpos, "object_floor_contact")["object_floor_contact"]
     metrics = arm_hand_metrics(time_s, qpos[:, 0:3], target, clearance, floor, opts.success_radius_m, opts.lift_m)
@@ -697,7 +590,7 @@ def arm_hand_run_metrics(
 def arm_hand_plant_scene(scene, timestep_s: float) -> mujoco.MjModel:
     """The plant's arm-hand scene: the twin's (``tasks.scenes.arm_hand_scene``) with a
     joint-level Panda (torque motors, no weld) for the Cartesian impedance law."""
-    from primpc_drake.models.arm_hand_task_scene import ArmHandTaskSceneConfig, build_arm_hand_task_scene
+    from primpc_drake.scenes.arm_hand_task_scene import ArmHandTaskSceneConfig, build_arm_hand_task_scene
     from primpc_drake.tasks.scenes import arm_hand_base_config
 
     return build_arm_hand_task_scene(
@@ -706,7 +599,7 @@ def arm_hand_plant_scene(scene, timestep_s: float) -> mujoco.MjModel:
 
 
 def _initial_command(model: mujoco.MjModel, keyframe: str) -> np.ndarray:
-    from primpc_drake.models.arm_hand_task_scene import initial_command
+    from primpc_drake.scenes.arm_hand_task_scene import initial_command
 
     return initial_command(model, keyframe)
 

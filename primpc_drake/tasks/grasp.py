@@ -8,9 +8,8 @@ with z the object's height (m), z_0 its resting height at the start, and e_o the
 rotation vector (rad) of q_0^-1 q (body frame). z_des 10 cm above the start is, like the
 paper's "10 cm above the hand", an unreachable target that keeps pulling upwards. No
 rollout constraint: the object starts on the table, so table contact is no drop here.
-The defaults are the paper's weights (10 and 1); with them our twin's planner does not
-lift (a few degrees of tilt from touching the prism cost more than the first millimetres
-of lift), and the campaigns use ``w_height`` 100 (``docs/experiments.md``).
+``w_height`` is 100, not the paper's 10: at 10 the few degrees of tilt from touching the
+prism cost more than the first millimetres of lift, and the planner never lifts.
 
 Scene: ``tasks.scenes.grasp_scene`` (open hand above the standing prism), keyframe
 ``open``. Action spaces (``GraspOptions.action_space``): ``primitive`` (the paper's
@@ -26,7 +25,7 @@ Metrics (paper Sec. III-C): success is the prism lifted at least ``success_lift_
 top, so a prism tipped onto its side is judged by how far it really is off the table.
 ``longest_lift_s`` tells a held lift from a flick (a prism thrown 5 cm up is back within
 0.2-0.3 s); campaign reports count a lift held >= 0.5 s as *held*
-(``experiments.outcomes.GRASP_HELD_S``).
+(``campaigns.outcomes.GRASP_HELD_S``).
 """
 
 from __future__ import annotations
@@ -39,15 +38,16 @@ from collections.abc import Mapping, Sequence
 import mujoco
 import numpy as np
 
+from primpc_drake.core.config_checks import non_negative, positive, within
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, quat_to_rotvec
 from primpc_drake.core.time_series import checked_log, unique_times
-from primpc_drake.models.scene_checks import MAX_OFFSET_M, check_number
 from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.primitives.io import load_primitive
 from primpc_drake.primitives.primitive import Primitive
+from primpc_drake.scenes.scene_checks import MAX_OFFSET_M
 from primpc_drake.tasks.action_space_options import (
     HandSpaceOptions,
     check_primitive_file,
@@ -64,29 +64,42 @@ from primpc_drake.tasks.task_entry import TaskEntry, options_into
 DEFAULT_GRASP_PRIMITIVE = pathlib.Path(__file__).resolve().parents[1] / "data" / "grasp_primitive_sim.npz"
 
 
-def _check_weights(owner: str, obj: object, names: Sequence[str]) -> None:
-    for name in names:
-        value = getattr(obj, name)
-        if isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value) and value >= 0):
-            raise ValueError(f"{owner}.{name} must be a finite number >= 0, got {value!r}")
-
-
 @dataclasses.dataclass(frozen=True)
-class GraspConfig:
-    """Per-step weights (1/m^2, 1/rad^2) and the lift target above the start (m)."""
+class GraspOptions(HandSpaceOptions):
+    """Everything ``primpc sim grasp`` can be told (``task_options``); units in the names.
+    The task reads it as its ``config``.
 
-    w_height: float = 10.0
+    Weights per step (1/m^2, 1/rad^2) and the lift target above the start (m). Residual
+    (or joint) floors 0.3 / 0.03 rad rather than the paper's 1.0 / 0.1, which knock the
+    standing prism over more often; coefficient floors as the paper's, 1.0 / 0.3 times
+    each coefficient's range in the extraction data.
+    """
+
+    w_height: float = 100.0
     w_rot: float = 1.0
     lift_target_m: float = 0.10
+    success_lift_m: float = 0.05  # metrics: lowest point of the prism this far above the table
+    residual_explore_rad: float = 0.3
+    residual_refine_rad: float = 0.03
+    # HandSpaceOptions: action_space, primitive_file, floors; absorb_clamp off: a closed
+    # grasp latches (tasks.action_space_options).
 
-    def __post_init__(self) -> None:
-        _check_weights("GraspConfig", self, ("w_height", "w_rot", "lift_target_m"))
+    def check(self) -> None:
+        super().check()
+        non_negative(self, "w_height", "w_rot")
+        positive(self, "success_lift_m")
+        for name in ("lift_target_m", "success_lift_m"):  # the fingers lift no higher than they reach
+            within(self, name, 0.0, MAX_OFFSET_M, "m (the hand's reach)")
+
+    def check_files(self) -> None:
+        """The primitive file these options would load (``registry.check_task_options``)."""
+        check_primitive_file(self, DEFAULT_GRASP_PRIMITIVE)
 
 
 class GraspTask(Task):
     """Lift the object to ``z_0 + lift_target_m`` keeping its start orientation."""
 
-    def __init__(self, model: mujoco.MjModel, config: GraspConfig, start_qpos: np.ndarray) -> None:
+    def __init__(self, model: mujoco.MjModel, config: GraspOptions, start_qpos: np.ndarray) -> None:
         self.config = config
         self._pos = sensor_slice(model, "object_pos")
         self._quat = sensor_slice(model, "object_quat")
@@ -106,52 +119,20 @@ class GraspTask(Task):
         return self.stage_costs(sensordata).sum(axis=-1)
 
 
-@dataclasses.dataclass(frozen=True)
-class GraspOptions(HandSpaceOptions):
-    """Everything ``primpc sim grasp`` can be told (``task_options``); units in the names.
-
-    Defaults measured here, not the paper's (docs/experiments.md, ``results/grasp`` and
-    ``results/grasp_floors``): ``w_height`` 100 (the paper's 10 / 1 lifted 0/5: closing
-    on a standing prism tilts it before the lift pays), residual (or joint) floors 0.3 /
-    0.03 rad (the paper's 1.0 / 0.1 knock the standing prism over more often: lifted and
-    held 9/10 against 7/10 over seeds 300-309). Coefficient floors as the paper's: 1.0 /
-    0.3 times each coefficient's range in the extraction data.
-    """
-
-    w_height: float = 100.0
-    w_rot: float = GraspConfig.w_rot
-    lift_target_m: float = GraspConfig.lift_target_m
-    success_lift_m: float = 0.05  # metrics: lowest point of the prism this far above the table
-    residual_explore_rad: float = 0.3
-    residual_refine_rad: float = 0.03
-    # HandSpaceOptions: action_space, primitive_file, floors; absorb_clamp off: a closed
-    # grasp latches (tasks.action_space_options).
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        _check_weights("GraspOptions", self, ("w_height", "w_rot", "lift_target_m", "success_lift_m"))
-        if not self.success_lift_m > 0:
-            raise ValueError(f"GraspOptions.success_lift_m must be > 0, got {self.success_lift_m!r}")
-        for name in ("lift_target_m", "success_lift_m"):  # the fingers lift no higher than they reach
-            check_number(f"GraspOptions.{name}", getattr(self, name), 0.0, MAX_OFFSET_M, "m (the hand's reach)")
-
-    def task_config(self) -> GraspConfig:
-        return GraspConfig(w_height=self.w_height, w_rot=self.w_rot, lift_target_m=self.lift_target_m)
-
-    def check_files(self) -> None:
-        """The primitive file these options would load (``registry.check_task_options``)."""
-        check_primitive_file(self, DEFAULT_GRASP_PRIMITIVE)
-
-
 def load_grasp_primitive(path: str | pathlib.Path = "") -> Primitive:
     """The grasp primitive at ``path`` (empty: the shipped simulated one)."""
     return load_primitive(path or DEFAULT_GRASP_PRIMITIVE)
 
 
 def grasp_hand_space(
-    joint_names: Sequence[str], ctrl_low: np.ndarray, ctrl_high: np.ndarray, q_fill: np.ndarray, options: GraspOptions
+    joint_names: Sequence[str],
+    ctrl_low: np.ndarray,
+    ctrl_high: np.ndarray,
+    q_fill: np.ndarray,
+    options: HandSpaceOptions,
 ) -> ActionSpace:
-    """The hand action space of ``options`` over the actuators ``joint_names``.
+    """The hand action space of ``options`` (its ``HandSpaceOptions`` fields; the grasp
+    primitive unless ``primitive_file``) over the actuators ``joint_names``.
 
     ``q_fill`` (n,): the mean command of joints the primitive does not span (the open
     posture). A primitive over a joint that is not among ``joint_names`` is refused.
@@ -173,7 +154,7 @@ def make_grasp(
 ) -> tuple[GraspTask, ActionSpace]:
     """(GraspTask, action space) on the twin ``model`` of the grasp scene."""
     key = model.key(keyframe)
-    task = GraspTask(model, options.task_config(), key.qpos.copy())
+    task = GraspTask(model, options, key.qpos.copy())
     low, high = actuator_ctrl_range(model)
     names = tuple(model.actuator(i).name for i in range(model.nu))
     return task, grasp_hand_space(names, low, high, np.clip(key.ctrl, low, high), options)

@@ -14,22 +14,22 @@ since holding needs small corrections, not exploration.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import mujoco
 import numpy as np
 
+from primpc_drake.core.config_checks import increasing, non_negative, positive
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, quat_to_rotvec
 from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.task import Task
 from primpc_drake.tasks.scenes import hand_scene
-from primpc_drake.tasks.task_entry import TaskEntry
+from primpc_drake.tasks.task_entry import TaskEntry, TaskOptions
 
 
 @dataclasses.dataclass(frozen=True)
-class HoldConfig:
+class HoldOptions(TaskOptions):
     """Weights per step (1/m^2, 1/rad^2) and the joint-space std floors (rad)."""
 
     w_pos: float = 200.0
@@ -38,22 +38,17 @@ class HoldConfig:
     sigma_refine_rad: float = 0.03
     drop_constraint: bool = True
 
-    def __post_init__(self) -> None:
-        for name in ("w_pos", "w_rot"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"HoldConfig.{name} must be finite and >= 0, got {value!r}")
-        if not (0 < self.sigma_refine_rad < self.sigma_explore_rad):
-            raise ValueError(
-                f"HoldConfig needs 0 < sigma_refine_rad < sigma_explore_rad, got "
-                f"{self.sigma_refine_rad!r}, {self.sigma_explore_rad!r}"
-            )
+    def check(self) -> None:
+        super().check()
+        non_negative(self, "w_pos", "w_rot")
+        positive(self, "sigma_refine_rad")
+        increasing(self, "sigma_refine_rad", "sigma_explore_rad")
 
 
 class HoldTask(Task):
     """Keep the object at its start pose without dropping it."""
 
-    def __init__(self, model: mujoco.MjModel, config: HoldConfig, start_qpos: np.ndarray) -> None:
+    def __init__(self, model: mujoco.MjModel, config: HoldOptions, start_qpos: np.ndarray) -> None:
         self.config = config
         self._pos = sensor_slice(model, "object_pos")
         self._quat = sensor_slice(model, "object_quat")
@@ -73,7 +68,7 @@ class HoldTask(Task):
 
 
 def make_hold_task(
-    model: mujoco.MjModel, config: HoldConfig = HoldConfig(), keyframe: str = "grasp"
+    model: mujoco.MjModel, config: HoldOptions = HoldOptions(), keyframe: str = "grasp"
 ) -> tuple[HoldTask, JointSpace]:
     """The hold task on ``model``'s keyframe pose and its joint action space."""
     start_qpos = model.key(keyframe).qpos
@@ -88,5 +83,5 @@ TASK = TaskEntry(
     "grasp",
     make_hold_task,
     "keep the prism at its grasp pose (joint-space CEM, drop constraint)",
-    options=HoldConfig,
+    options=HoldOptions,
 )

@@ -14,13 +14,14 @@ Running cost per simulated step:
     w_pos ||p - p_0||^2 + w_rot ||e_o||^2,   e_o = log(q_des(t)^-1 q),  q_des(t) = q_0 R_z(psi_des(t))
 
 p the object position (m), e_o the rotation vector (rad) of the error to the commanded
-pose; paper weights 5 and 1.5. psi_des is evaluated at every rollout step's own time
+pose; the paper's weights 5 and 1.5. psi_des is evaluated at every rollout step's own time
 (read from the rollout state), so the target moves along the horizon as it will.
 Constraint (``drop_constraint``, the paper's ablation switch): object-table contact is a
 drop; ``palm_constraint`` (off, as in the paper) rejects object-palm contact too.
 Action space: joint-space knots around the grasp (the paper: "direct joint-space
 sampling is sufficient"); std floors 0.3 / 0.03 rad are our choice (the paper lists
-none): a 60 deg turn takes more than hold corrections but no finger gaiting.
+none): a 60 deg turn takes more than hold corrections but no finger gaiting. Options:
+:class:`ReorientationOptions`, which the task reads as its ``config``.
 
 Metrics (paper Sec. III-D), over the samples before the first drop: *completed* (no
 drop, and the log reaches the end of the sequence), *drop time*, the *heading RMSE during
@@ -40,26 +41,36 @@ from collections.abc import Mapping
 import mujoco
 import numpy as np
 
+from primpc_drake.core.config_checks import Config, increasing, integer, non_negative, one_of, positive
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import contact_flags, read, sensor_slice
 from primpc_drake.core.quaternions import (
+    heading_rad,
     quat_conj,
     quat_mul,
     quat_to_rotvec,
-    twist_swing_z,
+    unwrapped_heading,
 )
 from primpc_drake.core.time_series import checked_log
 from primpc_drake.planning.action_spaces import JointSpace
 from primpc_drake.planning.rollout import state_slices
 from primpc_drake.planning.task import Task
 from primpc_drake.tasks.scenes import hand_scene
-from primpc_drake.tasks.task_entry import TaskEntry, options_into
+from primpc_drake.tasks.task_entry import TaskEntry, TaskOptions, options_into
 
 PHASE_DELAY, PHASE_SWEEP, PHASE_HOLD, PHASE_DONE = 0, 1, 2, 3
 
 
+def _check_profile(owner: object) -> None:
+    """The heading profile's fields on ``owner`` (a :class:`HeadingProfile` or the options)."""
+    positive(owner, "amplitude_deg", "sweep_s")
+    non_negative(owner, "hold_s", "delay_s")
+    integer(owner, "cycles", minimum=1)
+    one_of(owner, "direction", (1, -1))
+
+
 @dataclasses.dataclass(frozen=True)
-class HeadingProfile:
+class HeadingProfile(Config):
     """The commanded heading sequence. Angles in deg, durations in s."""
 
     amplitude_deg: float = 60.0
@@ -69,19 +80,8 @@ class HeadingProfile:
     delay_s: float = 0.0
     direction: int = 1
 
-    def __post_init__(self) -> None:
-        for name in ("amplitude_deg", "sweep_s"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not (math.isfinite(value) and value > 0):
-                raise ValueError(f"HeadingProfile.{name} must be finite and > 0, got {value!r}")
-        for name in ("hold_s", "delay_s"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"HeadingProfile.{name} must be finite and >= 0, got {value!r}")
-        if isinstance(self.cycles, bool) or int(self.cycles) != self.cycles or self.cycles < 1:
-            raise ValueError(f"HeadingProfile.cycles must be an integer >= 1, got {self.cycles!r}")
-        if self.direction not in (1, -1):
-            raise ValueError(f"HeadingProfile.direction must be +1 or -1, got {self.direction!r}")
+    def check(self) -> None:
+        _check_profile(self)
 
     @property
     def cycle_s(self) -> float:
@@ -113,7 +113,7 @@ class HeadingProfile:
 
 
 @dataclasses.dataclass(frozen=True)
-class ReorientationConfig:
+class ReorientationOptions(TaskOptions):
     """Weights per step (1/m^2, 1/rad^2), the heading profile (flat, so every field is a
     ``task_options`` key), constraints and the joint-space std floors (rad)."""
 
@@ -130,35 +130,22 @@ class ReorientationConfig:
     sigma_explore_rad: float = 0.3
     sigma_refine_rad: float = 0.03
 
-    def __post_init__(self) -> None:
-        for name in ("w_pos", "w_rot"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"ReorientationConfig.{name} must be finite and >= 0, got {value!r}")
-        if not (0 < self.sigma_refine_rad < self.sigma_explore_rad):
-            raise ValueError(
-                f"ReorientationConfig needs 0 < sigma_refine_rad < sigma_explore_rad, got "
-                f"{self.sigma_refine_rad!r}, {self.sigma_explore_rad!r}"
-            )
-        try:
-            _ = self.profile  # building it validates it
-        except ValueError as exc:
-            raise ValueError(str(exc).replace("HeadingProfile.", "ReorientationConfig.")) from None
+    def check(self) -> None:
+        super().check()
+        non_negative(self, "w_pos", "w_rot")
+        positive(self, "sigma_refine_rad")
+        increasing(self, "sigma_refine_rad", "sigma_explore_rad")
+        _check_profile(self)
 
     @property
     def profile(self) -> HeadingProfile:
         return HeadingProfile(self.amplitude_deg, self.sweep_s, self.hold_s, self.cycles, self.delay_s, self.direction)
 
 
-def heading_rad(q0: np.ndarray, quat: np.ndarray) -> np.ndarray:
-    """Wrapped heading (rad): twist of ``quat`` (..., 4) about body z relative to ``q0``."""
-    return twist_swing_z(quat_mul(quat_conj(np.asarray(q0, dtype=float)), np.asarray(quat, dtype=float)))[0]
-
-
 class ReorientationTask(Task):
     """Track the heading profile, keep the position, do not drop."""
 
-    def __init__(self, model: mujoco.MjModel, config: ReorientationConfig, start_qpos: np.ndarray) -> None:
+    def __init__(self, model: mujoco.MjModel, config: ReorientationOptions, start_qpos: np.ndarray) -> None:
         self.config = config
         self.profile = config.profile
         self._pos = sensor_slice(model, "object_pos")
@@ -206,7 +193,7 @@ class ReorientationTask(Task):
 
 
 def make_reorientation(
-    model: mujoco.MjModel, config: ReorientationConfig = ReorientationConfig(), keyframe: str = "grasp"
+    model: mujoco.MjModel, config: ReorientationOptions = ReorientationOptions(), keyframe: str = "grasp"
 ) -> tuple[ReorientationTask, JointSpace]:
     """(ReorientationTask, JointSpace) on the twin ``model`` of the hand scene."""
     task = ReorientationTask(model, config, model.key(keyframe).qpos.copy())
@@ -258,20 +245,13 @@ def reorientation_metrics(
     )
 
 
-def unwrapped_heading(quat: np.ndarray) -> np.ndarray:
-    """(T,) heading (rad) about body z relative to the first orientation, unwrapped."""
-    quat = np.asarray(quat, dtype=float)
-    quat = quat / np.linalg.norm(quat, axis=-1, keepdims=True)
-    return np.unwrap(heading_rad(quat[0], quat))
-
-
 def reorientation_run_metrics(
     time_s: np.ndarray, qpos: np.ndarray, model: mujoco.MjModel, options: Mapping[str, object]
 ) -> dict:
     """Registry adapter: metrics of a run from the plant's logged qpos (object at qpos[0:7])."""
     from primpc_drake.core.time_series import unique_times
 
-    config = options_into(ReorientationConfig, options, "task 'reorientation'")
+    config = options_into(ReorientationOptions, options, "task 'reorientation'")
     time_s, qpos = unique_times(time_s, qpos)
     metrics = reorientation_metrics(
         time_s,
@@ -346,7 +326,7 @@ def plot_heading_from_run(run_dir: str | pathlib.Path, path: str | pathlib.Path 
         raise ValueError(f"{signals}: true_state is empty")
     metrics = json.loads((run / "metrics.json").read_text()) if (run / "metrics.json").is_file() else {}
     options = metrics.get("config", {}).get("task_options", {}) or {}
-    profile = options_into(ReorientationConfig, options, "task 'reorientation'").profile
+    profile = options_into(ReorientationOptions, options, "task 'reorientation'").profile
     t, state = unique_times(t, state)
     heading = unwrapped_heading(state[:, 4:8])  # columns: mujoco time, then qpos
     drop = (metrics.get("task_metrics") or {}).get("drop_time_s")
@@ -382,5 +362,5 @@ TASK = TaskEntry(
     "track a 60 deg back-and-forth heading profile (joint-space CEM, drop constraint; Sec. III-D)",
     metrics=reorientation_run_metrics,
     summary=reorientation_summary,
-    options=ReorientationConfig,
+    options=ReorientationOptions,
 )

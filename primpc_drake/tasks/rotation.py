@@ -7,20 +7,19 @@ Running cost per simulated step:
 with p the object position (m) and p0 where it is held: with ``hold`` ``point`` (the
 default) at (``hold_x_m``, ``hold_y_m``) = (10, -3) mm in the palm plane of the mount
 frame, at the height it was placed -- inside the band where all four fingertips reach
-the gait, so a prism placed off it is brought there instead of held where three fingers
-hold it and none can swing (``docs/robustness.md``); with ``start`` where it was placed
-(the paper's p0). psi is its unwrapped rotation about its own principal
-(body z) axis relative to the start orientation q0 (rad), and e_perp the rotation vector
-(rad) of what is left of the orientation error once that twist is removed. psi_des is
-re-set at every replanning to ``lead_rad`` (one revolution) ahead of the measured psi,
-in ``direction``, so the target never is reached.
+the gait, so a prism placed off it is brought there rather than held where three
+fingers hold it and none can swing (``docs/log/2026-12-22-placement-and-hold-point.md``);
+with ``start`` where it was placed (the paper's p0). psi is its unwrapped rotation about
+its own principal (body z) axis relative to the start orientation q0 (rad), and e_perp
+the rotation vector (rad) of what is left of the orientation error once that twist is
+removed. psi_des is re-set at every replanning to ``LEAD_RAD`` (one revolution) ahead
+of the measured psi, in ``direction``, so the target is never reached.
 
 Constraints, checked after every simulated step: object-table contact is a drop; unless
 ``palm_constraint`` is off, object-palm contact is a violation too (without it the
 planner wedges the prism against the palm and spins it there -- the palm support the
 task rules out). w_pos is large (1e5 /m^2) because a smaller one lets the planner trade
-position for angle: a flick that leaves no grasp to continue from
-(``docs/experiments.md`` has the probes behind each weight).
+position for angle: a flick that leaves no grasp to continue from.
 
 Options (:class:`RotationOptions`, ``--option key=value``): the weights and switches;
 ``action_space`` ``primitive`` (the paper's "Ours": primitive + residual),
@@ -53,14 +52,15 @@ from collections.abc import Mapping
 import mujoco
 import numpy as np
 
+from primpc_drake.core.config_checks import increasing, non_negative, one_of, positive, within
 from primpc_drake.core.mujoco_model import actuator_ctrl_range
 from primpc_drake.core.mujoco_sensors import contact_flags, read, sensor_slice
 from primpc_drake.core.quaternions import quat_conj, quat_mul, twist_swing_z
 from primpc_drake.core.time_series import checked_log, unique_times
-from primpc_drake.models.hand_scene import mount_to_world_rotation, object_offset_in_mount_m
 from primpc_drake.planning.task import Task
 from primpc_drake.primitives.io import load_primitive
 from primpc_drake.primitives.rotation_primitive import CYCLE_GAIT, cycle_for_prism
+from primpc_drake.scenes.hand_scene import mount_to_world_rotation, object_offset_in_mount_m
 from primpc_drake.tasks.action_space_options import (
     HandSpaceOptions,
     check_primitive_file,
@@ -70,32 +70,15 @@ from primpc_drake.tasks.prism_geometry import object_vertices_body
 from primpc_drake.tasks.scenes import hand_scene
 from primpc_drake.tasks.task_entry import TaskEntry
 
-
-@dataclasses.dataclass(frozen=True)
-class RotationConfig:
-    """Weights (per step) and rotation target. Units: 1/m^2, 1/rad^2, rad."""
-
-    w_pos: float = 100000.0
-    w_par: float = 1.0
-    w_perp: float = 100.0
-    lead_rad: float = 2.0 * math.pi
-    direction: int = 1  # +1: counter-clockwise about the object's body z axis
-    drop_constraint: bool = True
-    palm_constraint: bool = True
-
-    def __post_init__(self) -> None:
-        for name in ("w_pos", "w_par", "w_perp", "lead_rad"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"RotationConfig.{name} must be finite and >= 0, got {value!r}")
-        if self.direction not in (1, -1):
-            raise ValueError(f"RotationConfig.direction must be +1 or -1, got {self.direction!r}")
+# How far ahead of the measured angle the target is kept: one revolution, never reached.
+LEAD_RAD = 2.0 * math.pi
 
 
 class RotationTask(Task):
-    """Cost, drop constraint and heading reference of the rotation task."""
+    """Cost, drop constraint and heading reference of the rotation task; ``config`` is the
+    task's options (the weights, ``direction`` and the constraint switches are read)."""
 
-    def __init__(self, model: mujoco.MjModel, config: RotationConfig, start_qpos: np.ndarray):
+    def __init__(self, model: mujoco.MjModel, config: RotationOptions, start_qpos: np.ndarray):
         self.config = config
         self._pos = sensor_slice(model, "object_pos")
         self._quat = sensor_slice(model, "object_quat")
@@ -113,7 +96,7 @@ class RotationTask(Task):
         self.q0 = np.array(start_qpos[3:7], dtype=float) / np.linalg.norm(start_qpos[3:7])
         self.psi_measured = 0.0  # unwrapped, rad
         self._psi_wrapped = 0.0
-        self.psi_des = config.direction * config.lead_rad
+        self.psi_des = config.direction * LEAD_RAD
 
     # -- reference -------------------------------------------------------------------
     def update_reference(self, time_s: float, state: np.ndarray) -> None:
@@ -126,7 +109,7 @@ class RotationTask(Task):
         step = (wrapped - self._psi_wrapped + math.pi) % (2 * math.pi) - math.pi
         self.psi_measured += step
         self._psi_wrapped = wrapped
-        self.psi_des = self.psi_measured + self.config.direction * self.config.lead_rad
+        self.psi_des = self.psi_measured + self.config.direction * LEAD_RAD
 
     def reference_state(self) -> tuple[float, float, float]:
         return (self.psi_measured, self._psi_wrapped, self.psi_des)
@@ -235,19 +218,20 @@ def rotation_metrics(
 
 DATA = pathlib.Path(__file__).resolve().parents[1] / "data"
 # The defaults: with ``gait_phase`` the searched gaits' primitive and cycle, without it the
-# hand-picked gaits' d = 4 primitive (``scripts/make_rotation_primitive.py`` makes both).
+# hand-picked gaits' d = 4 primitive (``tools/make_rotation_primitive.py`` makes both).
 DEFAULT_GAIT_PRIMITIVE = DATA / "rotation_gait_40mm.npz"
 DEFAULT_PRIMITIVE = DATA / "rotation_primitive_40mm.npz"
 
 
 @dataclasses.dataclass(frozen=True)
 class RotationOptions(HandSpaceOptions):
-    """Everything ``primpc sim rotation`` can be told about the task (units in names)."""
+    """Everything ``primpc sim rotation`` can be told about the task (units in names);
+    the task reads it as its ``config``."""
 
-    w_pos: float = RotationConfig.w_pos
-    w_par: float = RotationConfig.w_par
-    w_perp: float = RotationConfig.w_perp
-    direction: int = 1
+    w_pos: float = 100000.0  # 1/m^2
+    w_par: float = 1.0  # 1/rad^2
+    w_perp: float = 100.0  # 1/rad^2
+    direction: int = 1  # +1: counter-clockwise about the prism's body z axis, -1: clockwise
     drop_constraint: bool = True
     palm_constraint: bool = True
     # HandSpaceOptions: action_space, primitive_file, residual floors, and:
@@ -265,34 +249,20 @@ class RotationOptions(HandSpaceOptions):
     hold_y_m: float = -0.003
 
     def __post_init__(self) -> None:
-        if self.hold not in ("start", "point"):
-            raise ValueError(f"RotationOptions.hold must be 'start' or 'point', got {self.hold!r}")
-        for name in ("hold_x_m", "hold_y_m"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not abs(value) <= 0.05:
-                raise ValueError(f"RotationOptions.{name} must be a number within +-0.05 m of the palm, got {value!r}")
-        if not isinstance(self.gait_phase, bool):
-            raise ValueError(f"RotationOptions.gait_phase must be true or false, got {self.gait_phase!r}")
         for name, paper, phase in (("coef_explore_scale", 1.0, 0.1), ("coef_refine_scale", 0.3, 0.03)):
             if getattr(self, name) is None:
-                object.__setattr__(self, name, phase if self.gait_phase else paper)
+                object.__setattr__(self, name, phase if self.gait_phase is True else paper)
         super().__post_init__()
-        for name in ("phase_explore_rad", "phase_refine_rad", "phase_rate_scale", "correction_decay_s"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ValueError(f"RotationOptions.{name} must be a number, got {value!r}")
-        if not (0 < self.phase_refine_rad < self.phase_explore_rad < float("inf")):
-            raise ValueError(
-                "RotationOptions: need 0 < phase_refine_rad < phase_explore_rad, got "
-                f"{self.phase_refine_rad!r} / {self.phase_explore_rad!r}"
-            )
-        if not (0 <= self.phase_rate_scale < float("inf")):
-            raise ValueError(f"RotationOptions.phase_rate_scale must be finite and >= 0, got {self.phase_rate_scale!r}")
-        if not (0 <= self.correction_decay_s < float("inf")):
-            raise ValueError(
-                f"RotationOptions.correction_decay_s must be finite and >= 0, got {self.correction_decay_s!r}"
-            )
-        self.task_config()  # validates the cost fields, naming RotationConfig's
+
+    def check(self) -> None:
+        super().check()
+        non_negative(self, "w_pos", "w_par", "w_perp", "phase_rate_scale", "correction_decay_s")
+        one_of(self, "direction", (1, -1))
+        one_of(self, "hold", ("start", "point"))
+        for name in ("hold_x_m", "hold_y_m"):
+            within(self, name, -0.05, 0.05, "m of the palm centre")
+        positive(self, "phase_refine_rad")
+        increasing(self, "phase_refine_rad", "phase_explore_rad")
 
     def check_files(self) -> None:
         """The primitive file these options would load (``registry.check_task_options``)."""
@@ -300,20 +270,10 @@ class RotationOptions(HandSpaceOptions):
             self, DEFAULT_GAIT_PRIMITIVE if self.gait_phase else DEFAULT_PRIMITIVE, needs_cycle=self.gait_phase
         )
 
-    def task_config(self) -> RotationConfig:
-        return RotationConfig(
-            w_pos=self.w_pos,
-            w_par=self.w_par,
-            w_perp=self.w_perp,
-            direction=self.direction,
-            drop_constraint=self.drop_constraint,
-            palm_constraint=self.palm_constraint,
-        )
-
 
 def make_rotation(model: mujoco.MjModel, options: RotationOptions, keyframe: str = "grasp"):
     """(RotationTask, action space) on the twin ``model``, starting from ``keyframe``."""
-    task = RotationTask(model, options.task_config(), model.key(keyframe).qpos.copy())
+    task = RotationTask(model, options, model.key(keyframe).qpos.copy())
     # Where the prism is held, in the palm mount frame (None: a hand mounted elsewhere).
     held_at_m = None
     with contextlib.suppress(ValueError):
@@ -336,7 +296,7 @@ def make_rotation(model: mujoco.MjModel, options: RotationOptions, keyframe: str
         if primitive.cycle is None:
             raise ValueError(
                 f"primitive file {path} holds no gait cycle; "
-                "set gait_phase=false or make one with scripts/make_rotation_primitive.py --cycle"
+                "set gait_phase=false or make one with tools/make_rotation_primitive.py --cycle"
             )
         primitive = sized_cycle(primitive, model, held_at_m) if options.cycle_for_size else primitive
         gait = {
@@ -383,7 +343,7 @@ def warn_if_out_of_reach(af_m: float, held_at_m: tuple[float, float, float]) -> 
             f"rotation: the hand cannot reach the gait for a {af_m * 1e3:.1f} mm prism held at "
             f"{[round(v * 1e3, 1) for v in held_at_m]} mm in the palm mount frame (fingertips up to "
             f"{worst_m * 1e3:.1f} mm short of their faces): expect it to turn slower "
-            "(docs/robustness.md, where the prism can sit in the hand)",
+            "(docs/log/2026-12-22-placement-and-hold-point.md)",
             stacklevel=3,
         )
 
@@ -394,7 +354,7 @@ def rotation_run_metrics(
     """Rotation metrics (``rotation_metrics``) of a run from the plant's logged qpos."""
     direction = int(dict(options).get("direction", 1))
     time_s, qpos = unique_times(time_s, qpos)
-    task = RotationTask(model, RotationConfig(direction=direction), qpos[0])
+    task = RotationTask(model, RotationOptions(direction=direction), qpos[0])
     psi = np.empty(time_s.size)
     for i, q in enumerate(qpos):
         task.observe_quat(q[3:7])
@@ -422,8 +382,7 @@ TASK = TaskEntry(
     metrics=rotation_run_metrics,
     options=RotationOptions,
     summary=rotation_summary,
-    # A twin at the lowest friction the rotation must survive (x0.5): the nominal one did
-    # not see a slippery prism's slip coming and dropped it 3 of 3 times; at x0.5 no drop
-    # in 15 trials over five worlds, no measurable loss of speed (docs/robustness.md).
+    # A twin at the lowest friction the rotation must survive (x0.5): a nominal twin does
+    # not see a slippery prism's slip coming (docs/log/2026-12-18-rotation-robustness.md).
     twin_friction_scale=0.5,
 )

@@ -8,8 +8,8 @@ import math
 import mujoco
 
 from primpc_drake.core.config_checks import Config
-from primpc_drake.models.hand_scene import HandSceneConfig
-from primpc_drake.models.scene_checks import FINGER_KP_NM_PER_RAD, check_number, check_scene_ranges
+from primpc_drake.scenes.hand_scene import HandSceneConfig
+from primpc_drake.scenes.scene_checks import FINGER_KP_NM_PER_RAD, check_number, check_scene_ranges
 
 
 @dataclasses.dataclass
@@ -22,7 +22,7 @@ class SceneConfig(Config):
     object_length_m: float = 0.080
     object_mass_kg: float = 0.050
     object_offset_m: list[float] = dataclasses.field(default_factory=lambda: list(HandSceneConfig.object_offset_m))
-    finger_kp_nm_per_rad: float = 3.0  # hand position-actuator stiffness (models.actuation)
+    finger_kp_nm_per_rad: float = 3.0  # hand position-actuator stiffness (scenes.actuation)
 
     def check(self) -> None:
         check_number("SceneConfig.finger_kp_nm_per_rad", self.finger_kp_nm_per_rad, *FINGER_KP_NM_PER_RAD, "N m/rad")
@@ -37,9 +37,9 @@ class SceneConfig(Config):
 
 def hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
     """The palm-down hand scene with the ``grasp`` keyframe."""
-    from primpc_drake.models.actuation import PdGains
-    from primpc_drake.models.grasp import hand_scene_with_grasp
-    from primpc_drake.models.hand_scene import HandSceneConfig
+    from primpc_drake.scenes.actuation import PdGains
+    from primpc_drake.scenes.grasp import hand_scene_with_grasp
+    from primpc_drake.scenes.hand_scene import HandSceneConfig
 
     return hand_scene_with_grasp(
         HandSceneConfig(
@@ -54,7 +54,7 @@ def hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
 
 
 def _gains(scene: SceneConfig):
-    from primpc_drake.models.actuation import PdGains
+    from primpc_drake.scenes.actuation import PdGains
 
     return PdGains(kp_nm_per_rad=scene.finger_kp_nm_per_rad)
 
@@ -78,7 +78,7 @@ def _object_xy(scene: SceneConfig) -> tuple[float, float]:
 
 def grasp_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
     """The open hand above the standing prism, keyframe ``open``."""
-    from primpc_drake.models.grasp_scene import GraspSceneConfig, build_grasp_scene
+    from primpc_drake.scenes.grasp_scene import GraspSceneConfig, build_grasp_scene
 
     return build_grasp_scene(
         GraspSceneConfig(
@@ -94,7 +94,7 @@ def grasp_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
 
 def arm_hand_base_config(scene: SceneConfig, timestep_s: float):
     """The ``ArmHandSceneConfig`` of ``scene`` (plant and twin alike)."""
-    from primpc_drake.models.arm_hand_scene import ArmHandSceneConfig
+    from primpc_drake.scenes.arm_hand_scene import ArmHandSceneConfig
 
     _unused_offset(scene, (0, 1, 2), "the arm-hand scene places the prism on its table (ArmHandSceneConfig)")
     return ArmHandSceneConfig(
@@ -108,6 +108,6 @@ def arm_hand_base_config(scene: SceneConfig, timestep_s: float):
 
 def arm_hand_scene(scene: SceneConfig, timestep_s: float) -> mujoco.MjModel:
     """The Panda + Allegro scene with the mocap weld active, keyframe ``home``."""
-    from primpc_drake.models.arm_hand_task_scene import ArmHandTaskSceneConfig, build_arm_hand_task_scene
+    from primpc_drake.scenes.arm_hand_task_scene import ArmHandTaskSceneConfig, build_arm_hand_task_scene
 
     return build_arm_hand_task_scene(ArmHandTaskSceneConfig(arm_hand_base_config(scene, timestep_s)))

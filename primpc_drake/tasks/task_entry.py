@@ -1,9 +1,11 @@
-"""What a runnable task is (:class:`TaskEntry`: scene, factory, options class, metrics) and
-how its ``task_options`` mapping (YAML, ``--option``) becomes its typed options."""
+"""What a runnable task is (:class:`TaskEntry`: scene, factory, options class, metrics), the
+base of a task's options (:class:`TaskOptions`) and how its ``task_options`` mapping
+(YAML, ``--option``) becomes them (:func:`options_into`)."""
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import typing
 from collections.abc import Callable, Mapping
@@ -11,7 +13,7 @@ from collections.abc import Callable, Mapping
 import mujoco
 import numpy as np
 
-from primpc_drake.core.config_checks import MAX_RUN_DURATION_S
+from primpc_drake.core.config_checks import MAX_RUN_DURATION_S, Config, integer
 from primpc_drake.core.typed_values import convert_value
 from primpc_drake.planning.action_spaces import ActionSpace
 from primpc_drake.planning.task import Task
@@ -44,21 +46,22 @@ class TaskEntry:
         to ``metrics.json`` as ``task_metrics``.
       summary: optional ``task_metrics -> str``: what the run achieved in the task's own
         terms, for the line ``primpc sim`` ends with (a grasp's lift, a rotation's
-        revolutions). None: the object's drift, twist and drop (``sim.metrics.run_summary``).
+        revolutions). None: the object's drift, twist and drop (``run.metrics.run_summary``).
       initial_command: optional ``(twin_model, keyframe) -> (ncontrol,)``: the command
         the first plan holds, in the action space's control layout. None: the
         keyframe's ctrl (``diagrams.controller.initial_command``, which appends the
         keyframe's mocap pose when the action space carries mocap controls).
-      options: the task's options dataclass, so ``task_options`` can be checked
-        (``registry.check_task_options``) before any model is built. None: the factory
-        alone validates them.
+      options: the task's options dataclass (a :class:`TaskOptions`), so ``task_options``
+        can be checked (``registry.check_task_options``) before any model is built. None:
+        the factory alone validates them.
       build_arm_plant: optional ``(scene, timestep_s) -> MjModel``: the *plant's* scene
         with a joint-level Panda (torque motors, no weld) for ``PlantConfig.arm ==
-        "impedance"``; the plant then runs ``models.arm_hand_task_scene.panda_impedance``
+        "impedance"``; the plant then runs ``scenes.arm_hand_task_scene.panda_impedance``
         on it. None: plant and twin share ``build_scene``.
       twin_friction_scale: the object friction factor the planner's twin believes when
         ``TwinConfig.friction_scale`` is null (the default): a twin at the lowest friction
-        a task must survive predicts the slips a nominal one misses (docs/robustness.md).
+        a task must survive predicts the slips a nominal one misses
+        (docs/log/2026-12-18-rotation-robustness.md).
     """
 
     name: str
@@ -95,10 +98,56 @@ class TaskEntry:
         return self.factory(twin_model, self.typed_options(options))
 
 
+class TaskOptions(Config):
+    """Base of a task's options: one frozen dataclass, what ``--option key=value`` and a
+    YAML ``task_options`` can set, read by the task itself (its ``config``).
+
+    At construction every field must hold its annotation's type -- ``bool`` true or false,
+    ``int`` an integer, ``float`` a finite number, ``str`` text, ``X | None`` also null --
+    and a subclass's ``check()`` adds its ranges with the ``core.config_checks`` helpers
+    after ``super().check()``. Errors name ``Class.field``. Options are built from
+    mappings (:func:`options_into`), never by the YAML loader, so they check at once.
+    """
+
+    def __post_init__(self) -> None:
+        self.check()
+
+    def check(self) -> None:
+        for name, hint in _field_types(type(self)).items():
+            _check_type(self, name, hint)
+
+
+@functools.cache
+def _field_types(cls: type) -> dict[str, object]:
+    hints = typing.get_type_hints(cls)
+    return {f.name: hints[f.name] for f in dataclasses.fields(cls) if f.init}
+
+
+def _check_type(owner: object, name: str, hint: object) -> None:
+    value = getattr(owner, name)
+    args = typing.get_args(hint)
+    if type(None) in args:
+        if value is None:
+            return
+        rest = [a for a in args if a is not type(None)]
+        hint = rest[0] if len(rest) == 1 else None
+    label = f"{type(owner).__name__}.{name}"
+    if hint is bool and not isinstance(value, bool):
+        raise ValueError(f"{label} must be true or false, got {value!r}")
+    if hint is int:
+        if isinstance(value, float) and not value.is_integer():  # integer() would fail on inf
+            raise ValueError(f"{label} must be an integer, got {value!r}")
+        integer(owner, name)
+    if hint is float and (isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value)):
+        raise ValueError(f"{label} must be a finite number, got {value!r}")
+    if hint is str and not isinstance(value, str):
+        raise ValueError(f"{label} must be text, got {value!r}")
+
+
 MIN_MAGNITUDE, MAX_MAGNITUDE = 1e-9, 1e9
 # Options carry their unit in their name (``lift_m``, ``sigma_explore_rad``, ``hold_s``);
 # beyond these magnitudes no option of that unit means anything: every length of these
-# tasks lies within 1 m (the Panda reaches 0.855 m, the hand 0.3 m: models.scene_checks),
+# tasks lies within 1 m (the Panda reaches 0.855 m, the hand 0.3 m: scenes.scene_checks),
 # an angle or angle spread past a full turn repeats itself, no task time outlasts the
 # longest run (core.config_checks.MAX_RUN_DURATION_S), and a factor on a default past
 # 100x leaves the range it scales.
@@ -111,7 +160,7 @@ def options_into(cls: type, options: Mapping[str, object], owner: str):
     so ``w_pos=abc``, ``w_pos=nan`` or ``drop_constraint=maybe`` fail naming the option
     and the value. YAML/CLI scalars are coerced where nothing is lost: a whole float for
     an int field (``cycles: 2.0``), an int or a numeric string for a float field. Ranges
-    are the dataclass's own ``__post_init__``; its errors get ``owner`` in front."""
+    are the class's own (``TaskOptions.check``); its errors get ``owner`` in front."""
     if not isinstance(options, Mapping):
         raise ValueError(f"{owner}: task options must be a mapping of option: value, got {options!r}")
     known = {f.name for f in dataclasses.fields(cls) if f.init}

@@ -9,10 +9,10 @@ floors in joint space, no phase floors without the gait phase).
 
 A change is checked by building the task and its action space anew from the changed
 options with the registry's own factory, so every rule a config file obeys holds
-(explore > refine > 0, ...). What reaches the running planner is that build's cost
-config (``task.config``: the weights) and its action space (the floors) -- never the new
-task object, because the running one holds reference state (the unwrapped angle of the
-rotation task) that must carry on.
+(explore > refine > 0, ...). What reaches the running planner is that build's options
+(``task.config``, where the cost reads its weights) and its action space (the floors) --
+never the new task object, because the running one holds reference state (the
+unwrapped angle of the rotation task) that must carry on.
 """
 
 from __future__ import annotations

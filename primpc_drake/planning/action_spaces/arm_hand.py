@@ -24,10 +24,10 @@ import dataclasses
 
 import numpy as np
 
+from primpc_drake.core.array_checks import as_float_array, frozen_copy
 from primpc_drake.core.quaternions import quat_conj, quat_from_rotvec, quat_mul, rotvec_from_quat
 from primpc_drake.planning.action_spaces.base import CTRL, MOCAP_POSE, ActionSpace, checked_floors, set_frozen_arrays
 from primpc_drake.planning.spline import Interpolation, interpolate, slerp_knots
-from primpc_drake.planning.validation import as_float_array, frozen_copy
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -18,8 +18,8 @@ import abc
 import mujoco
 import numpy as np
 
+from primpc_drake.core.array_checks import as_float_array, frozen_copy
 from primpc_drake.planning.spline import Interpolation, interpolate
-from primpc_drake.planning.validation import as_float_array, frozen_copy
 from primpc_drake.primitives.primitive import Primitive
 
 CTRL = int(mujoco.mjtState.mjSTATE_CTRL)

@@ -17,7 +17,7 @@ it. The 333 Hz source still holds a plan's end, so a late planner stops the fing
 Corrections belong to the point of the cycle they were found at, so as the plan goes on
 ``z`` and ``dq`` fade with time constant ``correction_decay_s`` (None: they persist).
 Without that nothing pulls them back and the elite means random-walk
-(``docs/experiments.md``: the probe behind ``correction_decay_s``).
+(``docs/log/2026-12-15-rotation-gait-phase.md``: the probe behind ``correction_decay_s``).
 
 ``residual=False`` is the "No residual" ablation: latent ``[phi, z]``.
 
@@ -35,6 +35,7 @@ import dataclasses
 
 import numpy as np
 
+from primpc_drake.core.array_checks import as_float_array
 from primpc_drake.planning.action_spaces.base import (
     ActionSpace,
     absorbed_residual,
@@ -43,7 +44,6 @@ from primpc_drake.planning.action_spaces.base import (
     checked_range,
     set_frozen_arrays,
 )
-from primpc_drake.planning.validation import as_float_array
 from primpc_drake.primitives.primitive import Primitive
 
 
@@ -76,7 +76,7 @@ class GaitPhaseSpace(ActionSpace):
         if prim.cycle is None:
             raise ValueError(
                 f"{owner}.primitive must be a Primitive with a gait cycle "
-                "(scripts/make_rotation_primitive.py --cycle writes one)"
+                "(tools/make_rotation_primitive.py --cycle writes one)"
             )
         if not (np.isfinite(self.phase_limit_rad) and self.phase_limit_rad > 0):
             raise ValueError(f"{owner}.phase_limit_rad must be finite and > 0, got {self.phase_limit_rad!r}")

@@ -6,8 +6,8 @@ import dataclasses
 
 import numpy as np
 
+from primpc_drake.core.array_checks import as_float_array
 from primpc_drake.planning.action_spaces.base import ActionSpace, checked_floors, checked_range
-from primpc_drake.planning.validation import as_float_array
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

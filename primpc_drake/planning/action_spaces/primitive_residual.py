@@ -17,6 +17,7 @@ import dataclasses
 
 import numpy as np
 
+from primpc_drake.core.array_checks import as_float_array
 from primpc_drake.planning.action_spaces.base import (
     ActionSpace,
     absorbed_residual,
@@ -25,7 +26,6 @@ from primpc_drake.planning.action_spaces.base import (
     checked_range,
     set_frozen_arrays,
 )
-from primpc_drake.planning.validation import as_float_array
 from primpc_drake.primitives.primitive import Primitive
 
 

@@ -19,7 +19,7 @@ import dataclasses
 
 import numpy as np
 
-from primpc_drake.planning.validation import as_float_array
+from primpc_drake.core.array_checks import as_float_array
 
 
 @dataclasses.dataclass

@@ -26,7 +26,7 @@ class CemConfig(Config):
     ``mean_smoothing`` alpha in [0, 1): the new mean is alpha x the warm start + (1 -
     alpha) x the elites' mean (0, the paper's, refits outright). Where the cost barely
     separates the candidates the elites are a near-random draw and an outright refit
-    moves the plan by their spread every update (docs/arm_hand.md)."""
+    moves the plan by their spread every update (docs/log/2026-12-18-arm-hand.md)."""
 
     num_elites: int = 10
     explore_fraction: float = 0.5
