@@ -106,3 +106,26 @@ def test_search_rotation_gaits_ranks_a_tiny_search_and_writes_it_as_json(tmp_pat
     assert found["config"]["num_gaits"] == 2 and found["config"]["screen_s"] == 0.3
     assert len(found["ranked"]) >= 1 and "GaitConfig(" in found["ranked"][0]["literal"]
     assert f"wrote {out}" in result.stdout
+
+
+def test_compare_run_signals_finds_identical_runs_identical_and_one_changed_bit(tmp_path):
+    """Two runs of one seed are bit-identical (the planner's wall time aside); one changed
+    number in one signal is reported, naming it."""
+    from primpc_drake.cli import main
+
+    for name in ("a", "b"):
+        argv = ["sim", "hold", "--seconds", "0.1", "--samples", "8", "--quiet", "--no-plots", "--no-replay"]
+        assert main([*argv, "--out", str(tmp_path / name)]) == 0
+    tool = [sys.executable, str(TOOLS / "compare_run_signals.py"), str(tmp_path / "a"), str(tmp_path / "b")]
+    same = subprocess.run(tool, capture_output=True, text=True, timeout=60)
+    assert same.returncode == 0 and same.stdout.splitlines()[-1] == "bit-identical", same.stdout + same.stderr
+
+    import numpy as np
+
+    path = tmp_path / "b" / "signals.npz"
+    with np.load(path) as z:
+        arrays = {k: z[k].copy() for k in z.files}
+    arrays["command.data"][5, 3] = np.nextafter(arrays["command.data"][5, 3], np.inf)
+    np.savez(path, **arrays)
+    changed = subprocess.run(tool, capture_output=True, text=True, timeout=60)
+    assert changed.returncode == 1 and changed.stdout.splitlines()[-1] == "different: command.data", changed.stdout
