@@ -22,9 +22,8 @@ from primpc_drake.campaigns.runner import (
 from primpc_drake.campaigns.trial_exec import TRIAL_LOG, TRIAL_RECORD, check_trial_folder
 from primpc_drake.campaigns.trials import plan_trials
 from primpc_drake.config.campaign import campaign_from_mapping
-from primpc_drake.config.simulation import SimulationConfig
-from primpc_drake.run.run_folder import RUN_FILES, SIGNAL_DESCRIPTIONS, SIGNAL_PERIOD_FIELDS
-from primpc_drake.run.simulation_run import _log_periods
+from primpc_drake.config.simulation import LOG_PERIOD_FIELDS, SimulationConfig, log_periods
+from primpc_drake.run.run_folder import RUN_FILES, SIGNAL_DESCRIPTIONS
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 RESULTS = REPO / "results"
@@ -45,9 +44,9 @@ def test_the_campaign_schema_names_every_trial_file_and_signal_and_where_its_per
 
 def test_each_signals_period_field_is_the_one_the_run_logs_it_at():
     config = SimulationConfig()
-    periods = _log_periods(config)
-    assert set(SIGNAL_PERIOD_FIELDS) == set(periods) == set(SIGNAL_DESCRIPTIONS)
-    for name, path in SIGNAL_PERIOD_FIELDS.items():
+    periods = log_periods(config)
+    assert set(LOG_PERIOD_FIELDS) == set(periods) == set(SIGNAL_DESCRIPTIONS)
+    for name, path in LOG_PERIOD_FIELDS.items():
         value = config
         for part in path.split("."):
             value = getattr(value, part)

@@ -120,11 +120,11 @@ def campaign_schema(campaign: CampaignConfig) -> dict:
     """``schema.json`` of a campaign folder: its files, and its trial folders' files and
     signals (what a ``primpc sim`` run folder's own schema says, less what varies per
     trial: the columns follow the trial's model, the sample periods its config.yaml)."""
+    from primpc_drake.config.simulation import LOG_PERIOD_FIELDS
     from primpc_drake.run.run_folder import (
         FORMAT,
         RUN_FILES,
         SIGNAL_DESCRIPTIONS,
-        SIGNAL_PERIOD_FIELDS,
         TIME_CONVENTION,
     )
 
@@ -136,7 +136,7 @@ def campaign_schema(campaign: CampaignConfig) -> dict:
         "trial_files": {**TRIAL_FILES, **RUN_FILES},
         "committed_trial_files": [TRIAL_RECORD, TRIAL_LOG, "config.yaml", "metrics.json"],
         "signals": {
-            name: {"description": text, "sample_period_s": f"the trial's config.yaml {SIGNAL_PERIOD_FIELDS[name]}"}
+            name: {"description": text, "sample_period_s": f"the trial's config.yaml {LOG_PERIOD_FIELDS[name]}"}
             for name, text in SIGNAL_DESCRIPTIONS.items()
         },
         "columns": (

@@ -19,6 +19,7 @@ Example (``primpc sim hold --config my.yaml``)::
 """
 
 import dataclasses
+import functools
 import math
 import os
 from collections.abc import Mapping
@@ -272,7 +273,8 @@ class SimulationConfig(RunConfig):
     def check(self) -> None:
         super().check()
         # Each logger keeps its rows in memory until the run ends: bound them.
-        for label, period_s in logged_periods(self).items():
+        periods = {LOG_PERIOD_FIELDS[signal]: period_s for signal, period_s in log_periods(self).items()}
+        for label, period_s in periods.items():
             if self.duration_s / period_s > checks.MAX_LOG_ROWS:
                 raise ValueError(
                     f"SimulationConfig: {self.duration_s:g} s at a {label} of {period_s:g} s logs more than "
@@ -280,15 +282,20 @@ class SimulationConfig(RunConfig):
                 )
 
 
-def logged_periods(config: SimulationConfig) -> dict[str, float]:
-    """The sample period of each logged signal, by the field that sets it."""
-    controller = config.controller
-    return {
-        "logging.period_s": config.logging.period_s,
-        "controller.source.period_s": controller.source.period_s,
-        "controller.estimator.period_s": controller.estimator.period_s,
-        "plant.sensors.mocap_period_s": config.plant.sensors.mocap_period_s,
-    }
+# The field that sets each logged signal's sample period (run folders' schema.json says it too).
+LOG_PERIOD_FIELDS = {
+    "true_state": "logging.period_s",
+    "command": "controller.source.period_s",
+    "source_status": "controller.source.period_s",
+    "plan_info": "controller.source.period_s",
+    "estimate": "controller.estimator.period_s",
+    "mocap": "plant.sensors.mocap_period_s",
+}
+
+
+def log_periods(config: SimulationConfig) -> dict[str, float]:
+    """The sample period (s) of each logged signal, read from the field that sets it."""
+    return {signal: functools.reduce(getattr, path.split("."), config) for signal, path in LOG_PERIOD_FIELDS.items()}
 
 
 MAX_HORIZON_S = 5.0  # 500 twin steps per rollout at the 10 ms twin, 10x the tasks' horizon

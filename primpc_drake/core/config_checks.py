@@ -51,22 +51,27 @@ def deferred() -> Iterator[None]:
         _DEFERRED.reset(token)
 
 
+def _nested(config: object, path: str):
+    """(value, dotted path) of each field of the dataclass ``config``, with list items
+    (``path.field[i]``) and map values (``path.field.key``) in place of their containers."""
+    for field in dataclasses.fields(config):
+        value = getattr(config, field.name)
+        here = f"{path}.{field.name}" if path else field.name
+        if isinstance(value, list | tuple):
+            yield from ((item, f"{here}[{i}]") for i, item in enumerate(value))
+        elif isinstance(value, dict):
+            yield from ((item, f"{here}.{key}") for key, item in value.items())
+        else:
+            yield value, here
+
+
 def check_all(config: object, path: str = "") -> None:
     """Run ``check()`` on ``config`` and every config inside it (fields, list items, map
     values), innermost first; a ``ValueError`` is re-raised prefixed with its dotted path."""
     if not dataclasses.is_dataclass(config) or isinstance(config, type):
         return
-    for field in dataclasses.fields(config):
-        value = getattr(config, field.name)
-        here = f"{path}.{field.name}" if path else field.name
-        if isinstance(value, list | tuple):
-            for i, item in enumerate(value):
-                check_all(item, f"{here}[{i}]")
-        elif isinstance(value, dict):
-            for key, item in value.items():
-                check_all(item, f"{here}.{key}")
-        else:
-            check_all(value, here)
+    for value, here in _nested(config, path):
+        check_all(value, here)
     if isinstance(config, Config):
         try:
             config.check()
@@ -241,19 +246,11 @@ def check_timing(config: object, path: str = "") -> None:
     if not dataclasses.is_dataclass(config) or isinstance(config, type):
         return
     for field in dataclasses.fields(config):
-        value = getattr(config, field.name)
-        here = f"{path}.{field.name}" if path else field.name
-        rule = _timing_rule(field.name)
+        rule, value = _timing_rule(field.name), getattr(config, field.name)
         if rule is not None and value is not None and not dataclasses.is_dataclass(value):
             try:
                 rule(config, field.name)
             except ValueError as exc:
                 raise ValueError(f"{path}: {exc}" if path else str(exc)) from None
-        elif isinstance(value, list | tuple):
-            for i, item in enumerate(value):
-                check_timing(item, f"{here}[{i}]")
-        elif isinstance(value, dict):
-            for key, item in value.items():
-                check_timing(item, f"{here}.{key}")
-        else:
-            check_timing(value, here)
+    for value, here in _nested(config, path):
+        check_timing(value, here)

@@ -78,14 +78,6 @@ TIME_CONVENTION = (
     "the new value from the next row on"
 )
 # The config.yaml field that sets each signal's sample period (what run_simulation logs at).
-SIGNAL_PERIOD_FIELDS = {
-    "true_state": "logging.period_s",
-    "command": "controller.source.period_s",
-    "source_status": "controller.source.period_s",
-    "plan_info": "controller.source.period_s",
-    "estimate": "controller.estimator.period_s",
-    "mocap": "plant.sensors.mocap_period_s",
-}
 
 
 def _resample(times: np.ndarray, t_other: np.ndarray, data: np.ndarray) -> np.ndarray:

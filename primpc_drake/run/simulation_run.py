@@ -20,7 +20,7 @@ import traceback
 
 import numpy as np
 
-from primpc_drake.config.simulation import SimulationConfig, config_as_dict, config_to_yaml
+from primpc_drake.config.simulation import SimulationConfig, config_as_dict, config_to_yaml, log_periods
 from primpc_drake.core.paths import check_output_dir, own_output_dir
 from primpc_drake.core.stop_signals import stop_signals_deferred
 from primpc_drake.diagrams.simulation import SimulationDiagram, build_simulation_diagram, with_stated_twin
@@ -49,18 +49,6 @@ def collect_signals(sim: SimulationDiagram, root_context) -> Signals:
         log = sink.FindLog(root_context)
         signals[name] = (np.array(log.sample_times(), copy=True), np.array(log.data(), copy=True).T)
     return signals
-
-
-def _log_periods(config: SimulationConfig) -> dict[str, float]:
-    controller = config.controller
-    return {
-        "true_state": config.logging.period_s,
-        "command": controller.source.period_s,
-        "source_status": controller.source.period_s,
-        "plan_info": controller.source.period_s,
-        "estimate": controller.estimator.period_s,
-        "mocap": config.plant.sensors.mocap_period_s,
-    }
 
 
 def run_simulation(
@@ -170,7 +158,7 @@ def run_simulation(
                     out,
                     signals,
                     sim.log_columns(),
-                    _log_periods(config),
+                    log_periods(config),
                     sim.plant_model,
                     command_names,
                     describe=describe_folder,

@@ -321,7 +321,3 @@ def format_driver_report(report: dict) -> str:
     if report["fault"]["message"]:
         lines.append(f"  FAULT ({report['fault']['kind']}): {report['fault']['message']}")
     return "\n".join(lines)
-
-
-def print_error(text: str) -> None:
-    print(text, file=sys.stderr, flush=True)
